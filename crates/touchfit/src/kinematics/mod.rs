@@ -1,0 +1,13 @@
+//! Kinematics of the arm: forward kinematics of every link, the geometric Jacobian,
+//! manipulability, the WAM's analytic IK with theta3 free, and closest-IK search.
+
+mod fk;
+mod ik;
+mod search;
+
+pub use fk::{
+    dh_transform, fk, fk_all, fk_frame, jacobian_from_frames, jacobian_world, jacobian_world_at,
+    link_frames, manipulability, manipulability_of, Frame, Jacobian,
+};
+pub use ik::{IkSolutions, IkStructureError, WamIk};
+pub use search::{closest_ik, closest_ik_exhaustive, ClosestIk, SearchMethod, SearchOptions};

@@ -1,0 +1,39 @@
+//! touchfit: robotic assembly under pose uncertainty by touch.
+//!
+//! A 7-DOF arm (the Barrett WAM) holds part A; part B is clamped where it is known only
+//! roughly. touchfit plans the assembly as compliant moves in the task frame, converts them
+//! to singularity-free joint trajectories, executes them with a torque-limited joint
+//! controller and no force sensor, fits B's pose to where contact really happened by least
+//! squares, updates its model and replans. It follows A. Sarić, *An approach to reducing
+//! parameter uncertainty for robotic surface assembly tasks* (PhD dissertation, UNC
+//! Charlotte, 2014); equations and figures are cited by their numbers there.
+//!
+//! Frames follow the monogram notation: `x_wb` is the pose of frame B in frame W, so
+//! `x_wa = x_we * x_ea`. SI units and radians throughout.
+//!
+//! # Example
+//! ```
+//! use touchfit::{closest_ik, fk, ArmModel, Joints, SearchMethod, SearchOptions, WamIk};
+//! let wam = ArmModel::wam();
+//! let ik = WamIk::new(&wam).unwrap();
+//! let q = Joints::from([0.1, 0.5, -0.2, 1.5, 0.3, 0.5, 0.0]);
+//! let x_we = fk(&wam, &q);
+//! let sol = closest_ik(&ik, &x_we, &q, SearchMethod::Exhaustive, &SearchOptions::default())
+//!     .expect("the pose is reachable");
+//! // The 0.01 rad grid over theta3 lands within half a step of q3 = -0.2.
+//! assert!(sol.manhattan < 0.05);
+//! ```
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+mod kinematics;
+mod math;
+mod model;
+
+pub use kinematics::*;
+pub use math::{
+    inverse_pose, manhattan, pose_from_row_major, pose_from_translation_axis_angle,
+    pose_to_row_major, quaternion_about_axis, rotation_about_axis, rotation_angle_between,
+    rotation_cos_angle, wrap_angle, Joints, Pose, PoseError, DOF,
+};
+pub use model::{ArmModel, ControlDefaults, DhRow, LinkInertia, ModelError, WAM7_TOML};
