@@ -10,4 +10,7 @@ pub use fk::{
     link_frames, manipulability, manipulability_of, Frame, Jacobian,
 };
 pub use ik::{IkSolutions, IkStructureError, WamIk};
-pub use search::{closest_ik, closest_ik_exhaustive, ClosestIk, SearchMethod, SearchOptions};
+pub use search::{
+    closest_ik, closest_ik_exhaustive, grasp_posture, grasp_posture_score, max_manipulability,
+    ClosestIk, SearchMethod, SearchOptions,
+};
