@@ -1,0 +1,16 @@
+//! Contact geometry (dissertation 2.4, 2.5, 4.3.1, 4.3.2): features in their own frames,
+//! signed feature distances, convex meshes and the signed minimal translational distance
+//! (MTD) between two convex meshes.
+//!
+//! Sign convention everywhere in this module: a signed distance is positive when the two
+//! things are apart, zero when they touch and negative when they overlap (its magnitude is
+//! then the penetration depth), as in the dissertation's MTD (Sec. 2.4).
+
+mod error;
+mod features;
+
+pub use error::GeometryError;
+pub use features::{
+    circle_plane_residual, point_plane_signed_distance, CircleEdge, CirclePlaneDistance, Cylinder,
+    Face, Plane, Segment, SegmentPlaneDistance, Vertex,
+};
