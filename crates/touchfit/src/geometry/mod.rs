@@ -8,9 +8,14 @@
 
 mod error;
 mod features;
+mod hull;
+mod io;
+mod mesh;
 
 pub use error::GeometryError;
 pub use features::{
     circle_plane_residual, point_plane_signed_distance, CircleEdge, CirclePlaneDistance, Cylinder,
     Face, Plane, Segment, SegmentPlaneDistance, Vertex,
 };
+pub use io::{mesh_to_obj, mesh_to_stl_ascii, mesh_to_stl_binary, parse_obj, parse_stl, read_mesh};
+pub use mesh::{ConvexMesh, MESH_RELATIVE_TOLERANCE};

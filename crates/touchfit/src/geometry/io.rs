@@ -1,0 +1,397 @@
+//! Reading and writing convex meshes as Wavefront OBJ and STL (ASCII and binary).
+//!
+//! Only geometry is read: OBJ `v` and `f` records (texture and normal indices after `/`
+//! are ignored, negative indices count from the end as the format says), STL facets (the
+//! stored normals are ignored; the vertices, repeated per facet in STL, are welded when
+//! bit-identical). The result is validated by [`ConvexMesh::from_polyhedron`].
+
+use super::{ConvexMesh, GeometryError};
+use nalgebra::Point3;
+use std::collections::HashMap;
+use std::path::Path;
+
+/// Reads a convex mesh from an `.obj` or `.stl` file (by extension, case-insensitive);
+/// the mesh is named after the file.
+pub fn read_mesh(path: impl AsRef<Path>) -> Result<ConvexMesh, GeometryError> {
+    let path = path.as_ref();
+    let name = path.display().to_string();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let bytes = std::fs::read(path).map_err(|e| GeometryError::Io {
+        mesh: name.clone(),
+        message: e.to_string(),
+    })?;
+    match ext.as_deref() {
+        Some("obj") => {
+            let text = String::from_utf8_lossy(&bytes);
+            parse_obj(&name, &text)
+        }
+        Some("stl") => parse_stl(&name, &bytes),
+        _ => Err(GeometryError::UnknownFormat { mesh: name }),
+    }
+}
+
+/// Parses OBJ text into a convex mesh named `name`.
+pub fn parse_obj(name: &str, text: &str) -> Result<ConvexMesh, GeometryError> {
+    let perr = |line: usize, message: String| GeometryError::Parse {
+        mesh: name.to_string(),
+        line,
+        message,
+    };
+    let mut vertices: Vec<Point3<f64>> = Vec::new();
+    let mut faces: Vec<Vec<usize>> = Vec::new();
+    for (ln, raw) in text.lines().enumerate() {
+        let line = ln + 1;
+        let content = raw.split('#').next().unwrap_or("");
+        let mut it = content.split_whitespace();
+        match it.next() {
+            Some("v") => {
+                let nums: Vec<&str> = it.collect();
+                if nums.len() < 3 || nums.len() > 4 {
+                    return Err(perr(
+                        line,
+                        format!("a vertex needs 3 coordinates, found {}", nums.len()),
+                    ));
+                }
+                let mut c = [0.0; 3];
+                for k in 0..3 {
+                    c[k] = nums[k].parse::<f64>().map_err(|_| {
+                        perr(
+                            line,
+                            format!("vertex coordinate {:?} is not a number", nums[k]),
+                        )
+                    })?;
+                }
+                // NaN/infinite coordinates are reported by the mesh check with the vertex
+                // index; a homogeneous w other than 1 would scale the point.
+                if let Some(w) = nums.get(3) {
+                    let w: f64 = w
+                        .parse()
+                        .map_err(|_| perr(line, format!("vertex weight {w:?} is not a number")))?;
+                    if w != 1.0 {
+                        if w == 0.0 || !w.is_finite() {
+                            return Err(perr(line, format!("vertex weight {w} is not usable")));
+                        }
+                        c = [c[0] / w, c[1] / w, c[2] / w];
+                    }
+                }
+                vertices.push(Point3::new(c[0], c[1], c[2]));
+            }
+            Some("f") => {
+                let mut f = Vec::new();
+                for tok in it {
+                    let idx = tok.split('/').next().unwrap_or("");
+                    let i: i64 = idx
+                        .parse()
+                        .map_err(|_| perr(line, format!("face index {tok:?} is not an integer")))?;
+                    let n = vertices.len() as i64;
+                    let resolved = if i > 0 {
+                        i - 1
+                    } else if i < 0 {
+                        n + i
+                    } else {
+                        -1
+                    };
+                    if resolved < 0 || resolved >= n {
+                        return Err(perr(
+                            line,
+                            format!("face index {i} refers to no vertex (there are {n} so far)"),
+                        ));
+                    }
+                    f.push(resolved as usize);
+                }
+                if f.len() < 3 {
+                    return Err(perr(
+                        line,
+                        format!("a face needs 3 corners, found {}", f.len()),
+                    ));
+                }
+                faces.push(f);
+            }
+            _ => {}
+        }
+    }
+    if vertices.is_empty() {
+        return Err(GeometryError::Empty {
+            mesh: name.to_string(),
+            missing: "vertices",
+        });
+    }
+    ConvexMesh::from_polyhedron(name, &vertices, &faces)
+}
+
+/// Parses STL (binary, or ASCII when the data starts with `solid` and is not a binary
+/// file of consistent length) into a convex mesh named `name`.
+pub fn parse_stl(name: &str, bytes: &[u8]) -> Result<ConvexMesh, GeometryError> {
+    let is_binary_len = bytes.len() >= 84 && {
+        let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
+        bytes.len() == 84 + 50 * n
+    };
+    let looks_ascii = bytes.trim_ascii_start().starts_with(b"solid");
+    let tris = if looks_ascii && !is_binary_len {
+        stl_ascii(name, &String::from_utf8_lossy(bytes))?
+    } else {
+        stl_binary(name, bytes)?
+    };
+    if tris.is_empty() {
+        return Err(GeometryError::Empty {
+            mesh: name.to_string(),
+            missing: "faces",
+        });
+    }
+    // Weld bit-identical corners (STL repeats every vertex in each facet).
+    let mut index: HashMap<[u64; 3], usize> = HashMap::new();
+    let mut vertices = Vec::new();
+    let mut faces = Vec::with_capacity(tris.len());
+    for t in &tris {
+        let mut f = Vec::with_capacity(3);
+        for p in t {
+            let key = [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
+            let i = *index.entry(key).or_insert_with(|| {
+                vertices.push(*p);
+                vertices.len() - 1
+            });
+            f.push(i);
+        }
+        faces.push(f);
+    }
+    ConvexMesh::from_polyhedron(name, &vertices, &faces)
+}
+
+fn stl_binary(name: &str, bytes: &[u8]) -> Result<Vec<[Point3<f64>; 3]>, GeometryError> {
+    if bytes.is_empty() {
+        return Err(GeometryError::Empty {
+            mesh: name.to_string(),
+            missing: "vertices",
+        });
+    }
+    if bytes.len() < 84 {
+        return Err(GeometryError::Parse {
+            mesh: name.to_string(),
+            line: 0,
+            message: format!(
+                "binary STL shorter than its 84-byte header ({} bytes)",
+                bytes.len()
+            ),
+        });
+    }
+    let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
+    if bytes.len() < 84 + 50 * n {
+        return Err(GeometryError::Parse {
+            mesh: name.to_string(),
+            line: 0,
+            message: format!(
+                "binary STL announces {n} triangles ({} bytes) but has {} bytes",
+                84 + 50 * n,
+                bytes.len()
+            ),
+        });
+    }
+    let f = |o: usize| f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]);
+    Ok((0..n)
+        .map(|t| {
+            let base = 84 + 50 * t + 12; // skip the stored normal
+            let p = |k: usize| {
+                let o = base + 12 * k;
+                Point3::new(f(o) as f64, f(o + 4) as f64, f(o + 8) as f64)
+            };
+            [p(0), p(1), p(2)]
+        })
+        .collect())
+}
+
+fn stl_ascii(name: &str, text: &str) -> Result<Vec<[Point3<f64>; 3]>, GeometryError> {
+    let perr = |line: usize, message: String| GeometryError::Parse {
+        mesh: name.to_string(),
+        line,
+        message,
+    };
+    let mut tris = Vec::new();
+    let mut current: Vec<Point3<f64>> = Vec::new();
+    let mut in_facet = 0usize;
+    for (ln, raw) in text.lines().enumerate() {
+        let line = ln + 1;
+        let mut it = raw.split_whitespace();
+        match it.next() {
+            Some("facet") => {
+                current.clear();
+                in_facet = line;
+            }
+            Some("vertex") => {
+                let nums: Vec<&str> = it.collect();
+                if nums.len() != 3 {
+                    return Err(perr(
+                        line,
+                        format!("a vertex needs 3 coordinates, found {}", nums.len()),
+                    ));
+                }
+                let mut c = [0.0; 3];
+                for k in 0..3 {
+                    c[k] = nums[k].parse::<f64>().map_err(|_| {
+                        perr(
+                            line,
+                            format!("vertex coordinate {:?} is not a number", nums[k]),
+                        )
+                    })?;
+                }
+                current.push(Point3::new(c[0], c[1], c[2]));
+            }
+            Some("endfacet") => {
+                if current.len() != 3 {
+                    return Err(perr(
+                        in_facet,
+                        format!("a facet needs 3 vertices, found {}", current.len()),
+                    ));
+                }
+                tris.push([current[0], current[1], current[2]]);
+                current.clear();
+            }
+            _ => {}
+        }
+    }
+    Ok(tris)
+}
+
+/// The mesh as OBJ text (vertices and outward triangles).
+#[must_use]
+pub fn mesh_to_obj(mesh: &ConvexMesh) -> String {
+    let mut s = format!("# {}\n", mesh.name());
+    for v in mesh.vertices() {
+        s += &format!("v {:?} {:?} {:?}\n", v.x, v.y, v.z);
+    }
+    for t in mesh.triangles() {
+        s += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    s
+}
+
+/// The mesh as binary STL bytes (single precision, as the format stores).
+#[must_use]
+pub fn mesh_to_stl_binary(mesh: &ConvexMesh) -> Vec<u8> {
+    let mut out = vec![0u8; 80];
+    out.extend_from_slice(&(mesh.triangles().len() as u32).to_le_bytes());
+    for (t, (n, _)) in mesh.triangles().iter().zip(mesh.planes()) {
+        for c in [n.x, n.y, n.z] {
+            out.extend_from_slice(&(c as f32).to_le_bytes());
+        }
+        for &i in t {
+            let v = mesh.vertices()[i];
+            for c in [v.x, v.y, v.z] {
+                out.extend_from_slice(&(c as f32).to_le_bytes());
+            }
+        }
+        out.extend_from_slice(&[0, 0]);
+    }
+    out
+}
+
+/// The mesh as ASCII STL text.
+#[must_use]
+pub fn mesh_to_stl_ascii(mesh: &ConvexMesh) -> String {
+    let mut s = String::from("solid touchfit\n");
+    for (t, (n, _)) in mesh.triangles().iter().zip(mesh.planes()) {
+        s += &format!(
+            "  facet normal {:e} {:e} {:e}\n    outer loop\n",
+            n.x, n.y, n.z
+        );
+        for &i in t {
+            let v = mesh.vertices()[i];
+            s += &format!("      vertex {:?} {:?} {:?}\n", v.x, v.y, v.z);
+        }
+        s += "    endloop\n  endfacet\n";
+    }
+    s += "endsolid touchfit\n";
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    const CUBE_OBJ: &str = "# unit cube\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 1\nv 1 0 1\n\
+        v 0 1 1\nv 1 1 1\nf 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2/1/1 4/1/1 8 6\n";
+
+    #[test]
+    fn obj_round_trip_and_quads() {
+        let m = parse_obj("cube.obj", CUBE_OBJ).unwrap();
+        assert_eq!(m.vertices().len(), 8);
+        let again = parse_obj("again.obj", &mesh_to_obj(&m)).unwrap();
+        let sorted = |m: &ConvexMesh| {
+            let mut v: Vec<[f64; 3]> = m.vertices().iter().map(|p| [p.x, p.y, p.z]).collect();
+            v.sort_by(|p, q| p.partial_cmp(q).unwrap());
+            v
+        };
+        assert_eq!(sorted(&again), sorted(&m));
+        // Negative (relative) indices.
+        let rel =
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf -4 -2 -3\nf -4 -3 -1\nf -4 -1 -2\nf -3 -2 -1\n";
+        assert_eq!(parse_obj("tet.obj", rel).unwrap().vertices().len(), 4);
+    }
+
+    #[test]
+    fn stl_binary_and_ascii_round_trip() {
+        let m = ConvexMesh::cuboid("box", &Vector3::new(0.5, 0.25, 0.125)).unwrap();
+        let b = parse_stl("box.stl", &mesh_to_stl_binary(&m)).unwrap();
+        let a = parse_stl("box.stl", mesh_to_stl_ascii(&m).as_bytes()).unwrap();
+        // Binary-representable coordinates survive the f32 trip exactly.
+        let mut vm: Vec<_> = m.vertices().iter().map(|p| [p.x, p.y, p.z]).collect();
+        let mut vb: Vec<_> = b.vertices().iter().map(|p| [p.x, p.y, p.z]).collect();
+        let mut va: Vec<_> = a.vertices().iter().map(|p| [p.x, p.y, p.z]).collect();
+        for v in [&mut vm, &mut vb, &mut va] {
+            v.sort_by(|p, q| p.partial_cmp(q).unwrap());
+        }
+        assert_eq!(vm, vb);
+        assert_eq!(vm, va);
+    }
+
+    #[test]
+    fn malformed_files_are_named_errors() {
+        let e = parse_obj("x.obj", "").unwrap_err();
+        assert!(matches!(e, GeometryError::Empty { .. }) && e.to_string().contains("x.obj"));
+        let e = parse_obj("x.obj", "v 0 0 zz\n").unwrap_err();
+        assert!(matches!(e, GeometryError::Parse { line: 1, .. }), "{e}");
+        let e = parse_obj("x.obj", "v 0 0 0\nf 1 2 3\n").unwrap_err();
+        assert!(matches!(e, GeometryError::Parse { line: 2, .. }), "{e}");
+        let e = parse_obj("x.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n").unwrap_err();
+        assert!(
+            matches!(
+                e,
+                GeometryError::Empty {
+                    missing: "faces",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let nan = CUBE_OBJ.replace("v 1 1 1", "v 1 nan 1");
+        let e = parse_obj("nan.obj", &nan).unwrap_err();
+        assert!(
+            matches!(e, GeometryError::NotFinite { index: 7, .. }),
+            "{e}"
+        );
+        let dup = CUBE_OBJ.replace("v 1 1 1", "v 1 1 0");
+        assert!(matches!(
+            parse_obj("dup.obj", &dup).unwrap_err(),
+            GeometryError::DuplicatePoints { .. }
+        ));
+        assert!(matches!(
+            parse_stl("e.stl", b"").unwrap_err(),
+            GeometryError::Empty { .. }
+        ));
+        assert!(parse_stl("short.stl", &[0u8; 50]).is_err());
+        let mut truncated = vec![0u8; 84];
+        truncated[80] = 5;
+        assert!(matches!(
+            parse_stl("t.stl", &truncated).unwrap_err(),
+            GeometryError::Parse { .. }
+        ));
+        let e = parse_stl("a.stl", b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nendloop\nendfacet\n")
+            .unwrap_err();
+        assert!(matches!(e, GeometryError::Parse { line: 2, .. }), "{e}");
+        let e = read_mesh("/nonexistent/dir/m.obj").unwrap_err();
+        assert!(matches!(e, GeometryError::Io { .. }), "{e}");
+    }
+}
