@@ -31,6 +31,7 @@ mod kinematics;
 mod math;
 mod model;
 mod robot;
+mod task;
 
 pub use geometry::*;
 pub use kinematics::*;
@@ -41,3 +42,4 @@ pub use math::{
 };
 pub use model::{ArmModel, ControlDefaults, DhRow, LinkInertia, ModelError, WAM7_TOML};
 pub use robot::{check_torques, Robot, RobotError, RobotState};
+pub use task::*;
