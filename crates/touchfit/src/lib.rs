@@ -29,6 +29,7 @@
 mod kinematics;
 mod math;
 mod model;
+mod path;
 mod robot;
 
 pub use kinematics::*;
@@ -38,4 +39,5 @@ pub use math::{
     rotation_cos_angle, wrap_angle, Joints, Pose, PoseError, DOF,
 };
 pub use model::{ArmModel, ControlDefaults, DhRow, LinkInertia, ModelError, WAM7_TOML};
+pub use path::*;
 pub use robot::{check_torques, Robot, RobotError, RobotState};

@@ -1,0 +1,336 @@
+//! Conversion of a Cartesian path into joint knots, backwards from the goal (3.2.1), with
+//! the singularity check of 3.2.2 (Eqs. 26-29).
+
+use super::{CartesianPath, PathError};
+use crate::kinematics::{
+    closest_ik, fk, fk_frame, grasp_posture, SearchMethod, SearchOptions, WamIk,
+};
+use crate::math::{rotation_angle_between, rotation_cos_angle, Joints, Pose, DOF};
+use crate::model::ArmModel;
+
+/// Where the goal configuration Theta_G comes from (3.2.1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Goal {
+    /// The caller's configuration, used exactly. Its FK must reproduce the goal knot within
+    /// [`ConvertOptions::goal_tolerance`] and it must lie inside the joint limits.
+    Joints(Joints),
+    /// The closest-IK solution of the goal knot to this reference configuration.
+    Closest(Joints),
+    /// The grasp-posture heuristic of 3.2.1 ([`grasp_posture`]): links pushed away from the
+    /// held part. The reference only resolves free angles at singular poses.
+    GraspPosture(Joints),
+}
+
+/// Parameters of the singularity check (3.2.2).
+///
+/// Eq. 26 samples the joint-space segment `Theta(j) = Theta_i + j/n (Theta_{i-1} - Theta_i)`;
+/// here `n = clamp(ceil(samples_per_rad * max_k |dTheta_k|), min_samples, max_samples)`, so a
+/// smooth step of 0.01 rad gets `min_samples` while a flip of a wrist joint by pi gets a
+/// sample every 0.01 rad of its motion, enough to see the end-effector swing away.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SingularityOptions {
+    /// Rounding allowance of Eqs. 27 and 29 (1e-8 for f64, as the dissertation suggests).
+    pub epsilon: f64,
+    /// Samples per radian of the largest joint change of a segment.
+    pub samples_per_rad: f64,
+    /// Fewest samples per segment.
+    pub min_samples: usize,
+    /// Most samples per segment.
+    pub max_samples: usize,
+    /// Dead band (m) around the earlier knot's position inside which Eq. 27 is not applied.
+    ///
+    /// Why: on a pure rotation about the tool-plate origin `P_{i-1} = P_i`, and linear
+    /// joint interpolation moves the origin off it by a second-order amount (about
+    /// `|dTheta|^2 * 0.5 m`, 1e-5 m for a 0.005 rad step) that rises and falls again;
+    /// Eq. 27 would flag that as a singularity although no step of the arm goes the wrong
+    /// way. 1e-4 m is far below any swing a branch flip causes (centimetres).
+    pub position_floor: f64,
+    /// Dead band (rad) around the earlier knot's orientation for Eq. 29, for the same
+    /// reason on pure translations (the second-order wobble there is ~1e-5 rad).
+    pub angle_floor: f64,
+}
+
+impl Default for SingularityOptions {
+    fn default() -> Self {
+        SingularityOptions {
+            epsilon: 1e-8,
+            samples_per_rad: 100.0,
+            min_samples: 8,
+            max_samples: 4096,
+            position_floor: 1e-4,
+            angle_floor: 1e-4,
+        }
+    }
+}
+
+/// Parameters of [`convert_path`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConvertOptions {
+    /// The closest-IK search for each earlier knot (3.2.1). Local by default; when it finds
+    /// nothing the exhaustive search is tried before the knot is called unreachable.
+    pub method: SearchMethod,
+    /// Parameters of the closest-IK searches.
+    pub search: SearchOptions,
+    /// Parameters of the singularity check.
+    pub singularity: SingularityOptions,
+    /// Tolerance (m and rad) for a caller's goal configuration ([`Goal::Joints`]).
+    pub goal_tolerance: f64,
+}
+
+impl Default for ConvertOptions {
+    fn default() -> Self {
+        ConvertOptions {
+            method: SearchMethod::Local,
+            search: SearchOptions::default(),
+            singularity: SingularityOptions::default(),
+            goal_tolerance: 1e-6,
+        }
+    }
+}
+
+/// Why the backwards conversion stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SingularityReason {
+    /// The earlier knot has no IK solution inside the joint limits.
+    Unreachable,
+    /// Eq. 27: the position moved away from the earlier knot along the segment.
+    Position,
+    /// Eq. 29: the orientation turned away from the earlier knot along the segment.
+    Orientation,
+}
+
+impl SingularityReason {
+    /// The name used in files: "unreachable", "position", "orientation".
+    #[must_use]
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            SingularityReason::Unreachable => "unreachable",
+            SingularityReason::Position => "position",
+            SingularityReason::Orientation => "orientation",
+        }
+    }
+}
+
+impl std::fmt::Display for SingularityReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// Where a segment failed the check of Eqs. 27/29.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SegmentFault {
+    /// Eq. 27 (position) or Eq. 29 (orientation).
+    pub reason: SingularityReason,
+    /// The sample `j` of Eq. 26 where the condition held (1..=n).
+    pub sample: usize,
+    /// The number of samples `n`.
+    pub samples: usize,
+    /// Position distance (m) to the earlier knot at samples j-1 and j.
+    pub distance: (f64, f64),
+    /// Orientation angle (rad) to the earlier knot at samples j-1 and j.
+    pub angle: (f64, f64),
+}
+
+/// Where and why the backwards conversion stopped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Singularity {
+    /// The segment `(i-1, i)`: knot `i` is the first valid knot, `i-1` could not be joined.
+    pub between: (usize, usize),
+    /// Why.
+    pub reason: SingularityReason,
+    /// The failing sample for Eqs. 27/29; `None` for an unreachable knot.
+    pub fault: Option<SegmentFault>,
+}
+
+/// The result of [`convert_path`]: the valid tail Theta_s..Theta_G (3.2.2) and how the
+/// conversion went.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Conversion {
+    /// s: index of the first knot of the valid tail (0 when the whole path converted).
+    pub valid_from: usize,
+    /// Joint knots for path knots `valid_from..=G`, in path order.
+    pub joints: Vec<Joints>,
+    /// Why the tail starts at `valid_from > 0`; `None` when the whole path converted.
+    pub singularity: Option<Singularity>,
+    /// Analytic IK evaluations (one theta3 each) over all searches, the goal's included.
+    pub ik_evaluations: usize,
+    /// Knots for which the local search found nothing and the exhaustive search was run.
+    pub fallbacks: usize,
+}
+
+impl Conversion {
+    /// Whether the whole path converted (no singularity, `valid_from == 0`).
+    #[must_use]
+    pub fn is_complete(&self) -> bool {
+        self.singularity.is_none()
+    }
+
+    /// The joint knot of path knot `index`, if it is in the valid tail.
+    #[must_use]
+    pub fn knot_joints(&self, index: usize) -> Option<&Joints> {
+        index
+            .checked_sub(self.valid_from)
+            .and_then(|k| self.joints.get(k))
+    }
+}
+
+/// The singularity check of one segment (Eqs. 26-29): interpolate linearly in joint space
+/// from `q_later` (Theta_i) to `q_earlier` (Theta_{i-1}), FK every sample and return the
+/// first sample where the position distance (Eq. 27) or the orientation angle (Eqs. 28-29)
+/// to the earlier knot `x_earlier` (T_{i-1}) grows by more than epsilon, outside the dead
+/// bands of [`SingularityOptions`]. `None`: the segment is free of singularities.
+#[must_use]
+pub fn check_segment(
+    model: &ArmModel,
+    q_later: &Joints,
+    q_earlier: &Joints,
+    x_earlier: &Pose,
+    opts: &SingularityOptions,
+) -> Option<SegmentFault> {
+    let dq = q_earlier - q_later;
+    let span = dq.abs().max();
+    let n = ((span * opts.samples_per_rad).ceil() as usize)
+        .clamp(opts.min_samples.max(1), opts.max_samples.max(1));
+    let p_target = x_earlier.translation.vector;
+    let r_target = x_earlier.rotation.to_rotation_matrix().into_inner();
+    let cos_floor = opts.angle_floor.cos();
+    let measure = |q: &Joints| {
+        let f = fk_frame(model, q);
+        ((f.p - p_target).norm(), rotation_cos_angle(&f.r, &r_target))
+    };
+    let (mut d_prev, mut c_prev) = measure(q_later);
+    for j in 1..=n {
+        let q = q_later + dq * (j as f64 / n as f64);
+        let (d, c) = measure(&q);
+        let reason = if d > d_prev + opts.epsilon && d > opts.position_floor {
+            Some(SingularityReason::Position) // Eq. 27
+        } else if c < c_prev - opts.epsilon && c < cos_floor {
+            Some(SingularityReason::Orientation) // Eq. 29
+        } else {
+            None
+        };
+        if let Some(reason) = reason {
+            return Some(SegmentFault {
+                reason,
+                sample: j,
+                samples: n,
+                distance: (d_prev, d),
+                angle: (c_prev.clamp(-1.0, 1.0).acos(), c.clamp(-1.0, 1.0).acos()),
+            });
+        }
+        d_prev = d;
+        c_prev = c;
+    }
+    None
+}
+
+/// Converts `path` backwards from its goal (3.2.1-3.2.2): Theta_G from `goal`, then each
+/// earlier knot by closest-IK search seeded with the later knot's solution (the configured
+/// method, exhaustive when it finds nothing), checking every segment by [`check_segment`].
+/// Stops at the first unreachable knot or singular segment and returns the valid tail.
+///
+/// Errors only when the goal itself has no usable configuration or the options are bad.
+pub fn convert_path(
+    model: &ArmModel,
+    ik: &WamIk,
+    path: &CartesianPath,
+    goal: &Goal,
+    opts: &ConvertOptions,
+) -> Result<Conversion, PathError> {
+    super::positive("search step", opts.search.step)?;
+    super::positive("goal tolerance", opts.goal_tolerance)?;
+    if !(opts.singularity.epsilon >= 0.0 && opts.singularity.samples_per_rad.is_finite()) {
+        return Err(PathError::BadParameter {
+            name: "singularity epsilon",
+            value: opts.singularity.epsilon,
+        });
+    }
+    let knots = path.knots();
+    let g = knots.len() - 1;
+    let x_g = &knots[g];
+    let mut evaluations = 0;
+    let q_goal = match goal {
+        Goal::Joints(q) => {
+            for i in 0..DOF {
+                if !(q[i] >= model.joint_min[i] && q[i] <= model.joint_max[i]) {
+                    return Err(PathError::GoalOutsideLimits {
+                        joint: i + 1,
+                        value: q[i],
+                        min: model.joint_min[i],
+                        max: model.joint_max[i],
+                    });
+                }
+            }
+            let x = fk(model, q);
+            let dp = (x.translation.vector - x_g.translation.vector).norm();
+            let da = rotation_angle_between(
+                x.rotation.to_rotation_matrix().matrix(),
+                x_g.rotation.to_rotation_matrix().matrix(),
+            );
+            if dp > opts.goal_tolerance || da > opts.goal_tolerance {
+                return Err(PathError::GoalMismatch {
+                    position_error: dp,
+                    angle_error: da,
+                    tolerance: opts.goal_tolerance,
+                });
+            }
+            *q
+        }
+        Goal::Closest(reference) => {
+            let r = closest_ik(ik, x_g, reference, SearchMethod::Exhaustive, &opts.search)
+                .ok_or(PathError::GoalUnreachable { knot: g })?;
+            evaluations += r.evaluations;
+            r.joints
+        }
+        Goal::GraspPosture(reference) => {
+            let r = grasp_posture(model, ik, x_g, reference, opts.search.step)
+                .ok_or(PathError::GoalUnreachable { knot: g })?;
+            evaluations += r.evaluations;
+            r.joints
+        }
+    };
+
+    // Walk backwards: rev[0] = Theta_G, rev[1] = Theta_{G-1}, ...
+    let mut rev = vec![q_goal];
+    let mut fallbacks = 0;
+    let mut singularity = None;
+    for i in (1..=g).rev() {
+        let q_i = rev[rev.len() - 1];
+        let x_prev = &knots[i - 1];
+        let mut found = closest_ik(ik, x_prev, &q_i, opts.method, &opts.search);
+        if let Some(r) = &found {
+            evaluations += r.evaluations;
+        }
+        if found.is_none() && opts.method != SearchMethod::Exhaustive {
+            fallbacks += 1;
+            found = closest_ik(ik, x_prev, &q_i, SearchMethod::Exhaustive, &opts.search);
+            evaluations += found.map_or(0, |r| r.evaluations);
+        }
+        let Some(sol) = found else {
+            singularity = Some(Singularity {
+                between: (i - 1, i),
+                reason: SingularityReason::Unreachable,
+                fault: None,
+            });
+            break;
+        };
+        if let Some(fault) = check_segment(model, &q_i, &sol.joints, x_prev, &opts.singularity) {
+            singularity = Some(Singularity {
+                between: (i - 1, i),
+                reason: fault.reason,
+                fault: Some(fault),
+            });
+            break;
+        }
+        rev.push(sol.joints);
+    }
+    rev.reverse();
+    Ok(Conversion {
+        valid_from: knots.len() - rev.len(),
+        joints: rev,
+        singularity,
+        ik_evaluations: evaluations,
+        fallbacks,
+    })
+}
