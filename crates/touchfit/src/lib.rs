@@ -30,6 +30,7 @@ mod geometry;
 mod kinematics;
 mod math;
 mod model;
+mod path;
 mod robot;
 mod task;
 
@@ -41,5 +42,6 @@ pub use math::{
     rotation_cos_angle, wrap_angle, Joints, Pose, PoseError, DOF,
 };
 pub use model::{ArmModel, ControlDefaults, DhRow, LinkInertia, ModelError, WAM7_TOML};
+pub use path::*;
 pub use robot::{check_torques, Robot, RobotError, RobotState};
 pub use task::*;
