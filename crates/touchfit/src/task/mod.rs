@@ -1,8 +1,10 @@
 //! Tasks: the task file, the plan of each step in B's feature frames, and (with the
 //! executor) the outer loop of Fig. 10.
 
+mod plan;
 mod spec;
 
+pub use plan::{feature_plane_distance, plan_step, PlanError, PlannedContact, PlannedStep};
 pub use spec::{
     cradle_pieces, CradleSpec, EstimatorKind, Feature, FeatureSpec, MotionSpec, Part, PoseSpec,
     ShapeSpec, Step, StepKind, TableSpec, TaskError, TaskSpec, Truth,
