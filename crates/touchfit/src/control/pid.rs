@@ -1,0 +1,393 @@
+//! The joint-space PID with a saturated integral and a saturated total output (Eqs. 17-19),
+//! and the torque command that adds the gravity model to it.
+//!
+//! # Sign convention
+//! The dissertation writes the error as `Theta(t) - Theta_d` (Eq. 17) with positive
+//! gains, which read literally would push the arm *away* from its target; libbarrett
+//! computes `reference - feedback`. Here the error is
+//!
+//! ```text
+//! e = q_d - q          (desired minus sensed)
+//! e_dot = qd_d - qd    (desired minus sensed velocity)
+//! ```
+//!
+//! so that with positive gains `Kp e` is a restoring torque: a joint below its target gets
+//! a positive torque. The derivative term acts on the error derivative with the desired
+//! velocity given analytically by the trajectory (no numerical differentiation of noisy
+//! encoder readings); with a desired velocity of zero it is Eq. 17's pure damping
+//! `-Kd qd`. The full law:
+//!
+//! ```text
+//! tau = G_hat(q) + sat( Kp e + Kd e_dot + I, w ),   I = sat( I + Ki e dt, v )
+//! ```
+//!
+//! The integral state `I` is the integral *term* (N m), clamped every tick: it never winds
+//! up beyond `v`. (Eq. 17 saturates `Ki * integral(e)`; with an unbounded integral that
+//! behaves the same until the error changes sign, after which the literal form would stay
+//! saturated for as long as it had wound up; libbarrett clamps the accumulator as here.)
+
+use crate::control::dynamics::ArmDynamics;
+use crate::math::Joints;
+use crate::model::ArmModel;
+
+/// Saturation of Eqs. 18-19, joint by joint: each `x_i` clamped into `[-|k_i|, |k_i|]`.
+///
+/// NaN stays NaN (so the robot's torque check catches it) and a limit of infinity leaves
+/// the value unchanged.
+///
+/// # Example
+/// ```
+/// use touchfit::{saturate, Joints};
+/// let x = Joints::from([3.0, -3.0, 0.5, 0.0, 9.0, -9.0, 1.0]);
+/// let k = Joints::from([1.0, 1.0, 1.0, 1.0, -2.0, 2.0, 1.0]);
+/// let s = saturate(&x, &k);
+/// assert_eq!(s, Joints::from([1.0, -1.0, 0.5, 0.0, 2.0, -2.0, 1.0]));
+/// ```
+#[must_use]
+pub fn saturate(x: &Joints, limit: &Joints) -> Joints {
+    Joints::from_fn(|i, _| {
+        let k = limit[i].abs();
+        // Eq. 19 written out (clamp would panic on a NaN limit).
+        if x[i] > k {
+            k
+        } else if x[i] < -k {
+            -k
+        } else {
+            x[i]
+        }
+    })
+}
+
+/// Gains of the joint PID (diagonal matrices as vectors, joint 1 first).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PidGains {
+    /// Proportional gains `Kp` (N m / rad).
+    pub kp: Joints,
+    /// Integral gains `Ki` (N m / (rad s)).
+    pub ki: Joints,
+    /// Derivative gains `Kd` (N m s / rad).
+    pub kd: Joints,
+}
+
+impl PidGains {
+    /// libbarrett's joint-position gains from the model file.
+    #[must_use]
+    pub fn from_model(model: &ArmModel) -> PidGains {
+        PidGains {
+            kp: model.control.kp,
+            ki: model.control.ki,
+            kd: model.control.kd,
+        }
+    }
+}
+
+/// A joint PID with saturated integral and output (Eqs. 17-19). Small and `Copy`: gains
+/// and limits are plain data, the only state is the integral term.
+///
+/// # Example
+/// ```
+/// use touchfit::{ArmModel, JointPid, Joints};
+/// let wam = ArmModel::wam();
+/// let mut pid = JointPid::experiments(&wam);
+/// let q_d = Joints::from([0.0, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0]);
+/// // Joint 2 is 0.1 rad short of its target: Kp e = 250 N m, saturated to 15 N m.
+/// let tau = pid.update(0.002, &q_d, &Joints::zeros(), &Joints::zeros(), &Joints::zeros());
+/// assert_eq!(tau[1], 15.0);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointPid {
+    /// The gains.
+    pub gains: PidGains,
+    /// Saturation `v` of the integral term (N m), Eq. 17.
+    pub integral_limit: Joints,
+    /// Saturation `w` of the PID output (N m), Eq. 17; the gravity model is added outside.
+    pub output_limit: Joints,
+    /// The integral term `sat(Ki * integral of e, v)` (N m).
+    integral: Joints,
+}
+
+impl JointPid {
+    /// A PID with the given gains and limits, integral at zero.
+    #[must_use]
+    pub fn new(gains: PidGains, integral_limit: Joints, output_limit: Joints) -> JointPid {
+        JointPid {
+            gains,
+            integral_limit,
+            output_limit,
+            integral: Joints::zeros(),
+        }
+    }
+
+    /// libbarrett's gains with the dissertation's experimental torque limits (10, 15, 5, 5,
+    /// 1, 2, 1 N m, Chapter 5). The integral is limited to the same values: it can never
+    /// contribute more than the whole output anyway.
+    #[must_use]
+    pub fn experiments(model: &ArmModel) -> JointPid {
+        let w = model.control.torque_limit_experiments;
+        JointPid::new(PidGains::from_model(model), w, w)
+    }
+
+    /// libbarrett's gains and its default torque limits (25, 20, 15, 15, 5, 5, 5 N m).
+    #[must_use]
+    pub fn libbarrett(model: &ArmModel) -> JointPid {
+        let w = model.control.torque_limit_default;
+        JointPid::new(PidGains::from_model(model), w, w)
+    }
+
+    /// The same PID with another output limit `w` (and the integral limit capped to it).
+    #[must_use]
+    pub fn with_output_limit(mut self, w: Joints) -> JointPid {
+        self.output_limit = w;
+        self.integral_limit = Joints::from_fn(|i, _| self.integral_limit[i].abs().min(w[i].abs()));
+        self
+    }
+
+    /// The current integral term (N m).
+    #[must_use]
+    pub fn integral(&self) -> Joints {
+        self.integral
+    }
+
+    /// Clears the integral (start of a new move).
+    pub fn reset(&mut self) {
+        self.integral = Joints::zeros();
+    }
+
+    /// One control tick of length `dt` (s): desired position and velocity `q_d`, `qd_d`,
+    /// sensed `q`, `qd`. Returns the saturated PID torque `sat(Kp e + Kd e_dot + I, w)`
+    /// (without gravity compensation) and advances the integral.
+    pub fn update(
+        &mut self,
+        dt: f64,
+        q_d: &Joints,
+        qd_d: &Joints,
+        q: &Joints,
+        qd: &Joints,
+    ) -> Joints {
+        let e = q_d - q;
+        let e_dot = qd_d - qd;
+        // Integrate first (backward Euler): the newest error counts this tick.
+        let acc = self.integral + self.gains.ki.component_mul(&e) * dt;
+        self.integral = saturate(&acc, &self.integral_limit);
+        let raw =
+            self.gains.kp.component_mul(&e) + self.gains.kd.component_mul(&e_dot) + self.integral;
+        saturate(&raw, &self.output_limit)
+    }
+}
+
+/// The torques of one control tick, split into their parts (the force estimate of Eq. 22
+/// needs `pid` = `total - gravity`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TorqueCommand {
+    /// Torques sent to the robot (N m): `gravity + pid`.
+    pub total: Joints,
+    /// The saturated PID (or impedance) part, `tau_PID` of Eq. 22 (N m).
+    pub pid: Joints,
+    /// The gravity model's part `G_hat(q)` (N m); zero with compensation off.
+    pub gravity: Joints,
+}
+
+/// The joint controller of Eq. 17: gravity model plus saturated PID.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointController {
+    /// The PID.
+    pub pid: JointPid,
+    /// The gravity model `G_hat`; `None` switches gravity compensation off.
+    pub gravity_model: Option<ArmDynamics>,
+}
+
+impl JointController {
+    /// The dissertation's experimental controller: libbarrett gains, torque limits 10, 15,
+    /// 5, 5, 1, 2, 1 N m, gravity model from the arm model (no payload).
+    #[must_use]
+    pub fn experiments(model: &ArmModel) -> JointController {
+        JointController {
+            pid: JointPid::experiments(model),
+            gravity_model: Some(ArmDynamics::new(model)),
+        }
+    }
+
+    /// libbarrett's default controller (gains and its torque limits) with gravity model.
+    #[must_use]
+    pub fn libbarrett(model: &ArmModel) -> JointController {
+        JointController {
+            pid: JointPid::libbarrett(model),
+            gravity_model: Some(ArmDynamics::new(model)),
+        }
+    }
+
+    /// The gravity-model torques `G_hat(q)` (zero with compensation off).
+    #[must_use]
+    pub fn gravity(&self, q: &Joints) -> Joints {
+        self.gravity_model
+            .as_ref()
+            .map_or_else(Joints::zeros, |d| d.gravity_torques(q))
+    }
+
+    /// One tick of Eq. 17: `tau = G_hat(q) + sat(Kp e + Kd e_dot + sat(I, v), w)`.
+    pub fn update(
+        &mut self,
+        dt: f64,
+        q_d: &Joints,
+        qd_d: &Joints,
+        q: &Joints,
+        qd: &Joints,
+    ) -> TorqueCommand {
+        let pid = self.pid.update(dt, q_d, qd_d, q, qd);
+        let gravity = self.gravity(q);
+        TorqueCommand {
+            total: gravity + pid,
+            pid,
+            gravity,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::DOF;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn saturation_follows_eq_19() {
+        let mut rng = ChaCha8Rng::seed_from_u64(91);
+        for _ in 0..1000 {
+            let x = Joints::from_fn(|_, _| rng.random_range(-20.0..20.0));
+            let k = Joints::from_fn(|_, _| rng.random_range(-10.0..10.0));
+            let s = saturate(&x, &k);
+            for i in 0..DOF {
+                let a = k[i].abs();
+                let expect = if x[i] > a {
+                    a
+                } else if x[i] < -a {
+                    -a
+                } else {
+                    x[i]
+                };
+                assert_eq!(s[i], expect);
+                assert!(s[i].abs() <= a);
+            }
+        }
+        let mut x = Joints::zeros();
+        x[2] = f64::NAN;
+        assert!(saturate(&x, &Joints::repeat(1.0))[2].is_nan());
+        x[2] = 1e9;
+        assert_eq!(saturate(&x, &Joints::repeat(f64::INFINITY))[2], 1e9);
+    }
+
+    #[test]
+    fn unsaturated_output_is_the_plain_pid_and_is_restoring() {
+        let m = ArmModel::wam();
+        let mut pid = JointPid::new(
+            PidGains::from_model(&m),
+            Joints::repeat(1e9),
+            Joints::repeat(1e9),
+        );
+        let q_d = Joints::from([0.1, -0.2, 0.05, 0.3, -0.1, 0.2, -0.3]);
+        let qd_d = Joints::from([0.5, 0.0, -0.5, 0.1, 0.0, 0.0, 1.0]);
+        let q = Joints::repeat(0.01);
+        let qd = Joints::repeat(0.2);
+        let dt = 0.002;
+        let tau = pid.update(dt, &q_d, &qd_d, &q, &qd);
+        for i in 0..DOF {
+            let e = q_d[i] - q[i];
+            let ed = qd_d[i] - qd[i];
+            let expect = m.control.kp[i] * e + m.control.kd[i] * ed + m.control.ki[i] * e * dt;
+            assert!((tau[i] - expect).abs() < 1e-12, "{i}");
+        }
+        // Restoring: with the arm displaced above the target at rest, every torque is
+        // negative (pushes back down).
+        pid.reset();
+        let tau = pid.update(
+            dt,
+            &Joints::zeros(),
+            &Joints::zeros(),
+            &Joints::repeat(0.1),
+            &Joints::zeros(),
+        );
+        assert!(tau.iter().all(|&t| t < 0.0));
+        // Damping opposes motion at the target.
+        pid.reset();
+        let tau = pid.update(
+            dt,
+            &Joints::zeros(),
+            &Joints::zeros(),
+            &Joints::zeros(),
+            &Joints::repeat(1.0),
+        );
+        assert!(tau.iter().all(|&t| t < 0.0));
+    }
+
+    #[test]
+    fn integral_saturates_at_v_and_recovers_at_once() {
+        let m = ArmModel::wam();
+        let v = Joints::repeat(0.3);
+        let mut pid = JointPid::new(PidGains::from_model(&m), v, Joints::repeat(100.0));
+        let q_d = Joints::repeat(0.05);
+        let z = Joints::zeros();
+        // 100 s of constant error: Ki e t = 2.5 * 0.05 * 100 = 12.5 N m for joint 1,
+        // far past 0.3.
+        for _ in 0..50_000 {
+            pid.update(0.002, &q_d, &z, &z, &z);
+        }
+        assert_eq!(pid.integral(), v);
+        // Error reverses: the integral starts coming down on the very next tick (no wind-up).
+        let before = pid.integral();
+        pid.update(0.002, &z, &z, &q_d, &z);
+        for i in 0..DOF {
+            let expect = before[i] - m.control.ki[i] * 0.05 * 0.002;
+            assert!((pid.integral()[i] - expect).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn total_output_saturates_at_w_per_joint() {
+        let m = ArmModel::wam();
+        let mut pid = JointPid::experiments(&m);
+        let w = m.control.torque_limit_experiments;
+        let z = Joints::zeros();
+        let big = Joints::repeat(1.0);
+        let tau = pid.update(0.002, &big, &z, &z, &z);
+        assert_eq!(tau, w);
+        let tau = pid.update(0.002, &(-big), &z, &z, &z);
+        assert_eq!(tau, -w);
+        // A small error stays linear: 1e-4 rad on joint 7 gives 8e-4 N m plus integral.
+        pid.reset();
+        let mut e = Joints::zeros();
+        e[6] = 1e-4;
+        let tau = pid.update(0.002, &e, &z, &z, &z);
+        assert!((tau[6] - (8.0e-4 + 0.1 * 1e-4 * 0.002)).abs() < 1e-15);
+        // libbarrett's limits.
+        let mut lb = JointPid::libbarrett(&m);
+        assert_eq!(
+            lb.update(0.002, &big, &z, &z, &z),
+            m.control.torque_limit_default
+        );
+        // with_output_limit caps the integral limit too.
+        let p = JointPid::libbarrett(&m).with_output_limit(Joints::repeat(2.0));
+        assert!(p.integral_limit.iter().all(|&v| v <= 2.0));
+    }
+
+    #[test]
+    fn controller_adds_gravity_outside_the_saturation() {
+        let m = ArmModel::wam();
+        let mut c = JointController::experiments(&m);
+        let q = Joints::from([0.2, 1.0, 0.3, 1.4, 0.2, 0.5, 0.1]);
+        let g = ArmDynamics::new(&m).gravity_torques(&q);
+        // Joint 2's gravity load here exceeds its 15 N m PID limit: compensation must not be
+        // clipped with it.
+        assert!(g[1].abs() > 15.0, "{}", g[1]);
+        let z = Joints::zeros();
+        let cmd = c.update(0.002, &q, &z, &q, &z);
+        assert!((cmd.gravity - g).norm() < 1e-12);
+        assert!((cmd.total - g).norm() < 1e-12);
+        assert_eq!(cmd.pid, z);
+        let mut off = JointController {
+            gravity_model: None,
+            ..JointController::experiments(&m)
+        };
+        assert_eq!(off.update(0.002, &q, &z, &q, &z).total, z);
+    }
+}
