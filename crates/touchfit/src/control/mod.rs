@@ -7,9 +7,62 @@
 //! No physics here: the simulator lives in its own crate and implements [`crate::Robot`].
 
 mod dynamics;
+mod force;
+mod impedance;
+mod orientation;
 mod pid;
+mod stop;
+
+use crate::robot::RobotError;
 
 pub use dynamics::{
     gravity_torques, inverse_dynamics, ArmDynamics, JointMatrix, Payload, STANDARD_GRAVITY,
 };
+pub use force::{
+    estimate_force, estimate_force_at, estimate_wrench, ForceEstimate, SINGULAR_PIVOT_RATIO,
+};
+pub use impedance::{orientation_error, CartesianImpedance, ImpedanceGains};
+pub use orientation::{orientation_hold_target, OrientationHoldTarget};
 pub use pid::{saturate, JointController, JointPid, PidGains, TorqueCommand};
+pub use stop::{hold_target, position_error, StopCriteria, StopReason};
+
+/// Errors of the control layer.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ControlError {
+    /// The Jacobian is (numerically) singular: Eq. 22 has no unique wrench.
+    #[error(
+        "the tool Jacobian is singular (QR pivot ratio {pivot_ratio:.2e} < {tolerance:.0e}): \
+         no unique force estimate"
+    )]
+    SingularJacobian {
+        /// Smallest over largest |R_ii| of the QR of J^T.
+        pivot_ratio: f64,
+        /// The threshold.
+        tolerance: f64,
+    },
+    /// A NaN or infinite number where a finite one is needed.
+    #[error("{what} is not finite")]
+    NotFinite {
+        /// What it was.
+        what: &'static str,
+    },
+    /// A sampled trajectory is malformed.
+    #[error("bad trajectory sample {index}: {reason}")]
+    BadTrajectory {
+        /// Index of the offending sample (0-based).
+        index: usize,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// The robot reported a non-finite state.
+    #[error("robot state at t = {time:.3} s has a non-finite joint {joint} reading")]
+    BadState {
+        /// Time of the reading (s).
+        time: f64,
+        /// Joint number, 1-based.
+        joint: usize,
+    },
+    /// The robot failed.
+    #[error(transparent)]
+    Robot(#[from] RobotError),
+}
