@@ -94,6 +94,10 @@ pub struct ArmDynamics {
     /// Gravitational acceleration in the world (shoulder) frame (m/s^2); default
     /// (0, 0, -9.81): the WAM stands upright on a table.
     pub gravity: Vector3<f64>,
+    /// Reflected rotor inertia of each joint's motor and gearing (kg m^2), added to the
+    /// diagonal of the mass matrix ("armature" in MuJoCo's terms). Zero by default: the
+    /// model file has only link inertias. It does not change gravity torques.
+    pub armature: Joints,
 }
 
 impl ArmDynamics {
@@ -104,6 +108,7 @@ impl ArmDynamics {
             dh: model.dh,
             links: model.links,
             gravity: Vector3::new(0.0, 0.0, -STANDARD_GRAVITY),
+            armature: Joints::zeros(),
         }
     }
 
@@ -112,6 +117,13 @@ impl ArmDynamics {
     #[must_use]
     pub fn with_gravity(mut self, gravity: Vector3<f64>) -> ArmDynamics {
         self.gravity = gravity;
+        self
+    }
+
+    /// The same dynamics with reflected rotor inertias `armature` (kg m^2 per joint).
+    #[must_use]
+    pub fn with_armature(mut self, armature: Joints) -> ArmDynamics {
+        self.armature = armature;
         self
     }
 
@@ -155,7 +167,7 @@ impl ArmDynamics {
     #[must_use]
     pub fn inverse_dynamics(&self, q: &Joints, qd: &Joints, qdd: &Joints) -> Joints {
         let frames = self.frames(q);
-        self.rnea(&frames, qd, qdd, &self.gravity)
+        self.rnea(&frames, qd, qdd, &self.gravity) + self.armature.component_mul(qdd)
     }
 
     /// RNEA on precomputed frames with an explicit gravity vector.
@@ -242,6 +254,7 @@ impl ArmDynamics {
             let mut e = Joints::zeros();
             e[j] = 1.0;
             m.set_column(j, &self.rnea(&frames, &z, &e, &g0));
+            m[(j, j)] += self.armature[j];
         }
         // Symmetric in exact arithmetic; make it so to rounding for the Cholesky users.
         (m + m.transpose()) * 0.5
@@ -260,6 +273,7 @@ impl ArmDynamics {
             let mut e = Joints::zeros();
             e[j] = 1.0;
             m.set_column(j, &self.rnea(&frames, &z, &e, &g0));
+            m[(j, j)] += self.armature[j];
         }
         let m = (m + m.transpose()) * 0.5;
         m.cholesky().map(|c| c.solve(&(tau - bias)))
@@ -301,7 +315,8 @@ impl ArmDynamics {
             let inertia_w = f[i].r * link.inertia * f[i].r.transpose();
             e += 0.5 * link.mass * v.norm_squared() + 0.5 * w.dot(&(inertia_w * w));
         }
-        e
+        // Rotors spin with their joint (the reflected-inertia approximation).
+        e + 0.5 * qd.dot(&self.armature.component_mul(qd))
     }
 
     /// The tool-plate pose at `q` under this model's DH table.
@@ -341,11 +356,13 @@ mod tests {
     }
 
     fn dynamics_with_payload() -> ArmDynamics {
-        ArmDynamics::new(&ArmModel::wam()).with_payload(&Payload {
-            mass: 0.8,
-            com_e: Vector3::new(0.01, -0.02, 0.09),
-            inertia_e: Matrix3::from_diagonal(&Vector3::new(2e-3, 2.5e-3, 1e-3)),
-        })
+        ArmDynamics::new(&ArmModel::wam())
+            .with_armature(Joints::from([0.3, 0.3, 0.1, 0.1, 0.01, 0.01, 0.002]))
+            .with_payload(&Payload {
+                mass: 0.8,
+                com_e: Vector3::new(0.01, -0.02, 0.09),
+                inertia_e: Matrix3::from_diagonal(&Vector3::new(2e-3, 2.5e-3, 1e-3)),
+            })
     }
 
     #[test]

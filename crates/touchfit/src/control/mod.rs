@@ -7,8 +7,10 @@
 //! No physics here: the simulator lives in its own crate and implements [`crate::Robot`].
 
 mod dynamics;
+mod follower;
 mod force;
 mod impedance;
+mod model_robot;
 mod orientation;
 mod pid;
 mod stop;
@@ -18,12 +20,19 @@ use crate::robot::RobotError;
 pub use dynamics::{
     gravity_torques, inverse_dynamics, ArmDynamics, JointMatrix, Payload, STANDARD_GRAVITY,
 };
+pub use follower::{
+    FollowOptions, FollowReport, JointReference, Phase, SampledTrajectory, TickRecord,
+    TrajectoryFollower,
+};
 pub use force::{
     estimate_force, estimate_force_at, estimate_wrench, ForceEstimate, SINGULAR_PIVOT_RATIO,
 };
 pub use impedance::{orientation_error, CartesianImpedance, ImpedanceGains};
+pub use model_robot::{ModelRobot, PenaltyWall};
 pub use orientation::{orientation_hold_target, OrientationHoldTarget};
-pub use pid::{saturate, JointController, JointPid, PidGains, TorqueCommand};
+pub use pid::{
+    saturate, zoh_pd_spectral_radius, JointController, JointPid, PidGains, TorqueCommand,
+};
 pub use stop::{hold_target, position_error, StopCriteria, StopReason};
 
 /// Errors of the control layer.

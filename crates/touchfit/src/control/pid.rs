@@ -81,6 +81,47 @@ impl PidGains {
     }
 }
 
+impl PidGains {
+    /// Armature (reflected rotor inertia, kg m^2) per joint that keeps a PD loop with these
+    /// gains, sampled with period `period` and zero-order hold, well damped on any link
+    /// inertia: `2 kd T`, so that `kd T / I <= 0.5` (spectral radius ~0.75 or less, see
+    /// [`zoh_pd_spectral_radius`]).
+    ///
+    /// Why: on the bare link inertias of the model file, libbarrett's wrist gains are
+    /// unstable at 500 Hz: joint 7 sees `M_77 = 4.0e-5 kg m^2`, `kd T / I = 2.5`, spectral
+    /// radius 1.6. The real WAM's motors and cable reductions add reflected rotor inertia
+    /// that the file does not carry (libbarrett does not model it); a plant model (test
+    /// double or simulator) without it chatters at the wrist.
+    #[must_use]
+    pub fn stabilising_armature(&self, period: f64) -> Joints {
+        self.kd * (2.0 * period)
+    }
+}
+
+/// Spectral radius of one joint's PD loop `u = -kp q - kd qd` on a pure inertia
+/// `inertia`, sampled every `period` with the torque held constant in between (zero-order
+/// hold). Below 1 is stable; the closer to 0 the faster the decay per tick.
+#[must_use]
+pub fn zoh_pd_spectral_radius(kp: f64, kd: f64, inertia: f64, period: f64) -> f64 {
+    // Exact discretisation of q'' = u / I over one period with u held:
+    // q+ = q + T v + T^2 u / 2I, v+ = v + T u / I.
+    let t = period;
+    let a = 1.0 - kp * t * t / (2.0 * inertia);
+    let b = t - kd * t * t / (2.0 * inertia);
+    let c = -kp * t / inertia;
+    let d = 1.0 - kd * t / inertia;
+    let tr = a + d;
+    let det = a * d - b * c;
+    let disc = tr * tr / 4.0 - det;
+    if disc >= 0.0 {
+        let s = disc.sqrt();
+        (tr / 2.0 + s).abs().max((tr / 2.0 - s).abs())
+    } else {
+        // Complex pair: |lambda|^2 = det.
+        det.sqrt()
+    }
+}
+
 /// A joint PID with saturated integral and output (Eqs. 17-19). Small and `Copy`: gains
 /// and limits are plain data, the only state is the integral term.
 ///
@@ -249,6 +290,38 @@ mod tests {
     use crate::math::DOF;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn bare_wrist_inertia_is_unstable_and_the_armature_fixes_it() {
+        let m = ArmModel::wam();
+        let g = PidGains::from_model(&m);
+        let t = 1.0 / m.control.control_rate_hz;
+        let bare = crate::control::ArmDynamics::new(&m).mass_matrix(&m.home)[(6, 6)];
+        assert!(zoh_pd_spectral_radius(g.kp[6], g.kd[6], bare, t) > 1.0);
+        let a = g.stabilising_armature(t);
+        for i in 0..DOF {
+            for extra in [0.0, 1e-4, 1e-2, 1.0] {
+                let r = zoh_pd_spectral_radius(g.kp[i], g.kd[i], a[i] + extra, t);
+                // Stable whatever link inertia comes on top; well damped on the armature
+                // alone (the worst case).
+                assert!(r < 1.0, "joint {i} extra {extra}: {r}");
+                if extra == 0.0 {
+                    assert!(r < 0.8, "joint {i}: {r}");
+                }
+            }
+        }
+        // The radius formula against iterating the one-tick map directly.
+        let (kp, kd, inertia) = (g.kp[6], g.kd[6], bare);
+        let (mut q, mut v) = (1.0f64, 0.0f64);
+        for _ in 0..200 {
+            let u = -kp * q - kd * v;
+            q += t * v + t * t * u / (2.0 * inertia);
+            v += t * u / inertia;
+        }
+        let growth = (q * q + (v * t) * (v * t)).sqrt().powf(1.0 / 200.0);
+        let r = zoh_pd_spectral_radius(kp, kd, inertia, t);
+        assert!((growth - r).abs() < 0.02, "{growth} vs {r}");
+    }
 
     #[test]
     fn saturation_follows_eq_19() {

@@ -1,0 +1,501 @@
+//! The joint trajectory follower: runs the control loop of Fig. 9 tick by tick against a
+//! [`Robot`], with the stop criteria of Eq. 32, the optional force threshold (Eq. 22), the
+//! optional orientation hold of 3.3, and a per-tick log streamed to a sink as the run goes.
+//!
+//! One tick, at sensed state (t, q, qd):
+//! 1. sample the reference at the move's time `t - t0`: planned joints and velocities;
+//! 2. (orientation hold) replace the wrist target by Eq. 107 on the sensed joints 1-4;
+//! 3. controller (Eq. 17): `tau = G_hat(q) + sat(PID)`;
+//! 4. force estimate (Eq. 22) from `tau_PID` if asked for;
+//! 5. stop test (Eq. 32 on the planned vs sensed tool plate; force threshold);
+//! 6. apply `tau` for one period (or, on a stop, switch to holding the sensed joints).
+
+use crate::control::force::{estimate_force_at, ForceEstimate};
+use crate::control::orientation::orientation_hold_target;
+use crate::control::pid::{JointController, TorqueCommand};
+use crate::control::stop::{hold_target, StopCriteria, StopReason};
+use crate::control::ControlError;
+use crate::kinematics::{fk_frame, WamIk};
+use crate::math::Joints;
+use crate::model::ArmModel;
+use crate::robot::{Robot, RobotState};
+use nalgebra::Vector3;
+
+/// A joint-space reference the follower can sample: the planned joints and velocities as
+/// functions of the move's time (s, from 0 at the start of the move). The path module's
+/// splines implement it; [`SampledTrajectory`] is a plain sampled one.
+pub trait JointReference {
+    /// The time at which the reference ends (s); sampling later returns the final point.
+    fn duration(&self) -> f64;
+    /// Planned joint positions and velocities at time `t` (clamped into [0, duration]).
+    fn sample(&self, t: f64) -> (Joints, Joints);
+}
+
+/// A joint trajectory given as samples `(time, joints)`, interpolated by piecewise-cubic
+/// Hermite curves whose knot velocities are the three-point (non-uniform) derivative
+/// estimates, zero at both ends (moves start and end at rest). One sample is a constant
+/// reference (hold a point).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampledTrajectory {
+    times: Vec<f64>,
+    q: Vec<Joints>,
+    v: Vec<Joints>,
+}
+
+impl SampledTrajectory {
+    /// Builds the trajectory. Times must be finite and strictly increasing, joints finite;
+    /// the first time is the start (usually 0). Errors name the offending sample.
+    pub fn new(samples: &[(f64, Joints)]) -> Result<SampledTrajectory, ControlError> {
+        if samples.is_empty() {
+            return Err(ControlError::BadTrajectory {
+                index: 0,
+                reason: "no samples".into(),
+            });
+        }
+        for (i, (t, q)) in samples.iter().enumerate() {
+            if !t.is_finite() {
+                return Err(ControlError::BadTrajectory {
+                    index: i,
+                    reason: format!("time {t} is not finite"),
+                });
+            }
+            if let Some(j) = q.iter().position(|v| !v.is_finite()) {
+                return Err(ControlError::BadTrajectory {
+                    index: i,
+                    reason: format!("joint {} is not finite", j + 1),
+                });
+            }
+            if i > 0 && *t <= samples[i - 1].0 {
+                return Err(ControlError::BadTrajectory {
+                    index: i,
+                    reason: format!("time {t} does not increase (previous {})", samples[i - 1].0),
+                });
+            }
+        }
+        let times: Vec<f64> = samples.iter().map(|s| s.0).collect();
+        let q: Vec<Joints> = samples.iter().map(|s| s.1).collect();
+        let n = q.len();
+        let mut v = vec![Joints::zeros(); n];
+        for k in 1..n.saturating_sub(1) {
+            let h0 = times[k] - times[k - 1];
+            let h1 = times[k + 1] - times[k];
+            let s0 = (q[k] - q[k - 1]) / h0;
+            let s1 = (q[k + 1] - q[k]) / h1;
+            // Second-order derivative estimate on a non-uniform grid.
+            v[k] = (s0 * h1 + s1 * h0) / (h0 + h1);
+        }
+        Ok(SampledTrajectory { times, q, v })
+    }
+
+    /// The sample times (s).
+    #[must_use]
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// The sampled joints.
+    #[must_use]
+    pub fn joints(&self) -> &[Joints] {
+        &self.q
+    }
+}
+
+impl JointReference for SampledTrajectory {
+    fn duration(&self) -> f64 {
+        self.times[self.times.len() - 1]
+    }
+
+    fn sample(&self, t: f64) -> (Joints, Joints) {
+        let n = self.times.len();
+        if n == 1 || t <= self.times[0] {
+            return (self.q[0], Joints::zeros());
+        }
+        if t >= self.times[n - 1] {
+            return (self.q[n - 1], Joints::zeros());
+        }
+        // Segment k: times[k] <= t < times[k + 1].
+        let k = self.times.partition_point(|&x| x <= t) - 1;
+        let h = self.times[k + 1] - self.times[k];
+        let s = (t - self.times[k]) / h;
+        let (s2, s3) = (s * s, s * s * s);
+        let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
+        let h10 = s3 - 2.0 * s2 + s;
+        let h01 = -2.0 * s3 + 3.0 * s2;
+        let h11 = s3 - s2;
+        let (q0, q1, v0, v1) = (&self.q[k], &self.q[k + 1], &self.v[k], &self.v[k + 1]);
+        let q = q0 * h00 + v0 * (h * h10) + q1 * h01 + v1 * (h * h11);
+        let d00 = 6.0 * s2 - 6.0 * s;
+        let d10 = 3.0 * s2 - 4.0 * s + 1.0;
+        let d01 = -6.0 * s2 + 6.0 * s;
+        let d11 = 3.0 * s2 - 2.0 * s;
+        let qd = q0 * (d00 / h) + v0 * d10 + q1 * (d01 / h) + v1 * d11;
+        (q, qd)
+    }
+}
+
+/// What the follower does besides tracking.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FollowOptions {
+    /// Stop criteria (Eq. 32 and an optional force threshold).
+    pub stop: StopCriteria,
+    /// Time (s) to keep tracking the final point after the reference ends, so the arm
+    /// settles before the move counts as completed. Default 0.2 s.
+    pub settle_time: f64,
+    /// Time (s) to hold the sensed joints after a guard stop (logged as
+    /// [`Phase::Hold`]); 0 returns at once. Default 0.
+    pub hold_time: f64,
+    /// Compute the Eq. 22 force estimate every tick (needed for a force threshold; also
+    /// logged). Default true.
+    pub estimate_force: bool,
+    /// Point of the estimate in the tool-plate frame (m); the plate origin by default.
+    pub force_point_e: Vector3<f64>,
+    /// Clear the PID integral at the start of the move. Default true.
+    pub reset_integral: bool,
+}
+
+impl FollowOptions {
+    /// The experiments' options: 2 cm position-error stop, no force threshold, 0.2 s
+    /// settling, force estimate at the tool plate.
+    #[must_use]
+    pub fn from_model(model: &ArmModel) -> FollowOptions {
+        FollowOptions {
+            stop: StopCriteria::from_model(model),
+            settle_time: 0.2,
+            hold_time: 0.0,
+            estimate_force: true,
+            force_point_e: Vector3::zeros(),
+            reset_integral: true,
+        }
+    }
+}
+
+/// Which part of the move a tick belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Following the reference (including the settling time).
+    Track,
+    /// Holding the sensed joints after a stop.
+    Hold,
+}
+
+/// One tick of the log: what was sensed, commanded and decided.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TickRecord {
+    /// Robot time of the sensed state (s).
+    pub time: f64,
+    /// Tick number in this move, from 0.
+    pub tick: usize,
+    /// Track or hold.
+    pub phase: Phase,
+    /// The planned joints at this time (the reference; the hold target while holding).
+    pub q_planned: Joints,
+    /// The joint target given to the PID (the planned joints, wrist replaced under
+    /// orientation hold).
+    pub q_target: Joints,
+    /// Sensed joints (rad).
+    pub q: Joints,
+    /// Sensed joint velocities (rad/s).
+    pub qd: Joints,
+    /// The commanded torques and their parts (all zero on the tick that stops, where
+    /// nothing is applied: the hold takes over).
+    pub torque: TorqueCommand,
+    /// Eq. 32 error between the planned and the sensed tool plate (m).
+    pub position_error: f64,
+    /// Eq. 22 estimate from this tick's `tau_PID`; `None` if not asked for or singular.
+    pub force: Option<ForceEstimate>,
+    /// Set on the tick a stop criterion fired (and on the last tick of a completed move).
+    pub stop: Option<StopReason>,
+    /// Under orientation hold: whether Eq. 107 gave the wrist (false = planned fallback).
+    pub wrist_from_ik: Option<bool>,
+}
+
+impl TickRecord {
+    /// Column names for [`csv_row`](Self::csv_row).
+    #[must_use]
+    pub fn csv_header() -> String {
+        let mut h = vec!["time".to_string(), "tick".into(), "phase".into()];
+        for name in ["q_planned", "q", "qd", "tau", "tau_pid"] {
+            for j in 1..=7 {
+                h.push(format!("{name}{j}"));
+            }
+        }
+        for c in ["position_error", "fx", "fy", "fz", "mx", "my", "mz", "stop"] {
+            h.push(c.into());
+        }
+        h.join(",")
+    }
+
+    /// The record as one CSV line (no newline); empty fields where there is no estimate.
+    #[must_use]
+    pub fn csv_row(&self) -> String {
+        let mut r = vec![
+            format!("{:.6}", self.time),
+            self.tick.to_string(),
+            match self.phase {
+                Phase::Track => "track".into(),
+                Phase::Hold => "hold".into(),
+            },
+        ];
+        for v in [
+            &self.q_planned,
+            &self.q,
+            &self.qd,
+            &self.torque.total,
+            &self.torque.pid,
+        ] {
+            r.extend(v.iter().map(|x| format!("{x:.9}")));
+        }
+        r.push(format!("{:.9}", self.position_error));
+        match &self.force {
+            Some(f) => {
+                r.extend(f.force.iter().map(|x| format!("{x:.6}")));
+                r.extend(f.torque.iter().map(|x| format!("{x:.6}")));
+            }
+            None => r.extend(std::iter::repeat_n(String::new(), 6)),
+        }
+        r.push(match &self.stop {
+            None => String::new(),
+            Some(StopReason::Completed) => "completed".into(),
+            Some(StopReason::PositionError { .. }) => "position_error".into(),
+            Some(StopReason::Force { .. }) => "force".into(),
+        });
+        r.join(",")
+    }
+}
+
+/// The outcome of a move.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FollowReport {
+    /// Why it ended.
+    pub stop: StopReason,
+    /// Robot time at which it ended (the stop, or the end of settling), s.
+    pub stop_time: f64,
+    /// The joints held after the move: the sensed joints at a guard stop
+    /// ([`hold_target`]), else the reference's final point.
+    pub hold: Joints,
+    /// Ticks run (tracking and holding).
+    pub ticks: usize,
+    /// Largest Eq. 32 error seen while tracking (m).
+    pub max_position_error: f64,
+    /// The last sensed state.
+    pub final_state: RobotState,
+    /// Ticks on which the orientation hold fell back to the planned wrist.
+    pub wrist_fallbacks: usize,
+}
+
+/// Runs joint trajectories on a [`Robot`] with the controller of Eq. 17 and the stop
+/// criteria of 3.3. Owns the controller (its integral carries over between moves unless
+/// reset); borrows the model and, for the orientation hold, the IK solver.
+#[derive(Debug, Clone)]
+pub struct TrajectoryFollower<'a> {
+    /// The arm model (FK for Eq. 32, Jacobians for Eq. 22).
+    pub model: &'a ArmModel,
+    /// The joint controller.
+    pub controller: JointController,
+    /// Options.
+    pub options: FollowOptions,
+    /// When set, joints 5-7 hold the planned tool orientation (3.3, Eq. 107).
+    pub orientation_hold: Option<&'a WamIk>,
+}
+
+impl<'a> TrajectoryFollower<'a> {
+    /// A follower with the given controller and the experiments' options.
+    #[must_use]
+    pub fn new(model: &'a ArmModel, controller: JointController) -> TrajectoryFollower<'a> {
+        TrajectoryFollower {
+            model,
+            controller,
+            options: FollowOptions::from_model(model),
+            orientation_hold: None,
+        }
+    }
+
+    /// Runs `reference` from the robot's current time, calling `sink` with every tick's
+    /// record as it happens (write it to a file there to stream the log). Returns the
+    /// outcome; robot failures and non-finite sensor readings end the move with an error.
+    pub fn follow(
+        &mut self,
+        robot: &mut dyn Robot,
+        reference: &dyn JointReference,
+        sink: &mut dyn FnMut(&TickRecord),
+    ) -> Result<FollowReport, ControlError> {
+        let dt = robot.period();
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(ControlError::NotFinite {
+                what: "robot control period",
+            });
+        }
+        if self.options.reset_integral {
+            self.controller.pid.reset();
+        }
+        let mut state = robot.state();
+        let t0 = state.time;
+        let end = reference.duration() + self.options.settle_time.max(0.0);
+        let mut ticks = 0usize;
+        let mut max_err = 0.0f64;
+        let mut fallbacks = 0usize;
+        // Half a period of slack so that float accumulation of robot time does not add or
+        // drop the last tick.
+        let eps = 0.5 * dt;
+        loop {
+            check_state(&state)?;
+            let t = state.time - t0;
+            let (q_planned, qd_planned) = reference.sample(t);
+            let mut wrist_from_ik = None;
+            let q_target = match self.orientation_hold {
+                Some(ik) => {
+                    let r_we = fk_frame(self.model, &q_planned).r;
+                    let h = orientation_hold_target(ik, &q_planned, &state.q, &r_we);
+                    wrist_from_ik = Some(h.from_ik);
+                    if !h.from_ik {
+                        fallbacks += 1;
+                    }
+                    h.q
+                }
+                None => q_planned,
+            };
+            let p_planned = fk_frame(self.model, &q_planned).p;
+            let p_sensed = fk_frame(self.model, &state.q).p;
+            let position_error = (p_planned - p_sensed).norm();
+            max_err = max_err.max(position_error);
+            let cmd = self
+                .controller
+                .update(dt, &q_target, &qd_planned, &state.q, &state.qd);
+            let force = if self.options.estimate_force {
+                estimate_force_at(self.model, &state.q, &cmd.pid, &self.options.force_point_e).ok()
+            } else {
+                None
+            };
+            let guard =
+                self.options
+                    .stop
+                    .check(&p_planned, &p_sensed, force.as_ref().map(|f| &f.force));
+            let completed = t >= end - eps;
+            let stop = guard.or(completed.then_some(StopReason::Completed));
+            let record = TickRecord {
+                time: state.time,
+                tick: ticks,
+                phase: Phase::Track,
+                q_planned,
+                q_target,
+                q: state.q,
+                qd: state.qd,
+                torque: if stop.is_some() {
+                    TorqueCommand {
+                        total: Joints::zeros(),
+                        pid: Joints::zeros(),
+                        gravity: Joints::zeros(),
+                    }
+                } else {
+                    cmd
+                },
+                position_error,
+                force,
+                stop,
+                wrist_from_ik,
+            };
+            sink(&record);
+            ticks += 1;
+            match stop {
+                Some(StopReason::Completed) => {
+                    return Ok(FollowReport {
+                        stop: StopReason::Completed,
+                        stop_time: state.time,
+                        hold: reference.sample(reference.duration()).0,
+                        ticks,
+                        max_position_error: max_err,
+                        final_state: state,
+                        wrist_fallbacks: fallbacks,
+                    });
+                }
+                Some(reason) => {
+                    let stop_time = state.time;
+                    let hold = hold_target(&state.q);
+                    state = self.hold(robot, &hold, stop_time, &mut ticks, sink)?;
+                    return Ok(FollowReport {
+                        stop: reason,
+                        stop_time,
+                        hold,
+                        ticks,
+                        max_position_error: max_err,
+                        final_state: state,
+                        wrist_fallbacks: fallbacks,
+                    });
+                }
+                None => {
+                    state = robot.apply_torques(&cmd.total)?;
+                }
+            }
+        }
+    }
+
+    /// Holds `hold` for the configured hold time after a stop at `stop_time`. The integral
+    /// is cleared first: it had wound up pushing into whatever stopped the move.
+    fn hold(
+        &mut self,
+        robot: &mut dyn Robot,
+        hold: &Joints,
+        stop_time: f64,
+        ticks: &mut usize,
+        sink: &mut dyn FnMut(&TickRecord),
+    ) -> Result<RobotState, ControlError> {
+        self.controller.pid.reset();
+        let dt = robot.period();
+        let mut state = robot.state();
+        let z = Joints::zeros();
+        let p_hold = fk_frame(self.model, hold).p;
+        while state.time - stop_time < self.options.hold_time - 0.5 * dt {
+            let cmd = self.controller.update(dt, hold, &z, &state.q, &state.qd);
+            let force = if self.options.estimate_force {
+                estimate_force_at(self.model, &state.q, &cmd.pid, &self.options.force_point_e).ok()
+            } else {
+                None
+            };
+            let record = TickRecord {
+                time: state.time,
+                tick: *ticks,
+                phase: Phase::Hold,
+                q_planned: *hold,
+                q_target: *hold,
+                q: state.q,
+                qd: state.qd,
+                torque: cmd,
+                position_error: (p_hold - fk_frame(self.model, &state.q).p).norm(),
+                force,
+                stop: None,
+                wrist_from_ik: None,
+            };
+            sink(&record);
+            *ticks += 1;
+            state = robot.apply_torques(&cmd.total)?;
+            check_state(&state)?;
+        }
+        Ok(state)
+    }
+
+    /// [`follow`](Self::follow) collecting the log in memory.
+    pub fn follow_collect(
+        &mut self,
+        robot: &mut dyn Robot,
+        reference: &dyn JointReference,
+    ) -> Result<(FollowReport, Vec<TickRecord>), ControlError> {
+        let mut log = Vec::new();
+        let report = self.follow(robot, reference, &mut |r| log.push(*r))?;
+        Ok((report, log))
+    }
+}
+
+fn check_state(state: &RobotState) -> Result<(), ControlError> {
+    if !state.time.is_finite() {
+        return Err(ControlError::NotFinite { what: "robot time" });
+    }
+    for i in 0..7 {
+        if !state.q[i].is_finite() || !state.qd[i].is_finite() {
+            return Err(ControlError::BadState {
+                time: state.time,
+                joint: i + 1,
+            });
+        }
+    }
+    Ok(())
+}
