@@ -352,3 +352,38 @@ fn log_rows_match_the_header_and_robot_errors_surface() {
     let err = follower.follow_collect(&mut Broken, &tr).unwrap_err();
     assert!(err.to_string().contains("e-stop"));
 }
+
+#[test]
+fn an_unmodelled_payload_reads_as_its_weight_through_eq_22() {
+    // The plant holds 1 kg 10 cm out along the tool z axis; the controller's gravity model
+    // does not know it. Holding still, the PID carries the payload, and Eq. 22 at the
+    // payload's centre of mass reads the force the arm exerts on it: +m g upwards.
+    let m = ArmModel::wam();
+    let q = Joints::from(Q_START);
+    let com_e = Vector3::new(0.0, 0.0, 0.1);
+    let armature = PidGains::from_model(&m).stabilising_armature(0.002);
+    let plant = ArmDynamics::new(&m)
+        .with_armature(armature)
+        .with_payload(&touchfit::Payload::point_mass(1.0, com_e));
+    let mut robot = ModelRobot::new(plant, q, 0.002, 4);
+    let mut follower = TrajectoryFollower::new(&m, JointController::libbarrett(&m));
+    follower.options.force_point_e = com_e;
+    let tr = SampledTrajectory::new(&[(0.0, q), (2.0, q)]).unwrap();
+    let (report, log) = follower.follow_collect(&mut robot, &tr).unwrap();
+    assert_eq!(report.stop, StopReason::Completed);
+    let weight = touchfit::STANDARD_GRAVITY;
+    for r in &log[log.len() - 50..log.len() - 1] {
+        let f = r.force.unwrap();
+        assert!(
+            (f.force - Vector3::new(0.0, 0.0, weight)).norm() < 0.02 * weight,
+            "{:?}",
+            f.force
+        );
+        assert!(f.torque.norm() < 0.02 * weight * 0.1, "{:?}", f.torque);
+        // Where the com is: reduced to that point, the payload's weight has no moment.
+        let p = fk_frame(&m, &r.q);
+        assert!((f.point_w - (p.p + p.r * com_e)).norm() < 1e-12);
+    }
+    // The arm sagged a little under the extra load before the PID took it up.
+    assert!(report.max_position_error > 1e-5);
+}

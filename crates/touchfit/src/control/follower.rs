@@ -142,7 +142,9 @@ pub struct FollowOptions {
     /// settles before the move counts as completed. Default 0.2 s.
     pub settle_time: f64,
     /// Time (s) to hold the sensed joints after a guard stop (logged as
-    /// [`Phase::Hold`]); 0 returns at once. Default 0.
+    /// [`Phase::Hold`]). Default 0: return at once, and the caller commands the hold
+    /// ([`FollowReport::hold`]) from the next tick on (the robot keeps nothing applied
+    /// beyond the period it was given).
     pub hold_time: f64,
     /// Compute the Eq. 22 force estimate every tick (needed for a force threshold; also
     /// logged). Default true.

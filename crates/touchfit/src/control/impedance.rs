@@ -43,10 +43,11 @@ pub struct ImpedanceGains {
 
 impl Default for ImpedanceGains {
     /// A moderate tool-plate impedance: 1500 N/m and 30 N s/m in translation, 20 N m/rad
-    /// and 0.5 N m s/rad in rotation. The translation figures are of the order of
-    /// libbarrett's default tool-position controller; the rotational ones keep the wrist
-    /// (whose joints saturate at 1-2 N m in the experiments) in its linear range for
-    /// errors up to a few degrees.
+    /// and 0.5 N m s/rad in rotation. Our choice, not the dissertation's (it gives no
+    /// figures): 1 cm of error asks 15 N, of the order of the contact forces the
+    /// experiments' torque limits allow, and the rotational figures keep the wrist (whose
+    /// joints saturate at 1-2 N m in the experiments) in its linear range for errors up to
+    /// a few degrees.
     fn default() -> Self {
         ImpedanceGains {
             position_stiffness: Vector3::repeat(1500.0),
