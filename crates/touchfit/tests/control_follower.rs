@@ -205,19 +205,32 @@ fn guarded_move_into_a_wall_stops_on_position_error_and_eq_22_reads_the_contact(
     let x_stop = fk_frame(&m, &report.hold).p.x;
     assert!((x_stop - wall_x).abs() < 3e-3, "{x_stop} vs {wall_x}");
 
-    // Bounded contact force: never more than the saturated PID torques can push through J^T.
-    // The static bound for a force along x: |f| <= min_i w_i / |J_p^T x|_i over joints
-    // that feel it (max over joints of what each joint alone could resist).
+    // Bounded contact force: in quasi-static contact the saturated PID torques balance the
+    // wall force f along its normal n through J^T, tau_i = f (J_p^T n)_i with each
+    // |tau_i| <= w_i, so f <= min_i w_i / |(J_p^T n)_i| (joint 4 binds here, ~25 N). While
+    // the plan keeps pushing, the arm still moves (|qd| ~ 0.1 rad/s, sliding along the
+    // frictionless wall) and its inertia adds a few per cent: allow 15 %.
     let w = m.control.torque_limit_experiments;
-    let jp = touchfit::jacobian_world(&m, &report.hold);
-    let dir = Vector3::new(1.0, 0.0, 0.0);
-    let lever = jp.fixed_rows::<3>(0).transpose() * dir;
-    // sum_i |lever_i| f <= sum_i w_i |lever_i|/|lever| ... use the power bound: the work
-    // rate f * |v| cannot exceed sum_i w_i |qd_i|; statically f <= sum w_i |l_i| / |l|^2.
-    let bound = (0..7).map(|i| w[i] * lever[i].abs()).sum::<f64>() / lever.norm_squared();
+    let static_bound = |q: &Joints| {
+        let jp = touchfit::jacobian_world(&m, q);
+        let lever = jp.fixed_rows::<3>(0).transpose() * Vector3::new(1.0, 0.0, 0.0);
+        (0..7)
+            .filter(|&i| lever[i].abs() > 1e-9)
+            .map(|i| w[i] / lever[i].abs())
+            .fold(f64::INFINITY, f64::min)
+    };
     let f_max = truth.iter().map(|f| f.norm()).fold(0.0, f64::max);
-    assert!(f_max > 1.0, "no contact force: {f_max}");
-    assert!(f_max <= bound * 1.05, "{f_max} > {bound}");
+    assert!(f_max > 10.0, "no real contact: {f_max}");
+    let mut worst_ratio = 0.0f64;
+    for (k, r) in log.iter().enumerate().skip(1) {
+        worst_ratio = worst_ratio.max(truth[k - 1].norm() / static_bound(&r.q));
+    }
+    eprintln!(
+        "peak wall force {f_max:.2} N, static bound at the stop {:.2} N, \
+         worst force / bound {worst_ratio:.3}",
+        static_bound(&report.hold)
+    );
+    assert!(worst_ratio < 1.15, "{worst_ratio}");
 
     // Steady contact while holding (the hold target is where the stop found the tool, a
     // little inside the spring wall, so the arm keeps pressing): the Eq. 22 estimate (arm
