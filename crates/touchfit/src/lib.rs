@@ -27,6 +27,7 @@
 #![warn(missing_docs)]
 
 mod geometry;
+mod control;
 mod kinematics;
 mod math;
 mod model;
@@ -35,6 +36,7 @@ mod robot;
 mod task;
 
 pub use geometry::*;
+pub use control::*;
 pub use kinematics::*;
 pub use math::{
     inverse_pose, manhattan, pose_from_row_major, pose_from_translation_axis_angle,
