@@ -26,11 +26,13 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+mod estimate;
 mod kinematics;
 mod math;
 mod model;
 mod robot;
 
+pub use estimate::*;
 pub use kinematics::*;
 pub use math::{
     inverse_pose, manhattan, pose_from_row_major, pose_from_translation_axis_angle,
