@@ -131,13 +131,18 @@ pub fn inverse_normal_matrix(
                 reason: format!("Jacobian column {} is not finite", names[j]),
             });
         }
-        if c == 0.0 {
+        scale[j] = c;
+    }
+    // A column that is rounding noise next to the others (a sphere's rotation column is
+    // ~1e-17) is a DOF the data do not see; normalising it would hide that.
+    let cmax = scale.max();
+    for j in 0..n {
+        if scale[j] <= RANK_TOLERANCE * cmax {
             return Err(EstimateError::Undetermined {
                 dof: names[j].clone(),
-                relative_singular_value: 0.0,
+                relative_singular_value: scale[j] / cmax.max(f64::MIN_POSITIVE),
             });
         }
-        scale[j] = c;
     }
     let mut js = jac.clone();
     for j in 0..n {

@@ -2,14 +2,26 @@
 //! surfaces and circle edges by Levenberg-Marquardt, convex meshes by direct search, every
 //! fit with an uncertainty ([`Estimate`]), and the contact-preserving update of `x_wb` (4.4).
 
+mod circle;
 // The brief names the file estimate.rs (the Estimate type); keep it despite the lint.
 #[allow(clippy::module_inception)]
 mod estimate;
+mod lm;
 mod plane;
+mod surface;
 
+pub use circle::{
+    circle_in_world, discriminant_residual, fit_circle_plane, signed_distance_residual, CircleCost,
+    CircleSample,
+};
 pub use estimate::{
     inverse_normal_matrix, least_squares_covariance, Estimate, EstimateError, RANK_TOLERANCE,
 };
+pub use lm::LmOptions;
 pub use plane::{
     contact_points, fit_line_plane, fit_plane, fit_plane_orthogonal, fit_plane_plane, PlaneFit,
+};
+pub use surface::{
+    fit_surface, rotation_derivative, CylinderSurface, EllipsoidSurface, ImplicitSurface,
+    SphereSurface, SurfaceFit,
 };
