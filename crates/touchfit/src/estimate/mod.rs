@@ -3,10 +3,12 @@
 //! fit with an uncertainty ([`Estimate`]), and the contact-preserving update of `x_wb` (4.4).
 
 mod circle;
+mod direct_search;
 // The brief names the file estimate.rs (the Estimate type); keep it despite the lint.
 #[allow(clippy::module_inception)]
 mod estimate;
 mod lm;
+mod mesh;
 mod plane;
 mod surface;
 
@@ -14,10 +16,17 @@ pub use circle::{
     circle_in_world, discriminant_residual, fit_circle_plane, signed_distance_residual, CircleCost,
     CircleSample,
 };
+pub use direct_search::{
+    hooke_jeeves, nelder_mead, Bounds, DirectSearchOptions, DirectSearchReport,
+};
 pub use estimate::{
     inverse_normal_matrix, least_squares_covariance, Estimate, EstimateError, RANK_TOLERANCE,
 };
 pub use lm::LmOptions;
+pub use mesh::{
+    fit_mesh, mesh_cost, poses_from_params, signed_distances, DirectSearchMethod, MeshCost,
+    MeshFit, MeshFitOptions, PoseDof,
+};
 pub use plane::{
     contact_points, fit_line_plane, fit_plane, fit_plane_orthogonal, fit_plane_plane, PlaneFit,
 };

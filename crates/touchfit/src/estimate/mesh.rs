@@ -1,0 +1,552 @@
+//! Convex-mesh pose fit (dissertation 4.3.2, Fig. 18): the average MTD between A (at
+//! `x_we(t) * x_ea`) and B (at `x_wb`) over all sampled poses, minimised by Nelder-Mead or
+//! Hooke-Jeeves over a chosen subset of the 12 pose parameters of `x_wb` and `x_ea`.
+//!
+//! The distance is a closure `(x_wa, x_wb) -> signed distance` (positive apart, negative
+//! overlapping, as the MTD of 2.4), so that any MTD (exact or fast, between meshes or
+//! features) plugs in. The cost over the poses is evaluated in parallel (rayon).
+//!
+//! # Parameters
+//! Each free DOF is a correction of the initial pose: `b.tx, b.ty, b.tz` translate B in
+//! world axes, `b.rx, b.ry, b.rz` rotate B about world-parallel axes through B's origin
+//! (`x_wb = (t0 + dt, Rot(dr) R0)`); `a.*` do the same for `x_ea` in E's axes through A's
+//! origin. Rotation parameters compose as one rotation vector.
+//!
+//! # Uncertainty
+//! A direct search has no Jacobian. At the optimum the fit takes the per-pose signed
+//! distances `d_i` as residuals and their Jacobian `J` by central finite differences
+//! (steps [`MeshFitOptions::fd_step_m`], [`MeshFitOptions::fd_step_rad`]) and reports
+//! `s^2 (J^T J)^-1` with `s^2 = sum d_i^2 / (k - n)`: the covariance a least-squares fit
+//! of the same residuals would have. With the mean-absolute cost of Fig. 18 (an L1 fit)
+//! the true spread is up to ~1.25x larger for Gaussian noise (the L1 efficiency), which
+//! the tests allow for; [`MeshCost::MeanSquare`] matches the model exactly.
+
+use nalgebra::{DMatrix, DVector, Translation3, UnitQuaternion, Vector3};
+use rayon::prelude::*;
+
+use super::direct_search::{hooke_jeeves, nelder_mead, Bounds, DirectSearchOptions};
+use super::estimate::{least_squares_covariance, Estimate, EstimateError};
+use crate::math::Pose;
+
+/// One of the 12 pose parameters a mesh fit may free (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum PoseDof {
+    /// B translation along world x.
+    BTx,
+    /// B translation along world y.
+    BTy,
+    /// B translation along world z.
+    BTz,
+    /// B rotation about world x (through B's origin).
+    BRx,
+    /// B rotation about world y.
+    BRy,
+    /// B rotation about world z.
+    BRz,
+    /// A translation along E's x (the grasp `x_ea`).
+    ATx,
+    /// A translation along E's y.
+    ATy,
+    /// A translation along E's z.
+    ATz,
+    /// A rotation about E's x (through A's origin).
+    ARx,
+    /// A rotation about E's y.
+    ARy,
+    /// A rotation about E's z.
+    ARz,
+}
+
+impl PoseDof {
+    /// All twelve, in order.
+    pub const ALL: [PoseDof; 12] = [
+        PoseDof::BTx,
+        PoseDof::BTy,
+        PoseDof::BTz,
+        PoseDof::BRx,
+        PoseDof::BRy,
+        PoseDof::BRz,
+        PoseDof::ATx,
+        PoseDof::ATy,
+        PoseDof::ATz,
+        PoseDof::ARx,
+        PoseDof::ARy,
+        PoseDof::ARz,
+    ];
+
+    /// The name used in estimates and files: "b.tx" ... "a.rz".
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        [
+            "b.tx", "b.ty", "b.tz", "b.rx", "b.ry", "b.rz", "a.tx", "a.ty", "a.tz", "a.rx", "a.ry",
+            "a.rz",
+        ][self.index()]
+    }
+
+    /// Parses "b.tx" ... "a.rz".
+    pub fn parse(s: &str) -> Result<PoseDof, EstimateError> {
+        PoseDof::ALL
+            .iter()
+            .copied()
+            .find(|d| d.name() == s)
+            .ok_or_else(|| {
+                EstimateError::Invalid(format!(
+                    "unknown DOF {s:?} (expected b.tx, b.ty, b.tz, b.rx, b.ry, b.rz or the same with a.)"
+                ))
+            })
+    }
+
+    fn index(self) -> usize {
+        PoseDof::ALL.iter().position(|d| *d == self).unwrap_or(0)
+    }
+
+    /// Whether this is a rotation (radians) rather than a translation (metres).
+    #[must_use]
+    pub fn is_rotation(self) -> bool {
+        matches!(self.index() % 6, 3..=5)
+    }
+}
+
+/// The poses `(x_wb, x_ea)` for parameter corrections `params` of the free DOFs `free`.
+#[must_use]
+pub fn poses_from_params(
+    x_wb0: &Pose,
+    x_ea0: &Pose,
+    free: &[PoseDof],
+    params: &DVector<f64>,
+) -> (Pose, Pose) {
+    let mut v = [0.0; 12];
+    for (k, d) in free.iter().enumerate() {
+        v[d.index()] = params[k];
+    }
+    let apply = |x0: &Pose, o: usize| {
+        let dt = Vector3::new(v[o], v[o + 1], v[o + 2]);
+        let dr = UnitQuaternion::from_scaled_axis(Vector3::new(v[o + 3], v[o + 4], v[o + 5]));
+        Pose::from_parts(
+            Translation3::from(x0.translation.vector + dt),
+            dr * x0.rotation,
+        )
+    };
+    (apply(x_wb0, 0), apply(x_ea0, 6))
+}
+
+/// Which cost over the per-pose signed distances `d_i` the mesh fit minimises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MeshCost {
+    /// Fig. 18: the mean of `MTD+ = |d_i|`.
+    MeanAbs,
+    /// The mean of `d_i^2`: smooth at the optimum and consistent with the covariance.
+    MeanSquare,
+}
+
+/// The direct search used by [`fit_mesh`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DirectSearchMethod {
+    /// Nelder-Mead simplex [55].
+    NelderMead,
+    /// Hooke-Jeeves pattern search [27].
+    HookeJeeves,
+}
+
+/// Options of [`fit_mesh`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshFitOptions {
+    /// The minimiser.
+    pub method: DirectSearchMethod,
+    /// The cost.
+    pub cost: MeshCost,
+    /// Bounds on the corrections, one per free DOF (from the physical model, 4.3.2), or
+    /// `None` for unbounded.
+    pub bounds: Option<Bounds>,
+    /// Initial step per free DOF; `None` takes 5 mm and 0.02 rad (about the initial error
+    /// the dissertation's experiments started with divided by four).
+    pub step: Option<DVector<f64>>,
+    /// Stopping rules.
+    pub search: DirectSearchOptions,
+    /// Finite-difference step for the covariance, translations (m). 1e-5 m: above the
+    /// rounding of a distance of ~0.5 m (1e-16 relative) by far, below the 1e-4 m scale on
+    /// which the closest features of ~200-vertex meshes change.
+    pub fd_step_m: f64,
+    /// Finite-difference step for the covariance, rotations (rad).
+    pub fd_step_rad: f64,
+}
+
+impl Default for MeshFitOptions {
+    fn default() -> Self {
+        MeshFitOptions {
+            method: DirectSearchMethod::NelderMead,
+            cost: MeshCost::MeanAbs,
+            bounds: None,
+            step: None,
+            search: DirectSearchOptions::default(),
+            fd_step_m: 1e-5,
+            fd_step_rad: 1e-4,
+        }
+    }
+}
+
+/// Result of [`fit_mesh`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshFit {
+    /// Fitted pose of B.
+    pub x_wb: Pose,
+    /// Fitted grasp.
+    pub x_ea: Pose,
+    /// The corrections of the free DOFs (names "b.tx" ...), their covariance (see the
+    /// module docs), `rms` of the per-pose signed distances (m).
+    pub estimate: Estimate,
+    /// The cost at the optimum (m for MeanAbs, m^2 for MeanSquare).
+    pub cost: f64,
+    /// Cost evaluations (each over all poses).
+    pub evaluations: usize,
+}
+
+/// Per-pose signed distances for the given poses, in parallel.
+pub fn signed_distances<D>(x_we: &[Pose], x_ea: &Pose, x_wb: &Pose, distance: &D) -> Vec<f64>
+where
+    D: Fn(&Pose, &Pose) -> f64 + Sync,
+{
+    x_we.par_iter()
+        .map(|x| distance(&(x * x_ea), x_wb))
+        .collect()
+}
+
+/// The cost of Fig. 18 (or the mean square) for the given poses, in parallel.
+pub fn mesh_cost<D>(x_we: &[Pose], x_ea: &Pose, x_wb: &Pose, distance: &D, cost: MeshCost) -> f64
+where
+    D: Fn(&Pose, &Pose) -> f64 + Sync,
+{
+    if x_we.is_empty() {
+        return f64::INFINITY; // Fig. 18, line 17
+    }
+    let sum: f64 = x_we
+        .par_iter()
+        .map(|x| {
+            let d = distance(&(x * x_ea), x_wb);
+            match cost {
+                MeshCost::MeanAbs => d.abs(),
+                MeshCost::MeanSquare => d * d,
+            }
+        })
+        .sum();
+    sum / x_we.len() as f64
+}
+
+/// Fits the free DOFs of `x_wb` and `x_ea` to the sampled end-effector poses `x_we` of an
+/// exploratory move in contact (4.3.2), from the initial `x_wb0`, `x_ea0`.
+///
+/// Errors: no poses, fewer poses than free DOFs, a DOF the data do not determine (e.g.
+/// translating B along the face that A slid on), bad bounds or steps.
+pub fn fit_mesh<D>(
+    x_we: &[Pose],
+    x_ea0: &Pose,
+    x_wb0: &Pose,
+    free: &[PoseDof],
+    distance: D,
+    opts: &MeshFitOptions,
+) -> Result<MeshFit, EstimateError>
+where
+    D: Fn(&Pose, &Pose) -> f64 + Sync,
+{
+    let n = free.len();
+    if n == 0 {
+        return Err(EstimateError::Invalid("no free DOFs".into()));
+    }
+    for (i, d) in free.iter().enumerate() {
+        if free[..i].contains(d) {
+            return Err(EstimateError::Invalid(format!(
+                "DOF {} is listed twice",
+                d.name()
+            )));
+        }
+    }
+    if x_we.len() <= n {
+        return Err(EstimateError::TooFewData {
+            what: "end-effector poses",
+            got: x_we.len(),
+            need: n + 1,
+        });
+    }
+    for (index, x) in x_we.iter().enumerate() {
+        if !x.to_homogeneous().iter().all(|v| v.is_finite()) {
+            return Err(EstimateError::NonFinite {
+                what: "end-effector pose",
+                index,
+            });
+        }
+    }
+    let step = match &opts.step {
+        Some(s) => s.clone(),
+        None => DVector::from_iterator(
+            n,
+            free.iter()
+                .map(|d| if d.is_rotation() { 0.02 } else { 0.005 }),
+        ),
+    };
+    let f = |p: &DVector<f64>| {
+        let (x_wb, x_ea) = poses_from_params(x_wb0, x_ea0, free, p);
+        mesh_cost(x_we, &x_ea, &x_wb, &distance, opts.cost)
+    };
+    let x0 = DVector::zeros(n);
+    let report = match opts.method {
+        DirectSearchMethod::NelderMead => {
+            nelder_mead(f, &x0, &step, opts.bounds.as_ref(), &opts.search)?
+        }
+        DirectSearchMethod::HookeJeeves => {
+            hooke_jeeves(f, &x0, &step, opts.bounds.as_ref(), &opts.search)?
+        }
+    };
+    // Covariance from the finite-difference Jacobian of the per-pose distances.
+    let resid_at = |p: &DVector<f64>| {
+        let (x_wb, x_ea) = poses_from_params(x_wb0, x_ea0, free, p);
+        DVector::from_vec(signed_distances(x_we, &x_ea, &x_wb, &distance))
+    };
+    let r = resid_at(&report.x);
+    let mut jac = DMatrix::zeros(x_we.len(), n);
+    for (k, d) in free.iter().enumerate() {
+        let h = if d.is_rotation() {
+            opts.fd_step_rad
+        } else {
+            opts.fd_step_m
+        };
+        let mut xp = report.x.clone();
+        let mut xm = report.x.clone();
+        xp[k] += h;
+        xm[k] -= h;
+        let col = (resid_at(&xp) - resid_at(&xm)) / (2.0 * h);
+        jac.set_column(k, &col);
+    }
+    let names: Vec<String> = free.iter().map(|d| d.name().to_string()).collect();
+    let (covariance, rms) = least_squares_covariance(&jac, &r, &names)?;
+    let (x_wb, x_ea) = poses_from_params(x_wb0, x_ea0, free, &report.x);
+    let method = match opts.method {
+        DirectSearchMethod::NelderMead => "nelder-mead",
+        DirectSearchMethod::HookeJeeves => "hooke-jeeves",
+    };
+    Ok(MeshFit {
+        x_wb,
+        x_ea,
+        estimate: Estimate {
+            names,
+            params: report.x,
+            covariance,
+            rms,
+            residuals: x_we.len(),
+            iterations: report.iterations,
+            converged: report.converged,
+            method: method.into(),
+        },
+        cost: report.f,
+        evaluations: report.evaluations,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::pose_from_translation_axis_angle as pose;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use rand_distr::{Distribution, Normal};
+
+    /// Signed distance of a ball (radius 1 cm at A's origin) from B's top face z_b = 0
+    /// (B occupies z_b < 0): a stand-in for the MTD with a known answer.
+    fn ball_on_top(x_wa: &Pose, x_wb: &Pose) -> f64 {
+        let c = x_wb.inverse_transform_point(&x_wa.translation.vector.into());
+        c.z - 0.01
+    }
+
+    /// Poses over a zigzag 8 cm slide of the ball on the true top face, with end-effector
+    /// noise of 10 um / 1e-5 rad (what 1e-5 rad of joint noise gives at ~1 m reach).
+    fn slide(x_wb: &Pose, x_ea: &Pose, k: usize, seed: u64) -> Vec<Pose> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let nt = Normal::new(0.0, 10e-6).unwrap();
+        let nr = Normal::new(0.0, 1e-5).unwrap();
+        (0..k)
+            .map(|i| {
+                let s = i as f64 / (k - 1) as f64;
+                let c_b = Vector3::new(-0.04 + 0.08 * s, 0.02 * (10.0 * s).sin(), 0.01);
+                let x_wa = Pose::from_parts(
+                    Translation3::from(x_wb.transform_point(&c_b.into()).coords),
+                    UnitQuaternion::from_scaled_axis(Vector3::new(0.1 * s, 0.0, 0.5)),
+                );
+                let noise = pose(
+                    &Vector3::new(
+                        nt.sample(&mut rng),
+                        nt.sample(&mut rng),
+                        nt.sample(&mut rng),
+                    ),
+                    &Vector3::new(
+                        nr.sample(&mut rng),
+                        nr.sample(&mut rng),
+                        nr.sample(&mut rng),
+                    ),
+                );
+                noise * x_wa * x_ea.inverse()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn params_map_to_poses() {
+        let x_wb0 = pose(&Vector3::new(0.4, 0.0, -0.01), &Vector3::new(1.0, 0.0, 0.0));
+        let x_ea0 = pose(&Vector3::new(0.0, 0.0, 0.1), &Vector3::zeros());
+        let free = [PoseDof::BTz, PoseDof::BRz, PoseDof::ATx];
+        let (b, a) = poses_from_params(
+            &x_wb0,
+            &x_ea0,
+            &free,
+            &DVector::from_vec(vec![0.01, 0.1, 0.002]),
+        );
+        assert!((b.translation.vector - Vector3::new(0.4, 0.0, 0.0)).norm() < 1e-15);
+        let expect = UnitQuaternion::from_scaled_axis(Vector3::z() * 0.1) * x_wb0.rotation;
+        assert!(b.rotation.angle_to(&expect) < 1e-15);
+        assert!((a.translation.vector - Vector3::new(0.002, 0.0, 0.1)).norm() < 1e-15);
+        assert_eq!(PoseDof::parse("a.ry").unwrap(), PoseDof::ARy);
+        assert!(PoseDof::parse("c.tx").is_err());
+    }
+
+    #[test]
+    fn ball_on_face_recovers_height_and_tilt_within_sigma() {
+        let x_wb_true = pose(
+            &Vector3::new(0.45, 0.1, 0.02),
+            &Vector3::new(0.01, -0.02, 0.3),
+        );
+        let x_ea = pose(&Vector3::new(0.0, 0.0, 0.12), &Vector3::zeros());
+        // Initial estimate 3 mm low and 1 deg off in tilt.
+        let x_wb0 = pose(
+            &Vector3::new(0.0, 0.0, -0.003),
+            &Vector3::new(0.015, 0.01, 0.0),
+        ) * x_wb_true;
+        let free = [PoseDof::BTz, PoseDof::BRx, PoseDof::BRy];
+        for (method, cost, seeds) in [
+            (DirectSearchMethod::NelderMead, MeshCost::MeanAbs, 12u64),
+            (DirectSearchMethod::HookeJeeves, MeshCost::MeanSquare, 12u64),
+        ] {
+            let opts = MeshFitOptions {
+                method,
+                cost,
+                ..Default::default()
+            };
+            let mut errs = Vec::new();
+            let mut sig = DVector::zeros(3);
+            for seed in 0..seeds {
+                let poses = slide(&x_wb_true, &x_ea, 2000, seed);
+                let fit = fit_mesh(&poses, &x_ea, &x_wb0, &free, ball_on_top, &opts).unwrap();
+                assert!(fit.estimate.converged, "{method:?}");
+                // Truth for these parameters: the true top face height and tilt. Compare the
+                // plane of the face (normal, offset) rather than the pose (B's spin about the
+                // normal and its slide along the face are not observable).
+                let n_fit = fit.x_wb.rotation * Vector3::z();
+                let n_true = x_wb_true.rotation * Vector3::z();
+                let s = fit.estimate.sigma();
+                let dz = n_true.dot(&(fit.x_wb.translation.vector - x_wb_true.translation.vector));
+                let tilt = n_true.cross(&n_fit);
+                let err = DVector::from_vec(vec![dz, tilt.x, tilt.y]);
+                for k in 0..3 {
+                    assert!(
+                        err[k].abs() < 4.0 * s[k],
+                        "{method:?} seed {seed} {k}: {} vs {}",
+                        err[k],
+                        s[k]
+                    );
+                }
+                sig += s / seeds as f64;
+                errs.push(err);
+            }
+            for k in 0..3 {
+                let spread = (errs.iter().map(|e| e[k] * e[k]).sum::<f64>() / seeds as f64).sqrt();
+                let ratio = sig[k] / spread;
+                assert!(
+                    (0.5..2.0).contains(&ratio),
+                    "{method:?} {k}: sigma/spread {ratio}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn unobservable_dof_is_named() {
+        let x_wb = pose(&Vector3::new(0.45, 0.1, 0.02), &Vector3::zeros());
+        let x_ea = Pose::identity();
+        let poses = slide(&x_wb, &x_ea, 300, 1);
+        let e = fit_mesh(
+            &poses,
+            &x_ea,
+            &x_wb,
+            &[PoseDof::BTz, PoseDof::BTx],
+            ball_on_top,
+            &Default::default(),
+        )
+        .unwrap_err();
+        assert!(
+            matches!(e, EstimateError::Undetermined { ref dof, .. } if dof == "b.tx"),
+            "{e:?}"
+        );
+        assert!(fit_mesh(
+            &poses[..1],
+            &x_ea,
+            &x_wb,
+            &[PoseDof::BTz],
+            ball_on_top,
+            &Default::default()
+        )
+        .is_err());
+        assert!(fit_mesh(
+            &poses,
+            &x_ea,
+            &x_wb,
+            &[PoseDof::BTz, PoseDof::BTz],
+            ball_on_top,
+            &Default::default()
+        )
+        .is_err());
+    }
+
+    #[test]
+    fn bounds_rule_out_the_mirror_minimum() {
+        // A distance blind to inside and outside, like MTD+ (4.3.2): the ball touches the
+        // face at z_b = +0.01 (truth) and, spuriously, at z_b = -0.01 (B 2 cm higher, the
+        // ball inside it).
+        let x_wb = pose(&Vector3::new(0.45, 0.1, 0.02), &Vector3::zeros());
+        let x_ea = Pose::identity();
+        let poses = slide(&x_wb, &x_ea, 500, 2);
+        let dist = |a: &Pose, b: &Pose| {
+            let c = b.inverse_transform_point(&a.translation.vector.into());
+            c.z.abs() - 0.01
+        };
+        // Start 11 mm high, just past the ridge between the two minima.
+        let x_wb0 = pose(&Vector3::new(0.0, 0.0, 0.011), &Vector3::zeros()) * x_wb;
+        let free = [PoseDof::BTz];
+        let unbounded = fit_mesh(&poses, &x_ea, &x_wb0, &free, dist, &Default::default()).unwrap();
+        assert!(
+            (unbounded.x_wb.translation.z - 0.04).abs() < 1e-4,
+            "{}",
+            unbounded.x_wb.translation.z
+        );
+        // The physical model: the ball rests on B, so B is not higher than where the move
+        // started in contact; bound the correction of b.tz above by 0.
+        let opts = MeshFitOptions {
+            bounds: Some(Bounds {
+                lower: DVector::from_element(1, -0.03),
+                upper: DVector::from_element(1, 0.0),
+            }),
+            ..Default::default()
+        };
+        let bounded = fit_mesh(&poses, &x_ea, &x_wb0, &free, dist, &opts).unwrap();
+        assert!(
+            (bounded.x_wb.translation.z - 0.02).abs() < 1e-4,
+            "{}",
+            bounded.x_wb.translation.z
+        );
+        // Initial guess outside its bounds is an error, not a silent clamp.
+        let bad = MeshFitOptions {
+            bounds: Some(Bounds {
+                lower: DVector::from_element(1, -0.03),
+                upper: DVector::from_element(1, -0.001),
+            }),
+            ..Default::default()
+        };
+        assert!(fit_mesh(&poses, &x_ea, &x_wb0, &free, dist, &bad).is_err());
+    }
+}
