@@ -11,6 +11,7 @@ mod lm;
 mod mesh;
 mod plane;
 mod surface;
+mod update;
 
 pub use circle::{
     circle_in_world, discriminant_residual, fit_circle_plane, signed_distance_residual, CircleCost,
@@ -33,4 +34,8 @@ pub use plane::{
 pub use surface::{
     fit_surface, rotation_derivative, CylinderSurface, EllipsoidSurface, ImplicitSurface,
     SphereSurface, SurfaceFit,
+};
+pub use update::{
+    rotate_in_contact, translate_along_to_contact, translate_onto_face, update_from_plane_fit,
+    update_from_plane_fit_free, FacePlane,
 };
