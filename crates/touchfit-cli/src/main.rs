@@ -25,6 +25,8 @@ struct Cli {
 enum Command {
     /// Forward kinematics: the tool-plate pose for a joint configuration.
     Fk(cmd::fk::FkArgs),
+    /// Fit B's pose (plane, surface, circle edge, mesh) to logged contact data (JSON).
+    Fit(cmd::fit::FitArgs),
     /// Speed figures measured side by side in one run (medians and ratios).
     Bench(bench::BenchArgs),
 }
@@ -33,6 +35,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Fk(a) => cmd::fk::run(&a),
+        Command::Fit(a) => cmd::fit::run(&a),
         Command::Bench(a) => bench::run(&a),
     };
     match result {

@@ -13,8 +13,13 @@ use nalgebra::{DMatrix, DVector, Unit, Vector3};
 use super::estimate::{check_finite, least_squares_covariance, names, Estimate, EstimateError};
 use crate::math::Pose;
 
-/// Relative singular value under which point sets count as collinear or coincident.
+/// Relative singular value under which the stacked system counts as rank deficient.
 const SPREAD_TOLERANCE: f64 = 1e-9;
+
+/// Sideways spread of the points, relative to their length, under which they count as
+/// collinear: 1e-6 is 80 nm over an 8 cm slide, above the rounding of logged coordinates
+/// (1e-9 m in the sample files) and far below any real sideways travel.
+const COLLINEAR_TOLERANCE: f64 = 1e-6;
 
 /// A fitted plane `w . x + 1 = 0` with its estimate (parameters `a`, `b`, `c` = `w`).
 #[derive(Debug, Clone, PartialEq)]
@@ -272,7 +277,7 @@ fn check_spread(points: &[Vector3<f64>], dims: usize) -> Result<(), EstimateErro
             relative_singular_value: 0.0,
         });
     }
-    if dims >= 2 && ev[1] / ev[0] < SPREAD_TOLERANCE {
+    if dims >= 2 && ev[1] / ev[0] < COLLINEAR_TOLERANCE {
         return Err(EstimateError::Undetermined {
             dof: "the rotation of the plane normal about the line of the contact points \
                   (collinear points; add an orthogonality constraint, Eq. 41)"
