@@ -28,6 +28,7 @@
 
 mod geometry;
 mod control;
+mod estimate;
 mod kinematics;
 mod math;
 mod model;
@@ -37,6 +38,7 @@ mod task;
 
 pub use geometry::*;
 pub use control::*;
+pub use estimate::*;
 pub use kinematics::*;
 pub use math::{
     inverse_pose, manhattan, pose_from_row_major, pose_from_translation_axis_angle,
