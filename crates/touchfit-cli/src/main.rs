@@ -25,14 +25,31 @@ struct Cli {
 enum Command {
     /// Forward kinematics: the tool-plate pose for a joint configuration.
     Fk(cmd::fk::FkArgs),
+    /// Inverse kinematics: all branches for a theta3, or the closest solution by a search.
+    Ik(cmd::ik::IkArgs),
     /// Speed figures measured side by side in one run (medians and ratios).
     Bench(bench::BenchArgs),
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) if !e.use_stderr() => e.exit(), // --help, --version
+        Err(e) => {
+            // A malformed argument: one line, like every other error.
+            let text = e.to_string();
+            let line: Vec<&str> = text
+                .lines()
+                .map(str::trim)
+                .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
+                .collect();
+            eprintln!("{}", line.join("; ").replace(":; ", ": "));
+            return ExitCode::from(2);
+        }
+    };
     let result = match cli.command {
         Command::Fk(a) => cmd::fk::run(&a),
+        Command::Ik(a) => cmd::ik::run(&a),
         Command::Bench(a) => bench::run(&a),
     };
     match result {
