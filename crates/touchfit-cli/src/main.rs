@@ -23,6 +23,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// The main job; for now the kinematics demo (FK, IK branches, closest-IK path conversion).
+    Demo(cmd::demo::DemoArgs),
     /// Forward kinematics: the tool-plate pose for a joint configuration.
     Fk(cmd::fk::FkArgs),
     /// Inverse kinematics: all branches for a theta3, or the closest solution by a search.
@@ -48,6 +50,7 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
+        Command::Demo(a) => cmd::demo::run(&a),
         Command::Fk(a) => cmd::fk::run(&a),
         Command::Ik(a) => cmd::ik::run(&a),
         Command::Bench(a) => bench::run(&a),
