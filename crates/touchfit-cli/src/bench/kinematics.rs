@@ -1,7 +1,10 @@
-//! Kinematics figures: FK, Jacobian and one analytic IK call.
+//! Kinematics figures: FK, Jacobian, one analytic IK call, and the closest-IK searches along
+//! the demo's densely sampled path (81 knots, 1 mm apart), converted backwards knot by knot.
 
 use super::{median_ns, BenchRow};
-use touchfit::{fk, jacobian_world, ArmModel, Joints, WamIk};
+use crate::cmd::demo::{convert_backwards, goal_configuration, slide_path};
+use std::time::Instant;
+use touchfit::{fk, jacobian_world, ArmModel, Joints, SearchMethod, SearchOptions, WamIk};
 
 /// Measures the kinematics figures.
 pub fn run(quick: bool) -> Vec<BenchRow> {
@@ -13,7 +16,7 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
     let fk_ns = median_ns(reps, || fk(&m, &q));
     let jac_ns = median_ns(reps, || jacobian_world(&m, &q));
     let ik_ns = median_ns(reps, || ik.solve(&x, q[2], &q));
-    vec![
+    let mut rows = vec![
         BenchRow::new(
             "kinematics",
             "fk (tool-plate pose)",
@@ -35,5 +38,72 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
             "ns",
             format!("median of {reps}"),
         ),
-    ]
+    ];
+    rows.extend(path_searches(&m, &ik, quick));
+    rows
+}
+
+/// Every search converting the demo path, the methods interleaved in each repetition so that
+/// machine noise affects them alike; medians and ratios of medians.
+fn path_searches(m: &ArmModel, ik: &WamIk, quick: bool) -> Vec<BenchRow> {
+    let reps = if quick { 3 } else { 31 };
+    let knots = slide_path(m);
+    let Some(goal) = goal_configuration(m, ik, &knots) else {
+        return vec![];
+    };
+    let opts = SearchOptions::default();
+    let methods = SearchMethod::ALL;
+    let mut times: Vec<Vec<f64>> = vec![Vec::with_capacity(reps); methods.len()];
+    let mut evals = vec![0usize; methods.len()];
+    for _ in 0..reps {
+        for (i, &method) in methods.iter().enumerate() {
+            let t = Instant::now();
+            let run = convert_backwards(ik, &knots, &goal, method, &opts);
+            times[i].push(t.elapsed().as_nanos() as f64);
+            evals[i] = std::hint::black_box(run).map_or(0, |r| r.evaluations);
+        }
+    }
+    let median: Vec<f64> = times
+        .iter_mut()
+        .map(|t| {
+            t.sort_by(f64::total_cmp);
+            t[t.len() / 2]
+        })
+        .collect();
+    let n_knots = knots.len() - 1;
+    let note = format!("{n_knots} knots, 1 mm apart, step 0.01 rad; median of {reps}");
+    let mut rows = Vec::new();
+    for (i, method) in methods.iter().enumerate() {
+        rows.push(BenchRow::new(
+            "kinematics",
+            &format!("path conversion, {} search", method.name()),
+            median[i] / 1e3,
+            "us",
+            note.clone(),
+        ));
+        rows.push(BenchRow::new(
+            "kinematics",
+            &format!("evaluations per knot, {}", method.name()),
+            evals[i] as f64 / n_knots as f64,
+            "evaluations",
+            format!("{} analytic IK calls over the path", evals[i]),
+        ));
+    }
+    for (i, method) in methods.iter().enumerate().skip(1) {
+        rows.push(BenchRow::new(
+            "kinematics",
+            &format!("time ratio exhaustive/{}", method.name()),
+            median[0] / median[i],
+            "ratio",
+            "medians of the whole-path conversion, same run",
+        ));
+    }
+    rows.push(BenchRow::new(
+        "kinematics",
+        "ns per IK evaluation inside the exhaustive search",
+        median[0] / evals[0].max(1) as f64,
+        "ns",
+        "path conversion time / evaluations",
+    ));
+    rows
 }
