@@ -282,7 +282,9 @@ impl GridCache {
 /// point; if a neighbour is lower, move downhill with doubling strides until the distance
 /// rises (a bracket), then golden-section steps on the grid indices inside the bracket. Finally
 /// look past the minimum on both sides while the distance stays within `epsilon` of it (the
-/// ERRATA's reading of Fig. 6), restarting the descent if something lower turns up.
+/// ERRATA's reading of Fig. 6), restarting the descent if something lower turns up. When the
+/// start has no solution, probe outward with growing offsets (1, 2, 3, 5, 8, ... steps) for
+/// the first feasible grid point (Fig. 6 likewise steps on through points without one).
 fn local_on_grid(ev: &mut Evaluator<'_>, grid: &Grid, epsilon: f64) {
     let t_ref = ev.reference[2];
     let i0 = grid.nearest(t_ref);
@@ -293,6 +295,28 @@ fn local_on_grid(ev: &mut Evaluator<'_>, grid: &Grid, epsilon: f64) {
     let n = grid.n;
     let mut b = i0;
     let mut fb = cache.get(ev, grid, b);
+    if fb.is_infinite() {
+        // No solution at the start (the reference's theta3 lies outside the window in which
+        // this pose is reachable, e.g. near a joint limit): probe outward with growing
+        // offsets, both sides, and descend from the first feasible grid point.
+        let mut off = 1usize;
+        while fb.is_infinite() && (off <= i0 || i0 + off < n) {
+            let l = if off <= i0 {
+                cache.get(ev, grid, i0 - off)
+            } else {
+                f64::INFINITY
+            };
+            let r = if i0 + off < n {
+                cache.get(ev, grid, i0 + off)
+            } else {
+                f64::INFINITY
+            };
+            if l.is_finite() || r.is_finite() {
+                (b, fb) = if l <= r { (i0 - off, l) } else { (i0 + off, r) };
+            }
+            off = (off * 3).div_ceil(2).max(off + 1);
+        }
+    }
     'descent: loop {
         // Descend to a grid local minimum.
         loop {
@@ -800,5 +824,33 @@ mod tests {
         let lo = closest_ik(&ik, &x, &r, SearchMethod::Local, &opts).unwrap();
         assert!(lo.manhattan <= ex.manhattan + 1e-12, "{lo:?} vs {ex:?}");
         assert!(lo.evaluations < 40, "{}", lo.evaluations);
+    }
+
+    #[test]
+    fn local_probes_outward_when_the_reference_theta3_has_no_solution() {
+        use rand::{Rng, SeedableRng};
+        let m = ArmModel::wam();
+        let ik = WamIk::new(&m).unwrap();
+        let opts = SearchOptions::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut cases = 0;
+        while cases < 20 {
+            let q = Joints::from_fn(|i, _| rng.random_range(m.joint_min[i]..m.joint_max[i]));
+            let x = fk(&m, &q);
+            // A reference theta3 0.1-0.3 rad from q3 where this pose has no IK solution.
+            let off = rng.random_range(0.1..0.3) * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+            let t = q[2] + off;
+            if !(-2.8..=2.8).contains(&t) || !ik.solve(&x, t, &q).is_empty() {
+                continue;
+            }
+            cases += 1;
+            let mut r = q;
+            r[2] = t;
+            let lo = closest_ik(&ik, &x, &r, SearchMethod::Local, &opts)
+                .expect("the outward probe finds the reachable window");
+            let f = fk(&m, &lo.joints);
+            assert!((f.translation.vector - x.translation.vector).norm() < 1e-9);
+            assert!(lo.evaluations < 60, "{}", lo.evaluations);
+        }
     }
 }
