@@ -180,3 +180,38 @@ fn ik_errors_are_one_line() {
     fails_with(&["ik", "--pose", &pose, "--step", "0"], "--step");
     fails_with(&["ik"], "--pose");
 }
+
+#[test]
+fn demo_runs_and_the_fast_searches_are_never_farther() {
+    let out = touchfit(&["demo", "--reps", "1"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    for method in [
+        "exhaustive",
+        "local-fig6",
+        "refined-fig8",
+        "local",
+        "refined",
+    ] {
+        let row = text
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(method))
+            .unwrap_or_else(|| panic!("no row for {method} in\n{text}"));
+        let cols: Vec<&str> = row.split_whitespace().collect();
+        // Evaluations over the 80 knots: 561 each for exhaustive, far fewer for the others.
+        let evals: usize = cols[1].parse().unwrap();
+        if method == "exhaustive" {
+            assert_eq!(evals, 80 * 561);
+        } else {
+            assert!(evals * 20 <= 80 * 561, "{row}");
+        }
+        // The fast searches are never farther than exhaustive search from the same reference.
+        if method == "local" || method == "refined" {
+            assert!(row.contains(" 0/80"), "{row}");
+        }
+    }
+}
