@@ -5,7 +5,7 @@
 //! 2 (theta6) = 8 candidates; those inside the joint limits (after trying 2*pi shifts, which
 //! joint 5's range of [-4.8, 1.3] needs) are returned.
 
-use super::fk::{dh_transform, Frame};
+use super::fk::Frame;
 use crate::math::{wrap_angle, Joints, Pose, DOF};
 use crate::model::ArmModel;
 use nalgebra::{Matrix3, Vector3};
@@ -103,7 +103,8 @@ pub struct WamIk {
     l2: f64,
     l3: f64,
     k: f64,
-    alpha: [f64; 4],
+    /// sin and cos of the twists of joints 1-4 (Eq. 14), computed once.
+    alpha_sc: [(f64, f64); 4],
     /// Lower joint limits.
     pub joint_min: Joints,
     /// Upper joint limits.
@@ -159,7 +160,12 @@ impl WamIk {
             l2: model.dh[4].d,
             l3: model.dh[6].d,
             k: model.dh[2].a,
-            alpha: [want_alpha[0], want_alpha[1], want_alpha[2], want_alpha[3]],
+            alpha_sc: [
+                model.dh[0].alpha.sin_cos(),
+                model.dh[1].alpha.sin_cos(),
+                model.dh[2].alpha.sin_cos(),
+                model.dh[3].alpha.sin_cos(),
+            ],
             joint_min: model.joint_min,
             joint_max: model.joint_max,
         })
@@ -244,6 +250,8 @@ impl WamIk {
                 continue;
             };
             let (s4, c4) = theta4.sin_cos();
+            // Frames 2 -> 4 depend on theta3 and theta4 only: once per elbow root.
+            let r24 = self.r24((s3, c3), (s4, c4));
             // Eq. 86: v in frame 2.
             let g = k - k * c4 + l2 * s4;
             let vx = c3 * g;
@@ -277,11 +285,10 @@ impl WamIk {
                 let Some(theta2) = self.fit_limits(1, theta2, reference[1]) else {
                     continue;
                 };
-                let Some(theta3v) = self.fit_limits(2, theta3, reference[2]) else {
-                    continue;
-                };
+                // theta3 was checked against its limits on entry.
+                let theta3v = theta3;
                 // Eq. 107: Q = (R_0^4)^T R.
-                let r04 = self.r04(theta1, theta2, theta3v, theta4);
+                let r04 = self.r01((s1, c1)) * self.r12(theta2.sin_cos()) * r24;
                 let q = r04.transpose() * t.r;
                 self.push_wrist(&mut out, [theta1, theta2, theta3v, theta4], &q, reference);
             }
@@ -292,11 +299,26 @@ impl WamIk {
     /// Rotation of frame 4 for the first four joints.
     #[inline]
     fn r04(&self, q1: f64, q2: f64, q3: f64, q4: f64) -> Matrix3<f64> {
-        let f1 = dh_transform(0.0, self.alpha[0], 0.0, q1).r;
-        let f2 = dh_transform(0.0, self.alpha[1], 0.0, q2).r;
-        let f3 = dh_transform(0.0, self.alpha[2], 0.0, q3).r;
-        let f4 = dh_transform(0.0, self.alpha[3], 0.0, q4).r;
-        f1 * f2 * f3 * f4
+        self.r01(q1.sin_cos()) * self.r12(q2.sin_cos()) * self.r24(q3.sin_cos(), q4.sin_cos())
+    }
+
+    /// Rotation part of DH row `i` (Eq. 14) from sin/cos of its joint angle.
+    #[inline]
+    fn dh_rot(&self, i: usize, (st, ct): (f64, f64)) -> Matrix3<f64> {
+        let (sa, ca) = self.alpha_sc[i];
+        Matrix3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca)
+    }
+    #[inline]
+    fn r01(&self, sc1: (f64, f64)) -> Matrix3<f64> {
+        self.dh_rot(0, sc1)
+    }
+    #[inline]
+    fn r12(&self, sc2: (f64, f64)) -> Matrix3<f64> {
+        self.dh_rot(1, sc2)
+    }
+    #[inline]
+    fn r24(&self, sc3: (f64, f64), sc4: (f64, f64)) -> Matrix3<f64> {
+        self.dh_rot(2, sc3) * self.dh_rot(3, sc4)
     }
 
     /// Eqs. 108-110 (and the ERRATA's singular case): wrist angles for a given
