@@ -853,4 +853,36 @@ mod tests {
             assert!(lo.evaluations < 60, "{}", lo.evaluations);
         }
     }
+
+    #[test]
+    fn never_farther_than_exhaustive_at_other_steps_and_fig6_sees_its_neighbours() {
+        let m = ArmModel::wam();
+        let ik = WamIk::new(&m).unwrap();
+        let pairs = near_pairs(150, 81, 1.5e-3);
+        for step in [0.005, 0.02, 0.05] {
+            let opts = SearchOptions {
+                step,
+                ..SearchOptions::default()
+            };
+            for (x, r) in &pairs {
+                let ex = closest_ik(&ik, x, r, SearchMethod::Exhaustive, &opts).unwrap();
+                for method in [SearchMethod::Local, SearchMethod::Refined] {
+                    let s = closest_ik(&ik, x, r, method, &opts).unwrap();
+                    assert!(
+                        s.manhattan <= ex.manhattan + 1e-12,
+                        "{method:?} step {step}"
+                    );
+                }
+                // Fig. 6 always evaluates theta3_ref and theta3_ref +- step (in range): its
+                // answer is at least as close as the best of those three.
+                let f6 = closest_ik(&ik, x, r, SearchMethod::LocalFig6, &opts).unwrap();
+                let near = [-step, 0.0, step]
+                    .iter()
+                    .filter_map(|o| ik.solve(x, r[2] + o, r).closest_to(r))
+                    .map(|(_, d)| d)
+                    .fold(f64::INFINITY, f64::min);
+                assert!(f6.manhattan <= near + 1e-12);
+            }
+        }
+    }
 }
