@@ -23,19 +23,52 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// The main job; for now the kinematics demo (FK, IK branches, closest-IK path conversion).
+    Demo(cmd::demo::DemoArgs),
     /// Forward kinematics: the tool-plate pose for a joint configuration.
     Fk(cmd::fk::FkArgs),
     /// Fit B's pose (plane, surface, circle edge, mesh) to logged contact data (JSON).
     Fit(cmd::fit::FitArgs),
+    /// Inverse kinematics: all branches for a theta3, or the closest solution by a search.
+    Ik(cmd::ik::IkArgs),
     /// Speed figures measured side by side in one run (medians and ratios).
     Bench(bench::BenchArgs),
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    // `touchfit ... | head` closes stdout early and println! then panics on the broken pipe;
+    // stop quietly instead, as other command-line tools do.
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<String>()
+            .map_or("", String::as_str);
+        if msg.contains("Broken pipe") {
+            std::process::exit(0);
+        }
+        default_hook(info);
+    }));
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) if !e.use_stderr() => e.exit(), // --help, --version
+        Err(e) => {
+            // A malformed argument: one line, like every other error.
+            let text = e.to_string();
+            let line: Vec<&str> = text
+                .lines()
+                .map(str::trim)
+                .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
+                .collect();
+            eprintln!("{}", line.join("; ").replace(":; ", ": "));
+            return ExitCode::from(2);
+        }
+    };
     let result = match cli.command {
+        Command::Demo(a) => cmd::demo::run(&a),
         Command::Fk(a) => cmd::fk::run(&a),
         Command::Fit(a) => cmd::fit::run(&a),
+        Command::Ik(a) => cmd::ik::run(&a),
         Command::Bench(a) => bench::run(&a),
     };
     match result {

@@ -1,4 +1,6 @@
 //! One module per subcommand.
 
 pub mod fit;
+pub mod demo;
 pub mod fk;
+pub mod ik;
