@@ -1,0 +1,128 @@
+//! Path conversion figures (dissertation 3.2): a 1,000-knot path converted end to end, with
+//! the configured local search and with exhaustive search only, side by side.
+
+use super::{median_ns, BenchRow};
+use nalgebra::{Translation3, UnitQuaternion, Vector3};
+use std::f64::consts::PI;
+use touchfit::{
+    check_segment, convert_path, fk, time_knots, ArmModel, CartesianPath, ConvertOptions, Goal,
+    JointSpline, Joints, Pose, SearchMethod, SingularityOptions, SpeedLimits, WamIk,
+};
+
+/// The benchmark path: the tool plate over a table traces a 5 cm circle in the horizontal
+/// plane while turning about its own z axis by up to 0.3 rad and back; it ends where it
+/// starts, at FK of a known configuration (the goal).
+fn circle_path(m: &ArmModel, q: &Joints, n: usize) -> CartesianPath {
+    let x0 = fk(m, q);
+    let z_e = x0.rotation * Vector3::z_axis();
+    let knots = (0..n)
+        .map(|k| {
+            let s = k as f64 / (n - 1) as f64;
+            let a = 2.0 * PI * s;
+            let dp = Vector3::new(0.05 * (a.cos() - 1.0), 0.05 * a.sin(), 0.0);
+            let turn = UnitQuaternion::from_axis_angle(&z_e, 0.3 * (PI * s).sin());
+            Pose::from_parts(
+                Translation3::from(x0.translation.vector + dp),
+                turn * x0.rotation,
+            )
+        })
+        .collect();
+    CartesianPath::from_knots(knots).expect("finite knots")
+}
+
+/// Measures the path figures.
+pub fn run(quick: bool) -> Vec<BenchRow> {
+    let (n, reps) = if quick { (100, 1) } else { (1000, 5) };
+    let m = ArmModel::wam();
+    let ik = WamIk::new(&m).expect("the WAM has the WAM's structure");
+    let q = Joints::from([0.0, 0.9, 0.0, 1.8, 0.0, 0.4, 0.0]);
+    let path = circle_path(&m, &q, n);
+    let goal = Goal::Joints(q);
+    let local = ConvertOptions::default();
+    let exhaustive = ConvertOptions {
+        method: SearchMethod::Exhaustive,
+        ..local
+    };
+    let limits = SpeedLimits::new(0.05, 0.5, 1.0).expect("positive limits");
+    let end_to_end = |opts: &ConvertOptions| {
+        let c = convert_path(&m, &ik, &path, &goal, opts).expect("the goal is FK(q)");
+        let t = time_knots(&path.knots()[c.valid_from..], &c.joints, &limits).expect("timing");
+        let s = JointSpline::fit(&t.knots, &limits.joint).expect("spline");
+        (c, s.sample(m.control.control_rate_hz).expect("rate").len())
+    };
+    let (c_local, samples) = end_to_end(&local);
+    let (c_exh, _) = end_to_end(&exhaustive);
+    // Interleave the two measurements so that machine noise affects both alike.
+    let mut t_local = Vec::new();
+    let mut t_exh = Vec::new();
+    for _ in 0..reps {
+        t_local.push(median_ns(1, || end_to_end(&local)));
+        t_exh.push(median_ns(1, || end_to_end(&exhaustive)));
+    }
+    let med = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (tl, te) = (med(&mut t_local), med(&mut t_exh));
+    // The singularity check alone (Eqs. 26-29), over every segment of the converted path.
+    let sopts = SingularityOptions::default();
+    let t_check = median_ns(reps.max(3), || {
+        let mut faults = 0;
+        for i in 1..c_local.joints.len() {
+            let x = &path.knots()[c_local.valid_from + i - 1];
+            faults += usize::from(
+                check_segment(&m, &c_local.joints[i], &c_local.joints[i - 1], x, &sopts).is_some(),
+            );
+        }
+        faults
+    });
+    let per = |t: f64| t / n as f64;
+    let note = format!(
+        "{n}-knot circle, median of {reps}; valid_from {} (local) / {} (exhaustive); {samples} samples at 500 Hz",
+        c_local.valid_from, c_exh.valid_from
+    );
+    vec![
+        BenchRow::new(
+            "path",
+            "convert+time+spline, Local search",
+            per(tl),
+            "ns/knot",
+            note.clone(),
+        ),
+        BenchRow::new(
+            "path",
+            "convert+time+spline, Exhaustive only",
+            per(te),
+            "ns/knot",
+            note,
+        ),
+        BenchRow::new(
+            "path",
+            "exhaustive / local (end to end)",
+            te / tl,
+            "ratio",
+            "same path, same run, interleaved",
+        ),
+        BenchRow::new(
+            "path",
+            "IK evaluations per knot, Local",
+            c_local.ik_evaluations as f64 / n as f64,
+            "evaluations",
+            format!("{} exhaustive fallbacks", c_local.fallbacks),
+        ),
+        BenchRow::new(
+            "path",
+            "IK evaluations per knot, Exhaustive",
+            c_exh.ik_evaluations as f64 / n as f64,
+            "evaluations",
+            "0.01 rad grid over theta3",
+        ),
+        BenchRow::new(
+            "path",
+            "singularity check (Eqs. 26-29) alone",
+            t_check / (c_local.joints.len().max(2) - 1) as f64,
+            "ns/segment",
+            format!("median of {}", reps.max(3)),
+        ),
+    ]
+}
