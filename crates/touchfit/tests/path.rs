@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use touchfit::{
     check_segment, closest_ik_exhaustive, convert_path, fk, fk_frame, manhattan, patch, time_knots,
     ArmModel, CartesianPath, ConvertOptions, Goal, JointSpline, Joints, PatchMode, PathError, Pose,
-    SingularityOptions, SingularityReason, SpeedLimits, StepLimits, WamIk, DOF,
+    SearchMethod, SingularityOptions, SingularityReason, SpeedLimits, StepLimits, WamIk, DOF,
 };
 
 fn wam() -> (ArmModel, WamIk) {
@@ -134,14 +134,13 @@ fn a_forced_shoulder_flip_is_flagged_at_its_segment_and_the_tail_kept() {
     let (m, ik) = wam();
     let goal = Joints::from([2.0, 1.0, 0.0, 1.0, 0.0, 0.5, 0.0]);
     let path = turn_past_joint1_limit(&m, &goal, 1.0);
-    let c = convert_path(
-        &m,
-        &ik,
-        &path,
-        &Goal::Joints(goal),
-        &ConvertOptions::default(),
-    )
-    .unwrap();
+    // Exhaustive search, so that the tail can be compared with the unchecked exhaustive
+    // chain knot for knot (a local search may settle on a neighbouring theta3).
+    let opts = ConvertOptions {
+        method: SearchMethod::Exhaustive,
+        ..ConvertOptions::default()
+    };
+    let c = convert_path(&m, &ik, &path, &Goal::Joints(goal), &opts).unwrap();
     let s = c.singularity.expect("the flip is detected");
     // Truth: the segment where the unchecked chain of closest solutions jumps (by about 2 pi
     // of Manhattan distance: theta1 - pi, theta2 -> -theta2, theta3 - pi).
@@ -203,7 +202,12 @@ fn relative_jump_thresholds_miss_the_flip_or_raise_false_alarms_this_check_does_
     let (m, ik) = wam();
     let goal = Joints::from([2.0, 1.0, 0.0, 1.0, 0.0, 0.5, 0.0]);
     let path = turn_past_joint1_limit(&m, &goal, 1.0);
-    let opts = ConvertOptions::default();
+    // Exhaustive search: the step sizes along the tail, which the relative threshold
+    // judges, then do not depend on the local search's implementation.
+    let opts = ConvertOptions {
+        method: SearchMethod::Exhaustive,
+        ..ConvertOptions::default()
+    };
     let c = convert_path(&m, &ik, &path, &Goal::Joints(goal), &opts).unwrap();
     let i = c.valid_from;
     assert!(i > 1);
@@ -516,5 +520,39 @@ fn patching_joins_the_current_joints_to_a_replanned_path() {
                 .zip(lim.joint.iter())
                 .all(|(v, l)| v.abs() <= l * (1.0 + 1e-9)));
         }
+    }
+}
+
+#[test]
+fn a_path_through_the_wrist_singularity_with_a_continuous_solution_is_not_flagged() {
+    let (m, ik) = wam();
+    // Joint 6 from 0.3 to -0.3 rad: at the middle knot theta6 = 0 exactly, joints 5 and 7
+    // are aligned and only theta5 + theta7 is determined. The closest solutions stay on the
+    // same branch (the mirrored one is 2 pi away), so nothing is flagged and the joints
+    // move continuously through the singular pose.
+    let q_at = |s: f64| Joints::from([0.2, 0.9, 0.1, 1.7, 0.4, 0.3 - 0.6 * s, -0.2]);
+    let n = 30;
+    let knots: Vec<Pose> = (0..=n)
+        .map(|k| fk(&m, &q_at(f64::from(k) / f64::from(n))))
+        .collect();
+    let path = CartesianPath::from_knots(knots).unwrap();
+    let c = convert_path(
+        &m,
+        &ik,
+        &path,
+        &Goal::Joints(q_at(1.0)),
+        &ConvertOptions::default(),
+    )
+    .unwrap();
+    assert!(c.is_complete(), "{:?}", c.singularity);
+    let (dp, da) = knot_errors(&m, &path, 0, &c.joints);
+    assert!(dp < 1e-9 && da < 1e-9, "{dp} {da}");
+    assert!(
+        c.joints[15][5].abs() < 1e-9,
+        "theta6 at the singular knot: {}",
+        c.joints[15][5]
+    );
+    for w in c.joints.windows(2) {
+        assert!(manhattan(&w[0], &w[1]) < 0.1, "{:?} -> {:?}", w[0], w[1]);
     }
 }
