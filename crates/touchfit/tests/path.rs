@@ -272,6 +272,9 @@ fn knots_out_of_reach_stop_the_conversion_as_unreachable() {
     .unwrap();
     let s = c.singularity.expect("the far knots are out of reach");
     assert_eq!(s.reason, SingularityReason::Unreachable);
+    // The local search found nothing there, so the exhaustive search was run before the knot
+    // was called unreachable.
+    assert!(c.fallbacks >= 1);
     // Truth by geometry: the wrist centre (tool plate minus 0.06 m along z_e) is at most
     // |shoulder-elbow| + |elbow-wrist| = sqrt(0.55^2 + 0.045^2) + sqrt(0.3^2 + 0.045^2)
     // from the shoulder. Knot valid_from is within reach, knot valid_from - 1 beyond it or

@@ -141,10 +141,16 @@ impl CartesianPath {
         let axis = Unit::try_new(*axis_w, 1e-12).ok_or(PathError::Degenerate {
             what: "rotation axis",
         })?;
-        if !angle.is_finite() || !point_w.iter().all(|v| v.is_finite()) {
+        if !angle.is_finite() {
             return Err(PathError::BadParameter {
-                name: "rotation angle or point",
+                name: "rotation angle",
                 value: angle,
+            });
+        }
+        if let Some(v) = point_w.iter().find(|v| !v.is_finite()) {
+            return Err(PathError::BadParameter {
+                name: "rotation axis point",
+                value: *v,
             });
         }
         let radius = {
@@ -349,11 +355,13 @@ mod tests {
             CartesianPath::straight(&start(), &Vector3::x(), &lim),
             Err(PathError::BadParameter { .. })
         ));
-        let two = CartesianPath::from_knots(vec![start()]).unwrap().then(
-            &CartesianPath::from_knots(vec![start(), bad])
-                .unwrap_or_else(|_| CartesianPath::from_knots(vec![start()]).unwrap()),
-        );
-        // The repeated knot is dropped.
-        assert_eq!(two.len(), 1);
+        // `then` drops the repeated junction knot and keeps the rest.
+        let a = CartesianPath::from_knots(vec![Pose::identity(), start()]).unwrap();
+        let b = CartesianPath::from_knots(vec![start(), Pose::translation(0.1, 0.0, 0.0)]).unwrap();
+        let ab = a.then(&b);
+        assert_eq!(ab.len(), 3);
+        assert_eq!(ab.knots()[1], start());
+        let c = CartesianPath::from_knots(vec![Pose::translation(0.2, 0.0, 0.0)]).unwrap();
+        assert_eq!(ab.then(&c).len(), 4);
     }
 }

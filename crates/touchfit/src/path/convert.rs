@@ -231,6 +231,26 @@ pub fn check_segment(
 /// Stops at the first unreachable knot or singular segment and returns the valid tail.
 ///
 /// Errors only when the goal itself has no usable configuration or the options are bad.
+///
+/// # Example
+/// ```
+/// use nalgebra::Vector3;
+/// use touchfit::{convert_path, fk, ArmModel, CartesianPath, ConvertOptions, Goal, Joints,
+///     StepLimits, WamIk};
+/// let wam = ArmModel::wam();
+/// let ik = WamIk::new(&wam).unwrap();
+/// let q = Joints::from([0.0, 0.9, 0.0, 1.8, 0.0, 0.4, 0.0]);
+/// // 2 cm along world x, ending at FK(q): q is the goal configuration.
+/// let x_g = fk(&wam, &q);
+/// let mut x_0 = x_g;
+/// x_0.translation.vector.x -= 0.02;
+/// let path = CartesianPath::straight(&x_0, &Vector3::new(0.02, 0.0, 0.0), &StepLimits::default())
+///     .unwrap();
+/// let conv = convert_path(&wam, &ik, &path, &Goal::Joints(q), &ConvertOptions::default()).unwrap();
+/// assert!(conv.is_complete());
+/// assert_eq!(conv.joints.len(), 5);
+/// assert_eq!(conv.joints[4], q);
+/// ```
 pub fn convert_path(
     model: &ArmModel,
     ik: &WamIk,
