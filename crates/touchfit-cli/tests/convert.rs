@@ -54,8 +54,12 @@ fn the_8cm_slide_file_converts_whole() {
     let v: Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["valid_from"], 0);
     assert!(v["singularity"].is_null());
-    // 8 cm at 0.02 m/s; the joints are far below 0.5 rad/s, so Eq. 31 does not stretch it.
-    assert!((v["duration_s"].as_f64().unwrap() - 4.0).abs() < 1e-9);
+    // Eq. 30: 8 cm at 0.02 m/s is 4 s, and the joints are far below 0.5 rad/s (Eq. 31 does
+    // not stretch it). The spline keeps the plate under 0.02 m/s between knots too: the end
+    // segments (0.25 s each), which start and stop at rest, peak at up to 1.5x their mean,
+    // and every segment keeps a 1% margin, so at most 4 * 1.0101 + 2 * 0.25 * 0.52 s.
+    let d = v["duration_s"].as_f64().unwrap();
+    assert!((4.0..=4.3).contains(&d), "{d}");
     let knots = v["knots"].as_array().unwrap();
     assert_eq!(knots.len(), 17);
     // FK of every joint knot reproduces the file's knot.

@@ -43,8 +43,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         timing.c
     );
 
-    // Monotone cubic spline through the joint knots, never faster than the joint limit.
-    let spline = JointSpline::fit(&timing.knots, &limits.joint)?;
+    // Monotone cubic spline through the joint knots, slowed where a joint or the plate
+    // would exceed its limit between knots.
+    let spline = JointSpline::fit_with_cartesian(&timing.knots, &wam, &limits)?;
     let samples = spline.sample(wam.control.control_rate_hz)?;
     println!(
         "{:.2} s, {} samples at {} Hz, peak joint speed {:.4} rad/s",

@@ -4,9 +4,10 @@ use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use touchfit::{
-    check_segment, closest_ik_exhaustive, convert_path, fk, fk_frame, manhattan, patch, time_knots,
-    ArmModel, CartesianPath, ConvertOptions, Goal, JointSpline, Joints, PatchMode, PathError, Pose,
-    SearchMethod, SingularityOptions, SingularityReason, SpeedLimits, StepLimits, WamIk, DOF,
+    check_segment, closest_ik_exhaustive, convert_path, fk, fk_frame, jacobian_world, manhattan,
+    patch, time_knots, ArmModel, CartesianPath, ConvertOptions, Goal, JointSpline, Joints,
+    PatchMode, PathError, Pose, SearchMethod, SingularityOptions, SingularityReason, SpeedLimits,
+    StepLimits, WamIk, DOF,
 };
 
 fn wam() -> (ArmModel, WamIk) {
@@ -459,10 +460,28 @@ fn property_converted_knots_reproduce_the_path_and_samples_obey_the_limits() {
                     && angle(&w[0], &w[1]) <= lim.angular * dt * (1.0 + 1e-9)
             );
         }
-        let spline = JointSpline::fit(&timing.knots, &lim.joint).unwrap();
+        // (With JointSpline::fit alone the angular speed check below fails: case 3 reaches
+        // 0.683 rad/s against 0.680 between knots.)
+        let spline = JointSpline::fit_with_cartesian(&timing.knots, &m, &lim).unwrap();
         let samples = spline.sample(m.control.control_rate_hz).unwrap();
         for smp in &samples {
             assert!(m.within_limits(&smp.q), "case {case}: {:?}", smp.q);
+            // The tool plate's speeds at every control tick, by the Jacobian.
+            let twist = jacobian_world(&m, &smp.q) * smp.qd;
+            let (v, w) = (
+                twist.fixed_rows::<3>(0).norm(),
+                twist.fixed_rows::<3>(3).norm(),
+            );
+            assert!(
+                v <= lim.linear * (1.0 + 1e-9),
+                "case {case}: {v} m/s > {}",
+                lim.linear
+            );
+            assert!(
+                w <= lim.angular * (1.0 + 1e-9),
+                "case {case}: {w} rad/s > {}",
+                lim.angular
+            );
             for j in 0..DOF {
                 assert!(
                     smp.qd[j].abs() <= lim.joint[j] * (1.0 + 1e-9),

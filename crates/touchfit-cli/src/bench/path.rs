@@ -47,7 +47,7 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
     let end_to_end = |opts: &ConvertOptions| {
         let c = convert_path(&m, &ik, &path, &goal, opts).expect("the goal is FK(q)");
         let t = time_knots(&path.knots()[c.valid_from..], &c.joints, &limits).expect("timing");
-        let s = JointSpline::fit(&t.knots, &limits.joint).expect("spline");
+        let s = JointSpline::fit_with_cartesian(&t.knots, &m, &limits).expect("spline");
         (c, s.sample(m.control.control_rate_hz).expect("rate").len())
     };
     let (c_local, samples) = end_to_end(&local);

@@ -146,9 +146,10 @@ pub fn run(a: &ConvertArgs) -> Result<()> {
     )?;
     let s = conv.valid_from;
     let timing = time_knots(&path.knots()[s..], &conv.joints, &file.limits)?;
-    // The spline may stretch segments to keep the joint speed limit (see JointSpline::fit);
-    // the knot times printed are the spline's.
-    let spline = JointSpline::fit(&timing.knots, &file.limits.joint)?;
+    // The spline may stretch segments to keep the joint and tool-plate speed limits between
+    // the knots (see JointSpline::fit_with_cartesian); the knot times printed are the
+    // spline's.
+    let spline = JointSpline::fit_with_cartesian(&timing.knots, &model, &file.limits)?;
     let knots: Vec<Value> = spline
         .times()
         .iter()
@@ -189,6 +190,11 @@ pub fn run(a: &ConvertArgs) -> Result<()> {
             "peak joint speeds (rad/s): {:.3?} (limit {})",
             max.as_slice(),
             file.limits.joint[0]
+        );
+        let (v, w) = spline.cartesian_peak(&model, 64);
+        println!(
+            "peak tool-plate speeds: {v:.4} m/s (limit {}), {w:.4} rad/s (limit {})",
+            file.limits.linear, file.limits.angular
         );
     }
     Ok(())

@@ -21,7 +21,7 @@ pub use convert::{
     SingularityOptions, SingularityReason,
 };
 pub use patch::{closest_knot, patch, PatchMode, Patched};
-pub use spline::{JointSpline, TrajectorySample};
+pub use spline::{JointSpline, TrajectorySample, CARTESIAN_CHECKS, CARTESIAN_MARGIN};
 pub use timing::{time_knots, SpeedLimits, TimedKnots, Timing};
 
 /// Problems with a path, its parameters or its goal. Fields say what and where (knot

@@ -8,8 +8,16 @@
 //! cubic is a quadratic whose maximum is computed exactly, and segments that would be too
 //! fast are stretched in time (see [`JointSpline::fit`]).
 
-use super::{positive, PathError, TimedKnots};
+use super::{positive, PathError, SpeedLimits, TimedKnots};
+use crate::kinematics::jacobian_world;
 use crate::math::{Joints, DOF};
+use crate::model::ArmModel;
+
+/// Check points per segment for the Cartesian speed limit of
+/// [`JointSpline::fit_with_cartesian`].
+pub const CARTESIAN_CHECKS: usize = 32;
+/// Relative margin below the Cartesian limits that the check points must keep (1%).
+pub const CARTESIAN_MARGIN: f64 = 0.01;
 
 /// One sample of a trajectory.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -85,33 +93,101 @@ impl JointSpline {
             positive("max joint speed", *v)?;
         }
         let mut s = Self::fit_unlimited(knots)?;
-        if s.q.len() < 2 {
-            return Ok(s);
+        s.stretch(|sp| sp.segment_ratios(joint_speed));
+        Ok(s)
+    }
+
+    /// Like [`JointSpline::fit`], and also keeps the end-effector's linear and angular
+    /// speed (tool-plate origin, `|J q'|` from [`jacobian_world`]) within `limits.linear`
+    /// and `limits.angular` between the knots, not only on average over each segment as
+    /// Eq. 30 does (a cubic's peak can be 1.5x its secant).
+    ///
+    /// The Cartesian speed is not polynomial in time, so it is checked rather than solved:
+    /// on [`CARTESIAN_CHECKS`] + 1 evenly spaced points of every segment, against the limits
+    /// reduced by [`CARTESIAN_MARGIN`] (a smooth peak between check points exceeds the
+    /// checked values by a relative amount of order `(1 / 2 CARTESIAN_CHECKS)^2`, far below
+    /// the margin). Segments that exceed are stretched as in [`JointSpline::fit`], with the
+    /// same uniform rescaling at the end.
+    pub fn fit_with_cartesian(
+        knots: &TimedKnots,
+        model: &ArmModel,
+        limits: &SpeedLimits,
+    ) -> Result<JointSpline, PathError> {
+        let limits = SpeedLimits::per_joint(limits.linear, limits.angular, limits.joint)?;
+        let mut s = Self::fit_unlimited(knots)?;
+        s.stretch(|sp| {
+            let joint = sp.segment_ratios(&limits.joint);
+            (0..joint.len())
+                .map(|k| {
+                    let (v, w) = sp.segment_cartesian_peak(model, k);
+                    let cart =
+                        (v / limits.linear).max(w / limits.angular) / (1.0 - CARTESIAN_MARGIN);
+                    joint[k].max(cart)
+                })
+                .collect()
+        });
+        Ok(s)
+    }
+
+    /// Peak linear and angular tool-plate speed over the check points of segment `k`.
+    fn segment_cartesian_peak(&self, model: &ArmModel, k: usize) -> (f64, f64) {
+        let mut peak: (f64, f64) = (0.0, 0.0);
+        for i in 0..=CARTESIAN_CHECKS {
+            let (q, qd) = self.eval_segment(k, i as f64 / CARTESIAN_CHECKS as f64);
+            let twist = jacobian_world(model, &q) * qd;
+            let v = twist.fixed_rows::<3>(0).norm();
+            let w = twist.fixed_rows::<3>(3).norm();
+            peak = (peak.0.max(v), peak.1.max(w));
         }
-        let mut h: Vec<f64> = s.times.windows(2).map(|w| w[1] - w[0]).collect();
-        for _ in 0..32 {
-            let ratios = s.segment_ratios(joint_speed);
-            if ratios.iter().all(|r| *r <= 1.0) {
-                return Ok(s);
+        peak
+    }
+
+    /// Peak linear and angular tool-plate speed (m/s, rad/s) over `per_segment` + 1 evenly
+    /// spaced points of every segment (a sampled estimate, for reports and tests).
+    #[must_use]
+    pub fn cartesian_peak(&self, model: &ArmModel, per_segment: usize) -> (f64, f64) {
+        let n = per_segment.max(1);
+        let mut peak: (f64, f64) = (0.0, 0.0);
+        for k in 0..self.q.len().saturating_sub(1) {
+            for i in 0..=n {
+                let (q, qd) = self.eval_segment(k, i as f64 / n as f64);
+                let twist = jacobian_world(model, &q) * qd;
+                peak = (
+                    peak.0.max(twist.fixed_rows::<3>(0).norm()),
+                    peak.1.max(twist.fixed_rows::<3>(3).norm()),
+                );
             }
-            for (hk, r) in h.iter_mut().zip(&ratios) {
-                if *r > 1.0 {
-                    *hk *= r * (1.0 + 1e-12);
+        }
+        peak
+    }
+
+    /// Stretches segments whose ratio (peak speed / limit, by `ratios`) exceeds 1: up to 32
+    /// rounds of per-segment stretching, then one uniform scale by the worst remaining
+    /// ratio, which divides every velocity (joint and Cartesian) by it exactly.
+    fn stretch(&mut self, ratios: impl Fn(&JointSpline) -> Vec<f64>) {
+        if self.q.len() < 2 {
+            return;
+        }
+        let mut h: Vec<f64> = self.times.windows(2).map(|w| w[1] - w[0]).collect();
+        for _ in 0..32 {
+            let r = ratios(self);
+            if r.iter().all(|x| *x <= 1.0) {
+                return;
+            }
+            for (hk, rk) in h.iter_mut().zip(&r) {
+                if *rk > 1.0 {
+                    *hk *= rk * (1.0 + 1e-12);
                 }
             }
-            s.set_durations(&h);
+            self.set_durations(&h);
         }
-        let worst = s
-            .segment_ratios(joint_speed)
-            .into_iter()
-            .fold(1.0, f64::max);
+        let worst = ratios(self).into_iter().fold(1.0, f64::max);
         if worst > 1.0 {
             for hk in &mut h {
                 *hk *= worst * (1.0 + 1e-12);
             }
-            s.set_durations(&h);
+            self.set_durations(&h);
         }
-        Ok(s)
     }
 
     /// Fits the spline through `knots` with their times as given (no speed limit).
@@ -243,7 +319,12 @@ impl JointSpline {
         // The segment k with times[k] <= t < times[k+1].
         let k = self.times.partition_point(|tk| *tk <= t) - 1;
         let h = self.times[k + 1] - self.times[k];
-        let s = (t - self.times[k]) / h;
+        self.eval_segment(k, (t - self.times[k]) / h)
+    }
+
+    /// Position and velocity at the fraction `s` in [0, 1] of segment `k`.
+    fn eval_segment(&self, k: usize, s: f64) -> (Joints, Joints) {
+        let h = self.times[k + 1] - self.times[k];
         let (s2, s3) = (s * s, s * s * s);
         let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
         let h10 = s3 - 2.0 * s2 + s;
