@@ -76,6 +76,19 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
         }
         faults
     });
+    // The spline stage alone: joint limits only, and joint plus tool-plate limits.
+    let timed = time_knots(
+        &path.knots()[c_local.valid_from..],
+        &c_local.joints,
+        &limits,
+    )
+    .expect("timing");
+    let t_spline = median_ns(reps.max(3), || {
+        JointSpline::fit(&timed.knots, &limits.joint)
+    });
+    let t_spline_cart = median_ns(reps.max(3), || {
+        JointSpline::fit_with_cartesian(&timed.knots, &m, &limits)
+    });
     let per = |t: f64| t / n as f64;
     let note = format!(
         "{n}-knot circle, median of {reps}; valid_from {} (local) / {} (exhaustive); {samples} samples at 500 Hz",
@@ -116,6 +129,23 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
             c_exh.ik_evaluations as f64 / n as f64,
             "evaluations",
             "0.01 rad grid over theta3",
+        ),
+        BenchRow::new(
+            "path",
+            "spline fit, joint limits only",
+            per(t_spline),
+            "ns/knot",
+            format!("median of {}", reps.max(3)),
+        ),
+        BenchRow::new(
+            "path",
+            "spline fit, joint + tool-plate limits",
+            per(t_spline_cart),
+            "ns/knot",
+            format!(
+                "median of {}; 33 Jacobians per segment per round",
+                reps.max(3)
+            ),
         ),
         BenchRow::new(
             "path",

@@ -18,6 +18,8 @@ use crate::model::ArmModel;
 pub const CARTESIAN_CHECKS: usize = 32;
 /// Relative margin below the Cartesian limits that the check points must keep (1%).
 pub const CARTESIAN_MARGIN: f64 = 0.01;
+/// Extra factor on each per-segment stretch.
+const STRETCH_SLACK: f64 = 1.001;
 
 /// One sample of a trajectory.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -93,7 +95,7 @@ impl JointSpline {
             positive("max joint speed", *v)?;
         }
         let mut s = Self::fit_unlimited(knots)?;
-        s.stretch(|sp| sp.segment_ratios(joint_speed));
+        s.stretch(|sp, k| sp.segment_ratio(k, joint_speed));
         Ok(s)
     }
 
@@ -115,16 +117,10 @@ impl JointSpline {
     ) -> Result<JointSpline, PathError> {
         let limits = SpeedLimits::per_joint(limits.linear, limits.angular, limits.joint)?;
         let mut s = Self::fit_unlimited(knots)?;
-        s.stretch(|sp| {
-            let joint = sp.segment_ratios(&limits.joint);
-            (0..joint.len())
-                .map(|k| {
-                    let (v, w) = sp.segment_cartesian_peak(model, k);
-                    let cart =
-                        (v / limits.linear).max(w / limits.angular) / (1.0 - CARTESIAN_MARGIN);
-                    joint[k].max(cart)
-                })
-                .collect()
+        s.stretch(|sp, k| {
+            let (v, w) = sp.segment_cartesian_peak(model, k);
+            let cart = (v / limits.linear).max(w / limits.angular) / (1.0 - CARTESIAN_MARGIN);
+            sp.segment_ratio(k, &limits.joint).max(cart)
         });
         Ok(s)
     }
@@ -161,27 +157,47 @@ impl JointSpline {
         peak
     }
 
-    /// Stretches segments whose ratio (peak speed / limit, by `ratios`) exceeds 1: up to 32
-    /// rounds of per-segment stretching, then one uniform scale by the worst remaining
-    /// ratio, which divides every velocity (joint and Cartesian) by it exactly.
-    fn stretch(&mut self, ratios: impl Fn(&JointSpline) -> Vec<f64>) {
+    /// Stretches segments whose ratio (peak speed / limit, by `ratio(spline, segment)`)
+    /// exceeds 1: up to 32 rounds of per-segment stretching, then one uniform scale by the
+    /// worst remaining ratio, which divides every velocity (joint and Cartesian) by it
+    /// exactly.
+    fn stretch(&mut self, ratio: impl Fn(&JointSpline, usize) -> f64) {
         if self.q.len() < 2 {
             return;
         }
+        let segs = self.q.len() - 1;
         let mut h: Vec<f64> = self.times.windows(2).map(|w| w[1] - w[0]).collect();
+        let mut r: Vec<f64> = (0..segs).map(|k| ratio(self, k)).collect();
         for _ in 0..32 {
-            let r = ratios(self);
-            if r.iter().all(|x| *x <= 1.0) {
+            let over: Vec<usize> = (0..segs).filter(|&k| r[k] > 1.0).collect();
+            if over.is_empty() {
                 return;
             }
-            for (hk, rk) in h.iter_mut().zip(&r) {
-                if *rk > 1.0 {
-                    *hk *= rk * (1.0 + 1e-12);
-                }
+            // A little slack (0.1%) so that the neighbours' tangents, which change with the
+            // stretch, do not push a segment just over its limit again round after round.
+            for &k in &over {
+                h[k] *= r[k] * STRETCH_SLACK;
             }
             self.set_durations(&h);
+            // Stretching segment k changes the tangents at knots k and k + 1, so only
+            // segments k - 1, k and k + 1 need a new ratio.
+            let mut dirty = vec![false; segs];
+            for &k in &over {
+                for d in dirty
+                    .iter_mut()
+                    .take((k + 2).min(segs))
+                    .skip(k.saturating_sub(1))
+                {
+                    *d = true;
+                }
+            }
+            for k in 0..segs {
+                if dirty[k] {
+                    r[k] = ratio(self, k);
+                }
+            }
         }
-        let worst = ratios(self).into_iter().fold(1.0, f64::max);
+        let worst = r.iter().copied().fold(1.0, f64::max);
         if worst > 1.0 {
             for hk in &mut h {
                 *hk *= worst * (1.0 + 1e-12);
@@ -243,23 +259,19 @@ impl JointSpline {
     }
 
     /// Per segment, the largest ratio of exact peak joint speed to the joint's limit.
-    fn segment_ratios(&self, joint_speed: &Joints) -> Vec<f64> {
-        (0..self.q.len() - 1)
-            .map(|k| {
-                let h = self.times[k + 1] - self.times[k];
-                (0..DOF)
-                    .map(|j| {
-                        segment_max_speed(
-                            h,
-                            self.q[k][j],
-                            self.q[k + 1][j],
-                            self.m[k][j],
-                            self.m[k + 1][j],
-                        ) / joint_speed[j]
-                    })
-                    .fold(0.0, f64::max)
+    fn segment_ratio(&self, k: usize, joint_speed: &Joints) -> f64 {
+        let h = self.times[k + 1] - self.times[k];
+        (0..DOF)
+            .map(|j| {
+                segment_max_speed(
+                    h,
+                    self.q[k][j],
+                    self.q[k + 1][j],
+                    self.m[k][j],
+                    self.m[k + 1][j],
+                ) / joint_speed[j]
             })
-            .collect()
+            .fold(0.0, f64::max)
     }
 
     /// Exact peak speed of each joint over the whole trajectory (rad/s).
