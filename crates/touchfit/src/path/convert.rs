@@ -354,3 +354,43 @@ pub fn convert_path(
         fallbacks,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sample_count_follows_the_largest_joint_change() {
+        let m = ArmModel::wam();
+        let opts = SingularityOptions::default();
+        let q = Joints::from([0.1, 0.8, 0.2, 1.6, -0.6, 1.0, 0.5]);
+        let mut far = q;
+        far[4] += std::f64::consts::PI;
+        far[5] = -1.0;
+        far[6] -= std::f64::consts::PI;
+        // The mirrored wrist: pi on joints 5 and 7 -> ceil(100 pi) = 315 samples.
+        let f = check_segment(&m, &q, &far, &fk(&m, &far), &opts).unwrap();
+        assert_eq!(f.samples, 315);
+        // A standstill is never a singularity, and small steps get min_samples.
+        assert!(check_segment(&m, &q, &q, &fk(&m, &q), &opts).is_none());
+        let mut near = q;
+        near[0] += 0.01;
+        assert!(check_segment(&m, &q, &near, &fk(&m, &near), &opts).is_none());
+    }
+
+    #[test]
+    fn knot_joints_index_the_path() {
+        let c = Conversion {
+            valid_from: 3,
+            joints: vec![Joints::repeat(1.0), Joints::repeat(2.0)],
+            singularity: None,
+            ik_evaluations: 0,
+            fallbacks: 0,
+        };
+        assert_eq!(c.knot_joints(2), None);
+        assert_eq!(c.knot_joints(4), Some(&Joints::repeat(2.0)));
+        assert_eq!(c.knot_joints(5), None);
+        assert_eq!(SingularityReason::Orientation.to_string(), "orientation");
+        assert_eq!(SingularityReason::Unreachable.as_str(), "unreachable");
+    }
+}

@@ -6,8 +6,8 @@
 //!
 //! The pipeline, one function per stage:
 //! [`CartesianPath`] -> [`convert_path`] ([`Conversion`]) -> [`time_knots`] ([`Timing`])
-//! -> [`JointSpline::fit`] -> [`JointSpline::sample`]; [`patch`] joins a new plan to the
-//! current joints.
+//! -> [`JointSpline::fit_with_cartesian`] (or [`JointSpline::fit`] for joint limits only)
+//! -> [`JointSpline::sample`]; [`patch`] joins a new plan to the current joints.
 
 mod cartesian;
 mod convert;
