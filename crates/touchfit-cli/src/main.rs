@@ -31,6 +31,8 @@ enum Command {
     Fit(cmd::fit::FitArgs),
     /// Inverse kinematics: all branches for a theta3, or the closest solution by a search.
     Ik(cmd::ik::IkArgs),
+    /// Convert a Cartesian path file to a timed, singularity-free joint trajectory.
+    Convert(cmd::convert::ConvertArgs),
     /// Speed figures measured side by side in one run (medians and ratios).
     Bench(bench::BenchArgs),
 }
@@ -69,6 +71,7 @@ fn main() -> ExitCode {
         Command::Fk(a) => cmd::fk::run(&a),
         Command::Fit(a) => cmd::fit::run(&a),
         Command::Ik(a) => cmd::ik::run(&a),
+        Command::Convert(a) => cmd::convert::run(&a),
         Command::Bench(a) => bench::run(&a),
     };
     match result {

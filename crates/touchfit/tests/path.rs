@@ -4,9 +4,10 @@ use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use touchfit::{
-    check_segment, closest_ik_exhaustive, convert_path, fk, fk_frame, manhattan, patch, time_knots,
-    ArmModel, CartesianPath, ConvertOptions, Goal, JointSpline, Joints, PatchMode, PathError, Pose,
-    SingularityOptions, SingularityReason, SpeedLimits, StepLimits, WamIk, DOF,
+    check_segment, closest_ik_exhaustive, convert_path, fk, fk_frame, jacobian_world, manhattan,
+    patch, time_knots, ArmModel, CartesianPath, ConvertOptions, Goal, JointSpline, Joints,
+    PatchMode, PathError, Pose, SearchMethod, SingularityOptions, SingularityReason, SpeedLimits,
+    StepLimits, WamIk, DOF,
 };
 
 fn wam() -> (ArmModel, WamIk) {
@@ -134,14 +135,13 @@ fn a_forced_shoulder_flip_is_flagged_at_its_segment_and_the_tail_kept() {
     let (m, ik) = wam();
     let goal = Joints::from([2.0, 1.0, 0.0, 1.0, 0.0, 0.5, 0.0]);
     let path = turn_past_joint1_limit(&m, &goal, 1.0);
-    let c = convert_path(
-        &m,
-        &ik,
-        &path,
-        &Goal::Joints(goal),
-        &ConvertOptions::default(),
-    )
-    .unwrap();
+    // Exhaustive search, so that the tail can be compared with the unchecked exhaustive
+    // chain knot for knot (a local search may settle on a neighbouring theta3).
+    let opts = ConvertOptions {
+        method: SearchMethod::Exhaustive,
+        ..ConvertOptions::default()
+    };
+    let c = convert_path(&m, &ik, &path, &Goal::Joints(goal), &opts).unwrap();
     let s = c.singularity.expect("the flip is detected");
     // Truth: the segment where the unchecked chain of closest solutions jumps (by about 2 pi
     // of Manhattan distance: theta1 - pi, theta2 -> -theta2, theta3 - pi).
@@ -203,7 +203,12 @@ fn relative_jump_thresholds_miss_the_flip_or_raise_false_alarms_this_check_does_
     let (m, ik) = wam();
     let goal = Joints::from([2.0, 1.0, 0.0, 1.0, 0.0, 0.5, 0.0]);
     let path = turn_past_joint1_limit(&m, &goal, 1.0);
-    let opts = ConvertOptions::default();
+    // Exhaustive search: the step sizes along the tail, which the relative threshold
+    // judges, then do not depend on the local search's implementation.
+    let opts = ConvertOptions {
+        method: SearchMethod::Exhaustive,
+        ..ConvertOptions::default()
+    };
     let c = convert_path(&m, &ik, &path, &Goal::Joints(goal), &opts).unwrap();
     let i = c.valid_from;
     assert!(i > 1);
@@ -268,6 +273,9 @@ fn knots_out_of_reach_stop_the_conversion_as_unreachable() {
     .unwrap();
     let s = c.singularity.expect("the far knots are out of reach");
     assert_eq!(s.reason, SingularityReason::Unreachable);
+    // The local search found nothing there, so the exhaustive search was run before the knot
+    // was called unreachable.
+    assert!(c.fallbacks >= 1);
     // Truth by geometry: the wrist centre (tool plate minus 0.06 m along z_e) is at most
     // |shoulder-elbow| + |elbow-wrist| = sqrt(0.55^2 + 0.045^2) + sqrt(0.3^2 + 0.045^2)
     // from the shoulder. Knot valid_from is within reach, knot valid_from - 1 beyond it or
@@ -452,10 +460,28 @@ fn property_converted_knots_reproduce_the_path_and_samples_obey_the_limits() {
                     && angle(&w[0], &w[1]) <= lim.angular * dt * (1.0 + 1e-9)
             );
         }
-        let spline = JointSpline::fit(&timing.knots, &lim.joint).unwrap();
+        // (With JointSpline::fit alone the angular speed check below fails: case 3 reaches
+        // 0.683 rad/s against 0.680 between knots.)
+        let spline = JointSpline::fit_with_cartesian(&timing.knots, &m, &lim).unwrap();
         let samples = spline.sample(m.control.control_rate_hz).unwrap();
         for smp in &samples {
             assert!(m.within_limits(&smp.q), "case {case}: {:?}", smp.q);
+            // The tool plate's speeds at every control tick, by the Jacobian.
+            let twist = jacobian_world(&m, &smp.q) * smp.qd;
+            let (v, w) = (
+                twist.fixed_rows::<3>(0).norm(),
+                twist.fixed_rows::<3>(3).norm(),
+            );
+            assert!(
+                v <= lim.linear * (1.0 + 1e-9),
+                "case {case}: {v} m/s > {}",
+                lim.linear
+            );
+            assert!(
+                w <= lim.angular * (1.0 + 1e-9),
+                "case {case}: {w} rad/s > {}",
+                lim.angular
+            );
             for j in 0..DOF {
                 assert!(
                     smp.qd[j].abs() <= lim.joint[j] * (1.0 + 1e-9),
@@ -516,5 +542,39 @@ fn patching_joins_the_current_joints_to_a_replanned_path() {
                 .zip(lim.joint.iter())
                 .all(|(v, l)| v.abs() <= l * (1.0 + 1e-9)));
         }
+    }
+}
+
+#[test]
+fn a_path_through_the_wrist_singularity_with_a_continuous_solution_is_not_flagged() {
+    let (m, ik) = wam();
+    // Joint 6 from 0.3 to -0.3 rad: at the middle knot theta6 = 0 exactly, joints 5 and 7
+    // are aligned and only theta5 + theta7 is determined. The closest solutions stay on the
+    // same branch (the mirrored one is 2 pi away), so nothing is flagged and the joints
+    // move continuously through the singular pose.
+    let q_at = |s: f64| Joints::from([0.2, 0.9, 0.1, 1.7, 0.4, 0.3 - 0.6 * s, -0.2]);
+    let n = 30;
+    let knots: Vec<Pose> = (0..=n)
+        .map(|k| fk(&m, &q_at(f64::from(k) / f64::from(n))))
+        .collect();
+    let path = CartesianPath::from_knots(knots).unwrap();
+    let c = convert_path(
+        &m,
+        &ik,
+        &path,
+        &Goal::Joints(q_at(1.0)),
+        &ConvertOptions::default(),
+    )
+    .unwrap();
+    assert!(c.is_complete(), "{:?}", c.singularity);
+    let (dp, da) = knot_errors(&m, &path, 0, &c.joints);
+    assert!(dp < 1e-9 && da < 1e-9, "{dp} {da}");
+    assert!(
+        c.joints[15][5].abs() < 1e-9,
+        "theta6 at the singular knot: {}",
+        c.joints[15][5]
+    );
+    for w in c.joints.windows(2) {
+        assert!(manhattan(&w[0], &w[1]) < 0.1, "{:?} -> {:?}", w[0], w[1]);
     }
 }

@@ -11,6 +11,7 @@ use std::time::Instant;
 
 mod control;
 mod kinematics;
+mod path;
 
 /// One measured figure.
 #[derive(Debug, Clone, Serialize)]
@@ -70,6 +71,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     let mut rows: Vec<BenchRow> = Vec::new();
     rows.extend(kinematics::run(a.quick));
     rows.extend(control::run(a.quick));
+    rows.extend(path::run(a.quick));
     if a.json {
         println!("{}", serde_json::json!({ "rows": rows }));
     } else {

@@ -2,5 +2,6 @@
 
 pub mod fit;
 pub mod demo;
+pub mod convert;
 pub mod fk;
 pub mod ik;

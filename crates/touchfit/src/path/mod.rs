@@ -6,8 +6,8 @@
 //!
 //! The pipeline, one function per stage:
 //! [`CartesianPath`] -> [`convert_path`] ([`Conversion`]) -> [`time_knots`] ([`Timing`])
-//! -> [`JointSpline::fit`] -> [`JointSpline::sample`]; [`patch`] joins a new plan to the
-//! current joints.
+//! -> [`JointSpline::fit_with_cartesian`] (or [`JointSpline::fit`] for joint limits only)
+//! -> [`JointSpline::sample`]; [`patch`] joins a new plan to the current joints.
 
 mod cartesian;
 mod convert;
@@ -21,7 +21,7 @@ pub use convert::{
     SingularityOptions, SingularityReason,
 };
 pub use patch::{closest_knot, patch, PatchMode, Patched};
-pub use spline::{JointSpline, TrajectorySample};
+pub use spline::{JointSpline, TrajectorySample, CARTESIAN_CHECKS, CARTESIAN_MARGIN};
 pub use timing::{time_knots, SpeedLimits, TimedKnots, Timing};
 
 /// Problems with a path, its parameters or its goal. Fields say what and where (knot
