@@ -27,12 +27,16 @@
 #![warn(missing_docs)]
 
 mod control;
+mod geometry;
 mod kinematics;
 mod math;
 mod model;
+mod path;
 mod robot;
+mod task;
 
 pub use control::*;
+pub use geometry::*;
 pub use kinematics::*;
 pub use math::{
     inverse_pose, manhattan, pose_from_row_major, pose_from_translation_axis_angle,
@@ -40,4 +44,6 @@ pub use math::{
     rotation_cos_angle, wrap_angle, Joints, Pose, PoseError, DOF,
 };
 pub use model::{ArmModel, ControlDefaults, DhRow, LinkInertia, ModelError, WAM7_TOML};
+pub use path::*;
 pub use robot::{check_torques, Robot, RobotError, RobotState};
+pub use task::*;
