@@ -29,6 +29,8 @@
 mod geometry;
 mod control;
 mod estimate;
+mod control;
+mod geometry;
 mod kinematics;
 mod math;
 mod model;
@@ -39,6 +41,8 @@ mod task;
 pub use geometry::*;
 pub use control::*;
 pub use estimate::*;
+pub use control::*;
+pub use geometry::*;
 pub use kinematics::*;
 pub use math::{
     inverse_pose, manhattan, pose_from_row_major, pose_from_translation_axis_angle,

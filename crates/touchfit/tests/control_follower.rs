@@ -61,6 +61,38 @@ fn sampled_trajectory_interpolates_its_knots_with_consistent_velocities() {
 }
 
 #[test]
+fn references_run_on_move_time_from_their_own_start() {
+    let a = Joints::from(Q_START);
+    let b = a + Joints::repeat(0.1);
+    // Absolute times starting at 5 s behave like the same samples from 0.
+    let from0 = SampledTrajectory::new(&quintic(&a, &b, 1.0, 0.1)).unwrap();
+    let shifted: Vec<_> = quintic(&a, &b, 1.0, 0.1)
+        .into_iter()
+        .map(|(t, q)| (t + 5.0, q))
+        .collect();
+    let from5 = SampledTrajectory::new(&shifted).unwrap();
+    assert!((from5.duration() - 1.0).abs() < 1e-12);
+    for k in 0..=20 {
+        let t = f64::from(k) * 0.05;
+        let (q0, v0) = from0.sample(t);
+        let (q5, v5) = from5.sample(t);
+        assert!((q0 - q5).norm() < 1e-12 && (v0 - v5).norm() < 1e-9);
+    }
+    // The path module's spline through the same knots, started at 2 s.
+    let knots = touchfit::TimedKnots {
+        times: vec![2.0, 2.5, 3.0],
+        joints: vec![a, (a + b) * 0.5, b],
+    };
+    let spline = touchfit::JointSpline::fit_unlimited(&knots).unwrap();
+    assert!((JointReference::duration(&spline) - 1.0).abs() < 1e-12);
+    for k in 0..=20 {
+        let t = f64::from(k) * 0.05;
+        assert_eq!(JointReference::sample(&spline, t), spline.eval(2.0 + t));
+    }
+    assert_eq!(JointReference::sample(&spline, 1.0).0, b);
+}
+
+#[test]
 fn malformed_trajectories_name_the_sample() {
     let q = Joints::zeros();
     let err = SampledTrajectory::new(&[(0.0, q), (0.1, q), (0.1, q)]).unwrap_err();

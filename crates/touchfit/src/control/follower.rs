@@ -18,12 +18,13 @@ use crate::control::ControlError;
 use crate::kinematics::{fk_frame, WamIk};
 use crate::math::Joints;
 use crate::model::ArmModel;
+use crate::path::JointSpline;
 use crate::robot::{Robot, RobotState};
 use nalgebra::Vector3;
 
 /// A joint-space reference the follower can sample: the planned joints and velocities as
 /// functions of the move's time (s, from 0 at the start of the move). The path module's
-/// splines implement it; [`SampledTrajectory`] is a plain sampled one.
+/// [`JointSpline`] implements it; [`SampledTrajectory`] is a plain sampled one.
 pub trait JointReference {
     /// The time at which the reference ends (s); sampling later returns the final point.
     fn duration(&self) -> f64;
@@ -44,7 +45,8 @@ pub struct SampledTrajectory {
 
 impl SampledTrajectory {
     /// Builds the trajectory. Times must be finite and strictly increasing, joints finite;
-    /// the first time is the start (usually 0). Errors name the offending sample.
+    /// the first sample's time is the start of the move (move time 0), so absolute times
+    /// work as well as times from 0. Errors name the offending sample.
     pub fn new(samples: &[(f64, Joints)]) -> Result<SampledTrajectory, ControlError> {
         if samples.is_empty() {
             return Err(ControlError::BadTrajectory {
@@ -102,10 +104,11 @@ impl SampledTrajectory {
 
 impl JointReference for SampledTrajectory {
     fn duration(&self) -> f64 {
-        self.times[self.times.len() - 1]
+        self.times[self.times.len() - 1] - self.times[0]
     }
 
     fn sample(&self, t: f64) -> (Joints, Joints) {
+        let t = self.times[0] + t;
         let n = self.times.len();
         if n == 1 || t <= self.times[0] {
             return (self.q[0], Joints::zeros());
@@ -130,6 +133,17 @@ impl JointReference for SampledTrajectory {
         let d11 = 3.0 * s2 - 2.0 * s;
         let qd = q0 * (d00 / h) + v0 * d10 + q1 * (d01 / h) + v1 * d11;
         (q, qd)
+    }
+}
+
+/// The path module's spline, from its own start time.
+impl JointReference for JointSpline {
+    fn duration(&self) -> f64 {
+        JointSpline::duration(self)
+    }
+
+    fn sample(&self, t: f64) -> (Joints, Joints) {
+        self.eval(self.start() + t)
     }
 }
 
