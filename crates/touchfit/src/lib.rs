@@ -26,10 +26,8 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
-mod geometry;
 mod control;
 mod estimate;
-mod control;
 mod geometry;
 mod kinematics;
 mod math;
@@ -38,10 +36,8 @@ mod path;
 mod robot;
 mod task;
 
-pub use geometry::*;
 pub use control::*;
 pub use estimate::*;
-pub use control::*;
 pub use geometry::*;
 pub use kinematics::*;
 pub use math::{

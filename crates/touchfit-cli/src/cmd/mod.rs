@@ -1,7 +1,7 @@
 //! One module per subcommand.
 
-pub mod fit;
-pub mod demo;
 pub mod convert;
+pub mod demo;
+pub mod fit;
 pub mod fk;
 pub mod ik;
