@@ -97,7 +97,7 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
     vec![
         BenchRow::new(
             "path",
-            "convert+time+spline, Local search",
+            "convert+time+spline, Refined search",
             per(tl),
             "ns/knot",
             note.clone(),
@@ -118,7 +118,7 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
         ),
         BenchRow::new(
             "path",
-            "IK evaluations per knot, Local",
+            "IK evaluations per knot, Refined",
             c_local.ik_evaluations as f64 / n as f64,
             "evaluations",
             format!("{} exhaustive fallbacks", c_local.fallbacks),

@@ -331,8 +331,13 @@ impl WamIk {
         reference: &Joints,
     ) {
         let c6 = q[(2, 2)].clamp(-1.0, 1.0);
-        let theta6_abs = c6.acos();
-        if theta6_abs.sin() < WRIST_SINGULAR {
+        // |sin(theta6)| from the third column (Eq. 102: Q13 = c5 s6, Q23 = s5 s6), accurate to
+        // rounding near theta6 = 0 where sin(acos(Q33)) is not: Q33 = 1 - 1e-16 would give
+        // 1.5e-8 and send an exactly singular wrist down the regular branch, where theta5 is
+        // then the angle of rounding noise.
+        let s6 = q[(0, 2)].hypot(q[(1, 2)]);
+        let theta6_abs = s6.atan2(c6);
+        if s6 < WRIST_SINGULAR {
             // Joints 5 and 7 aligned. cos(theta6) = 1 (theta6 = pi is out of every sane
             // range; handled alike with the sum replaced by the difference).
             let theta6 = if c6 > 0.0 { 0.0 } else { PI };

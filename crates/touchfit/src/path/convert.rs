@@ -66,8 +66,11 @@ impl Default for SingularityOptions {
 /// Parameters of [`convert_path`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ConvertOptions {
-    /// The closest-IK search for each earlier knot (3.2.1). Local by default; when it finds
-    /// nothing the exhaustive search is tried before the knot is called unreachable.
+    /// The closest-IK search for each earlier knot (3.2.1). Local search with refinement by
+    /// default: at the wrist singularity the grid-only local search can jump between grid
+    /// values of theta3 that the singularity check then flags, while the refined search
+    /// follows the continuous optimum. When it finds nothing the exhaustive search is tried
+    /// before the knot is called unreachable.
     pub method: SearchMethod,
     /// Parameters of the closest-IK searches.
     pub search: SearchOptions,
@@ -80,7 +83,7 @@ pub struct ConvertOptions {
 impl Default for ConvertOptions {
     fn default() -> Self {
         ConvertOptions {
-            method: SearchMethod::Local,
+            method: SearchMethod::Refined,
             search: SearchOptions::default(),
             singularity: SingularityOptions::default(),
             goal_tolerance: 1e-6,
