@@ -167,6 +167,11 @@ pub struct FollowOptions {
     pub force_point_e: Vector3<f64>,
     /// Clear the PID integral at the start of the move. Default true.
     pub reset_integral: bool,
+    /// The point (tool-plate frame, m) whose planned and sensed positions give Eq. 32's
+    /// error; the plate origin by default. With a long held part the torque-limited wrist
+    /// can yield and swing the plate back onto its plan while the part's tip stays blocked,
+    /// so a contact move measures the error where the part touches.
+    pub error_point_e: Vector3<f64>,
 }
 
 impl FollowOptions {
@@ -181,6 +186,7 @@ impl FollowOptions {
             estimate_force: true,
             force_point_e: Vector3::zeros(),
             reset_integral: true,
+            error_point_e: Vector3::zeros(),
         }
     }
 }
@@ -370,8 +376,12 @@ impl<'a> TrajectoryFollower<'a> {
                 }
                 None => q_planned,
             };
-            let p_planned = fk_frame(self.model, &q_planned).p;
-            let p_sensed = fk_frame(self.model, &state.q).p;
+            let at = |q: &Joints| {
+                let f = fk_frame(self.model, q);
+                f.r * self.options.error_point_e + f.p
+            };
+            let p_planned = at(&q_planned);
+            let p_sensed = at(&state.q);
             let position_error = (p_planned - p_sensed).norm();
             max_err = max_err.max(position_error);
             let cmd = self
@@ -459,7 +469,11 @@ impl<'a> TrajectoryFollower<'a> {
         let dt = robot.period();
         let mut state = robot.state();
         let z = Joints::zeros();
-        let p_hold = fk_frame(self.model, hold).p;
+        let at = |q: &Joints| {
+            let f = fk_frame(self.model, q);
+            f.r * self.options.error_point_e + f.p
+        };
+        let p_hold = at(hold);
         while state.time - stop_time < self.options.hold_time - 0.5 * dt {
             let cmd = self.controller.update(dt, hold, &z, &state.q, &state.qd);
             let force = if self.options.estimate_force {
@@ -476,7 +490,7 @@ impl<'a> TrajectoryFollower<'a> {
                 q: state.q,
                 qd: state.qd,
                 torque: cmd,
-                position_error: (p_hold - fk_frame(self.model, &state.q).p).norm(),
+                position_error: (p_hold - at(&state.q)).norm(),
                 force,
                 stop: None,
                 wrist_from_ik: None,

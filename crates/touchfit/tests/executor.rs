@@ -1,0 +1,128 @@
+//! The executor (Fig. 10 outer loop) on the model-based test double: a rod's tip probes one
+//! face of a box whose true pose differs from the nominal one; the guarded move and the
+//! exploratory slide must recover the face (offset and yaw) from the sensed joints alone.
+
+use nalgebra::{Translation3, UnitQuaternion, Vector3};
+use std::path::Path;
+use touchfit::{
+    execute, preflight, ArmDynamics, ExecEvent, ExecOptions, Feature, ModelRobot, PenaltyWall,
+    PidGains, TaskSpec,
+};
+
+fn task() -> TaskSpec {
+    TaskSpec::from_file(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/wall_task.toml"))
+        .unwrap()
+}
+
+#[test]
+fn guarded_move_and_slide_recover_the_face() {
+    let t = task();
+    preflight(&t).unwrap();
+    // Truth: B turned 8 deg about the table normal and shifted 1.5 cm towards the robot.
+    let x_wb_true = Translation3::new(-0.015, 0.004, 0.0)
+        * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 8f64.to_radians())
+        * t.x_wb_nominal;
+    let Feature::Plane(face_b) = t.feature_b("side_face").unwrap() else {
+        panic!()
+    };
+    let face_w = face_b.transformed(&x_wb_true);
+    let Feature::Point(tip_a) = t.feature_a("tip").unwrap() else {
+        panic!()
+    };
+    let period = 1.0 / t.arm.control.control_rate_hz;
+    let plant = ArmDynamics::new(&t.arm)
+        .with_armature(PidGains::from_model(&t.arm).stabilising_armature(period))
+        .with_payload(&touchfit::Payload::point_mass(
+            t.held.mass,
+            (t.x_ea * nalgebra::Point3::new(0.0, 0.0, 0.15)).coords,
+        ));
+    let mut robot = ModelRobot::new(plant, t.start_joints, period, 4);
+    robot.joint_damping = touchfit::Joints::repeat(0.5);
+    robot.wall = Some(PenaltyWall {
+        point_w: face_w.point.coords,
+        normal_w: face_w.normal.into_inner(),
+        stiffness: 2e5,
+        damping: 200.0,
+        contact_point_e: (t.x_ea * tip_a).coords,
+    });
+    let mut ticks = 0usize;
+    let ex = execute(&t, &mut robot, &ExecOptions::default(), &mut |e| {
+        if let ExecEvent::Tick { .. } = e {
+            ticks += 1;
+        }
+    });
+    assert!(ex.failure.is_none(), "{:?}", ex.failure);
+    assert_eq!(ex.steps.len(), 3);
+    assert_eq!(
+        ex.steps[1].stop_reason, "position_error",
+        "{:?}",
+        ex.steps[1]
+    );
+    assert_eq!(ex.updates.len(), 2);
+    assert_eq!(ticks, ex.steps.iter().map(|s| s.samples).sum::<usize>());
+    // The estimated face against the true one: normal within 0.3 deg, and the true face's
+    // points at the slide lie on the estimated face within 1 mm.
+    let est = face_b.transformed(&ex.x_wb_final);
+    let angle = est.normal.angle(&face_w.normal);
+    eprintln!(
+        "face normal error {:.4} deg, {} contact points, rz sigma {:?}",
+        angle.to_degrees(),
+        ex.updates[1].contact_points.len(),
+        ex.updates[1].sigma
+    );
+    assert!(
+        angle < 0.3f64.to_radians(),
+        "normal off by {} deg",
+        angle.to_degrees()
+    );
+    for p in &ex.updates[1].contact_points {
+        assert!(est.signed_distance(&(*p).into()).abs() < 1e-3);
+        // The contact points themselves lie on the true face (the wall's penalty depth).
+        assert!(face_w.signed_distance(&(*p).into()).abs() < 1e-3);
+    }
+    assert!(
+        ex.updates[1].contact_points.len() > 500,
+        "{}",
+        ex.updates[1].contact_points.len()
+    );
+    // The reported yaw sigma is small and positive.
+    let (_, s_rz) = ex.updates[1].sigma.iter().find(|(n, _)| n == "rz").unwrap();
+    assert!(*s_rz > 0.0 && *s_rz < 0.01, "{s_rz}");
+}
+
+#[test]
+fn without_estimation_x_wb_stays_nominal() {
+    let t = task();
+    let period = 1.0 / t.arm.control.control_rate_hz;
+    let plant = ArmDynamics::new(&t.arm)
+        .with_armature(PidGains::from_model(&t.arm).stabilising_armature(period));
+    let mut robot = ModelRobot::new(plant, t.start_joints, period, 4);
+    let ex = execute(
+        &t,
+        &mut robot,
+        &ExecOptions {
+            estimation: false,
+            ..ExecOptions::default()
+        },
+        &mut |_| {},
+    );
+    assert!(ex.updates.is_empty());
+    assert_eq!(ex.x_wb_final, t.x_wb_nominal);
+    // With no wall the guarded move runs to its end: nothing stops it.
+    assert_eq!(ex.steps[1].stop_reason, "completed");
+}
+
+#[test]
+fn an_unreachable_step_is_named_before_any_motion() {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/wall_task.toml"),
+    )
+    .unwrap();
+    let far = text.replace(
+        "translation = [-0.095, 0.055, -0.04]",
+        "translation = [1.5, 0.055, -0.04]",
+    );
+    let t = TaskSpec::from_toml_str(&far, "far.toml", Path::new(".")).unwrap();
+    let e = preflight(&t).unwrap_err().to_string();
+    assert!(e.contains("approach") && e.contains("unreachable"), "{e}");
+}
