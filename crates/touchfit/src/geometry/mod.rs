@@ -8,9 +8,12 @@
 
 mod error;
 mod features;
+mod glam;
 mod hull;
 mod io;
 mod mesh;
+mod mtd_exact;
+mod mtd_fast;
 
 pub use error::GeometryError;
 pub use features::{
@@ -19,3 +22,5 @@ pub use features::{
 };
 pub use io::{mesh_to_obj, mesh_to_stl_ascii, mesh_to_stl_binary, parse_obj, parse_stl, read_mesh};
 pub use mesh::{ConvexMesh, MESH_RELATIVE_TOLERANCE};
+pub use mtd_exact::{minkowski_difference_points, mtd_exact, Mtd, MtdFeature};
+pub use mtd_fast::{mtd, mtd_fast, FallbackReason, MtdFast, MtdFastReport, MtdMethod, MtdResult};
