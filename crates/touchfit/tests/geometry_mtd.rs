@@ -76,6 +76,12 @@ fn compare(
     let e = mtd_exact(a, x_wa, b, x_wb).unwrap();
     let f = fast.mtd(x_wa, x_wb).unwrap();
     let err = (f.mtd.distance - e.distance).abs();
+    if std::env::var("MTD_DEBUG").is_ok() && f.fallback.is_some() {
+        println!(
+            "{what}: fallback {:?} at exact {:.3e}",
+            f.fallback, e.distance
+        );
+    }
     assert!(
         err <= AGREE,
         "{what}: fast {} vs exact {} (|diff| = {err:.3e}), fallback {:?}",

@@ -16,8 +16,11 @@
 //!   at a facet normal of `T`; every facet plane of `conv(R)` facing `u` is a candidate
 //!   and `h_T` is evaluated exactly on each. Each candidate is an upper bound, and the true
 //!   facet is among them once `R` holds it.
+//!
 //! The tolerance is widened (1e-9, 1e-6, 1e-3 times the meshes' size) until the answer is
-//! certified or `R` grows too large; then the exact method runs.
+//! certified or `R` grows too large; then the exact method runs. An exactly touching pair
+//! (distance below ~1e-15 m) often makes EPA return a meaningless normal: those calls fall
+//! back (rare in practice: a pose a nanometre away is handled by GJK).
 
 use super::glam::{gjk_epa, GjkEpa, GlamCloud};
 use super::mtd_exact::{closest_on_segment, closest_on_triangle, mtd_exact, Mtd};
@@ -216,16 +219,19 @@ impl MtdFast {
         &self,
         x_wa: &Pose,
         x_wb: &Pose,
-        u: &Vector3<f64>,
+        u0: &Vector3<f64>,
     ) -> Result<Mtd, FallbackReason> {
         let size = self.a.size() + self.b.size();
         let cert = 1e-11 * self.scale(x_wa, x_wb);
-        for rel in [1e-9, 1e-6, 1e-3] {
+        let mut u = *u0;
+        // Each level twice: a failed certificate still improves the direction (the
+        // nearest point of conv(R) is nearer the truth than GJK's), as in a GJK step.
+        for rel in [1e-9, 1e-9, 1e-6, 1e-6, 1e-3, 1e-3] {
             let tol = rel * size;
             // Nearest feature of T seen along -u: A's vertices extreme along +u, B's
             // along -u.
-            let (_, sa) = self.pa.support_set(x_wa, u, tol, true);
-            let (_, sb) = self.pb.support_set(x_wb, u, tol, false);
+            let (_, sa) = self.pa.support_set(x_wa, &u, tol, true);
+            let (_, sb) = self.pb.support_set(x_wb, &u, tol, false);
             if sa.len() * sb.len() > MAX_R {
                 return Err(FallbackReason::LargeFeature);
             }
@@ -244,13 +250,18 @@ impl MtdFast {
                 });
             }
             let w = z / d;
-            if self.min_along(x_wa, x_wb, &w) >= d - cert {
+            // The certificate's slack bounds the error of the answer: no point of T is
+            // nearer than d - slack. It must absorb the rounding of w = z / |z|, which
+            // grows as 1/|z| times the extent of the contact features (1e-17 / 1e-7 *
+            // 0.2 m = 2e-11 m at a 100 nm gap), hence an absolute 1e-10 m.
+            if self.min_along(x_wa, x_wb, &w) >= d - (cert + 1e-10) {
                 return Ok(Mtd {
                     distance: d,
                     translation: z,
                     feature: None,
                 });
             }
+            u = w;
         }
         Err(FallbackReason::Uncertified)
     }
@@ -300,7 +311,12 @@ impl MtdFast {
         }
         // The origin must be inside T (h > 0 in every direction), and the polished depth
         // may only improve on EPA's by its own inaccuracy.
-        if !(best_h >= -cert) || (best_h - depth_epa).abs() > 1e-6 * size + 1e-3 * depth_epa.abs() {
+        // GJK put the origin in T, so a depth bound within rounding of zero is a touching
+        // contact whatever EPA said; otherwise EPA's depth must agree to its accuracy.
+        if best_h.is_nan()
+            || best_h < -cert
+            || (best_h > cert && (best_h - depth_epa).abs() > 1e-6 * size + 1e-3 * depth_epa.abs())
+        {
             return Err(FallbackReason::Uncertified);
         }
         let d = best_h.max(0.0);
