@@ -25,6 +25,8 @@ struct Cli {
 enum Command {
     /// Forward kinematics: the tool-plate pose for a joint configuration.
     Fk(cmd::fk::FkArgs),
+    /// Signed minimal translational distance between two convex meshes (OBJ/STL).
+    Mtd(cmd::mtd::MtdArgs),
     /// Speed figures measured side by side in one run (medians and ratios).
     Bench(bench::BenchArgs),
 }
@@ -33,6 +35,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Fk(a) => cmd::fk::run(&a),
+        Command::Mtd(a) => cmd::mtd::run(&a),
         Command::Bench(a) => bench::run(&a),
     };
     match result {
