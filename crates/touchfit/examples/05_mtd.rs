@@ -48,7 +48,11 @@ fn main() -> Result<(), touchfit::GeometryError> {
             e.feature,
             f.mtd.distance,
             (e.distance - f.mtd.distance).abs(),
-            if f.fallback.is_some() { " (fell back)" } else { "" }
+            if f.fallback.is_some() {
+                " (fell back)"
+            } else {
+                ""
+            }
         );
     }
     println!("fast path: {:?}", fast.report());

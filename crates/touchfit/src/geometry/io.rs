@@ -347,6 +347,53 @@ mod tests {
         assert_eq!(vm, va);
     }
 
+    /// Seeded fuzz: random OBJ-like and STL-like inputs never panic.
+    #[test]
+    fn random_garbage_never_panics() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(404);
+        let tokens = [
+            "v",
+            "f",
+            "vn",
+            "0",
+            "1",
+            "-1",
+            "0.5",
+            "1e308",
+            "nan",
+            "inf",
+            "2/3/4",
+            "-9",
+            "#",
+            "facet",
+            "vertex",
+            "endfacet",
+            "solid",
+            "\n",
+            "x",
+            "99999999999999999999",
+        ];
+        for _ in 0..2000 {
+            let mut text = String::new();
+            for _ in 0..rng.random_range(0..60) {
+                let t = tokens[rng.random_range(0..tokens.len())];
+                text += if t == "\\n" { "\n" } else { t };
+                text.push(if rng.random_bool(0.2) { '\n' } else { ' ' });
+            }
+            let _ = parse_obj("fuzz.obj", &text);
+            let _ = parse_stl("fuzz.stl", text.as_bytes());
+            let n = rng.random_range(0..300);
+            let bytes: Vec<u8> = (0..n).map(|_| rng.random()).collect();
+            let _ = parse_stl("fuzz.stl", &bytes);
+        }
+        // A binary STL whose triangles are all degenerate or NaN.
+        let mut b = vec![0u8; 84];
+        b[80] = 2;
+        b.extend(std::iter::repeat_n(0xffu8, 100));
+        assert!(parse_stl("nan.stl", &b).is_err());
+    }
+
     #[test]
     fn malformed_files_are_named_errors() {
         let e = parse_obj("x.obj", "").unwrap_err();

@@ -129,6 +129,23 @@ impl Prepared {
 /// A pair of meshes prepared for many fast MTD queries at different poses (the
 /// estimators' cost functions call it thousands of times per evaluation). Thread-safe:
 /// `mtd` takes `&self`; the fallback counter is atomic.
+///
+/// # Example
+/// ```
+/// use nalgebra::{Translation3, Vector3};
+/// use touchfit::{ConvexMesh, MtdFast, Pose};
+/// let a = ConvexMesh::cuboid("a", &Vector3::repeat(0.5)).unwrap();
+/// let b = ConvexMesh::cuboid("b", &Vector3::repeat(0.5)).unwrap();
+/// let fast = MtdFast::new(&a, &b);
+/// // Unit cubes 1.25 m apart centre to centre: a 0.25 m gap ...
+/// let x_wb = Pose::from_parts(Translation3::new(1.25, 0.0, 0.0), Default::default());
+/// let r = fast.mtd(&Pose::identity(), &x_wb).unwrap();
+/// assert!((r.mtd.distance - 0.25).abs() < 1e-12);
+/// // ... and 0.75 m apart: 0.25 m of overlap (negative).
+/// let x_wb = Pose::from_parts(Translation3::new(0.75, 0.0, 0.0), Default::default());
+/// assert!((fast.mtd(&Pose::identity(), &x_wb).unwrap().mtd.distance + 0.25).abs() < 1e-12);
+/// assert_eq!(fast.report().calls, 2);
+/// ```
 #[derive(Debug)]
 pub struct MtdFast {
     a: ConvexMesh,
