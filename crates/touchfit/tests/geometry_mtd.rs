@@ -234,7 +234,7 @@ fn fast_matches_exact_on_near_degenerate_contacts() {
         tally.checked, tally.worst, r.fallbacks, r.calls
     );
     assert!(tally.apart > 5 && tally.overlap > 5);
-    assert!(r.fallbacks * 5 <= r.calls, "{r:?}");
+    assert!(r.fallbacks * 20 <= r.calls, "{r:?}");
 }
 
 #[test]
@@ -275,4 +275,69 @@ fn cubes_at_known_offsets_fast_and_exact() {
     let f = fast.mtd(&x_wa, &x_wb).unwrap();
     assert!((e.distance - expect).abs() < 1e-14);
     assert!((f.mtd.distance - expect).abs() < 1e-12);
+}
+
+/// Face-face and vertex-face contacts between prisms with many-sided faces: 40-gons are
+/// polished over the outline of the supporting features; 70-gons give 4,900 vertex
+/// differences, more than the polishing takes, so the fast path must fall back, say so,
+/// count it and still return the exact value.
+#[test]
+fn many_sided_faces_polish_or_fall_back_counted() {
+    let prism = |name: &str, sides: usize| {
+        let pts: Vec<Point3<f64>> = (0..2 * sides)
+            .map(|i| {
+                let phi = 2.0 * std::f64::consts::PI * (i % sides) as f64 / sides as f64;
+                let z = if i < sides { 0.0 } else { 0.02 };
+                Point3::new(0.05 * phi.cos(), 0.05 * phi.sin(), z)
+            })
+            .collect();
+        ConvexMesh::from_points(name, &pts).unwrap()
+    };
+    let x_wb = Pose::identity();
+    let flat = Pose::from_parts(Translation3::new(0.001, 0.002, 0.025), Default::default());
+    let tilted = Pose::from_parts(
+        Translation3::new(0.001, 0.002, 0.025),
+        UnitQuaternion::from_scaled_axis(Vector3::new(0.05, 0.02, 0.0)),
+    );
+    let sunk = Translation3::new(0.0, 0.0, -0.01);
+    let (a, b) = (prism("A", 40), prism("B", 40));
+    let fast = MtdFast::new(&a, &b);
+    for (x_wa, gap) in [
+        (flat, 0.005),
+        (tilted, f64::NAN),
+        (sunk * flat, -0.005),
+        (sunk * tilted, f64::NAN),
+    ] {
+        let f = fast.mtd(&x_wa, &x_wb).unwrap();
+        let e = mtd_exact(&a, &x_wa, &b, &x_wb).unwrap();
+        assert!(f.fallback.is_none(), "{:?}", f.fallback);
+        assert!(
+            (f.mtd.distance - e.distance).abs() < AGREE,
+            "{} {}",
+            f.mtd.distance,
+            e.distance
+        );
+        if gap.is_finite() {
+            assert!((e.distance - gap).abs() < 1e-12, "{}", e.distance);
+        }
+    }
+    assert_eq!(
+        fast.report(),
+        touchfit::MtdFastReport {
+            calls: 4,
+            fallbacks: 0
+        }
+    );
+    let (a, b) = (prism("A", 70), prism("B", 70));
+    let fast = MtdFast::new(&a, &b);
+    let f = fast.mtd(&flat, &x_wb).unwrap();
+    assert_eq!(f.fallback, Some(touchfit::FallbackReason::LargeFeature));
+    assert!((f.mtd.distance - 0.005).abs() < 1e-12, "{}", f.mtd.distance);
+    assert_eq!(
+        fast.report(),
+        touchfit::MtdFastReport {
+            calls: 1,
+            fallbacks: 1
+        }
+    );
 }

@@ -70,9 +70,13 @@ pub struct MtdFastReport {
     pub fallbacks: usize,
 }
 
-/// Largest difference set `R` polished; bigger supporting features (more than ~5
-/// coplanar vertices on each side) go to the exact method.
-const MAX_R: usize = 32;
+/// Largest difference set `R` polished; bigger supporting features go to the exact
+/// method.
+const MAX_R: usize = 4096;
+
+/// Up to this size `R` is searched over all its triples; above it (a vertex or a face
+/// against a face of many vertices) over a fan of its outline seen along the direction.
+const SMALL_R: usize = 12;
 
 #[derive(Debug, Clone)]
 struct Prepared {
@@ -198,8 +202,12 @@ impl MtdFast {
         self.calls.fetch_add(1, Ordering::Relaxed);
         let outcome = match gjk_epa(&self.pa.cloud, x_wa, &self.pb.cloud, x_wb) {
             GjkEpa::Apart { direction, .. } => self.polish_apart(x_wa, x_wb, &direction),
-            GjkEpa::Overlap { normal, depth } => self.polish_overlap(x_wa, x_wb, &normal, depth),
-            GjkEpa::Failed(_) => Err(FallbackReason::GjkEpaFailed),
+            GjkEpa::Overlap { normal, depth } => self
+                .polish_overlap(x_wa, x_wb, &normal, depth)
+                .or_else(|e| self.touching(x_wa, x_wb).ok_or(e)),
+            GjkEpa::Failed(_) => self
+                .touching(x_wa, x_wb)
+                .ok_or(FallbackReason::GjkEpaFailed),
         };
         match outcome {
             Ok(mtd) => Ok(MtdResult {
@@ -256,7 +264,11 @@ impl MtdFast {
                 .iter()
                 .flat_map(|y| sa.iter().map(move |x| y - x))
                 .collect();
-            let z = nearest_in_hull(&r);
+            let z = if r.len() <= SMALL_R {
+                nearest_in_hull(&r)
+            } else {
+                nearest_in_fan(&r, &u)
+            };
             let d = z.norm();
             if d <= cert {
                 // The origin is (within rounding) on conv(R) ⊆ T: touching.
@@ -281,6 +293,28 @@ impl MtdFast {
             u = w;
         }
         Err(FallbackReason::Uncertified)
+    }
+
+    /// A (near-)touching pair where EPA gave no usable normal: pull A back from B by a
+    /// micrometre-scale step, let GJK find the separating direction there, and certify at
+    /// the original pose that T lies behind that plane (`min_t w . t >= -slack`, so the
+    /// origin is not inside T beyond the slack); then polish as for an apart pair.
+    fn touching(&self, x_wa: &Pose, x_wb: &Pose) -> Option<Mtd> {
+        let size = self.a.size() + self.b.size();
+        let slack = 1e-11 * self.scale(x_wa, x_wb) + 1e-10;
+        let ca = x_wa * centroid(&self.pa.verts);
+        let cb = x_wb * centroid(&self.pb.verts);
+        let away = (ca - cb).try_normalize(0.0).unwrap_or_else(Vector3::x);
+        let nudged = nalgebra::Translation3::from(away * (1e-6 * size)) * x_wa;
+        let GjkEpa::Apart { direction, .. } =
+            gjk_epa(&self.pa.cloud, &nudged, &self.pb.cloud, x_wb)
+        else {
+            return None;
+        };
+        if self.min_along(x_wa, x_wb, &direction) < -slack {
+            return None;
+        }
+        self.polish_apart(x_wa, x_wb, &direction).ok()
     }
 
     fn polish_overlap(
@@ -314,7 +348,12 @@ impl MtdFast {
                 .iter()
                 .flat_map(|y| sa.iter().map(move |x| y - x))
                 .collect();
-            for w in supporting_normals(&r, &dir, tol.max(cert)) {
+            let candidates = if r.len() <= SMALL_R {
+                supporting_normals(&r, &dir, tol.max(cert))
+            } else {
+                fan_normals(&r, &dir)
+            };
+            for w in candidates {
                 if tried.iter().any(|c| (c - w).norm() < 1e-13) {
                     continue;
                 }
@@ -343,6 +382,89 @@ impl MtdFast {
             feature: None,
         })
     }
+}
+
+/// Outline of `r` seen along `u` (2D convex hull of the projections, counter-clockwise),
+/// as indices into `r`.
+fn outline(r: &[Vector3<f64>], u: &Vector3<f64>) -> Vec<usize> {
+    let e1 = u
+        .cross(&if u.x.abs() < 0.6 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        })
+        .normalize();
+    let e2 = u.cross(&e1);
+    let p: Vec<(f64, f64)> = r.iter().map(|q| (e1.dot(q), e2.dot(q))).collect();
+    let mut idx: Vec<usize> = (0..r.len()).collect();
+    idx.sort_by(|&a, &b| p[a].0.total_cmp(&p[b].0).then(p[a].1.total_cmp(&p[b].1)));
+    let cross = |o: usize, a: usize, b: usize| {
+        (p[a].0 - p[o].0) * (p[b].1 - p[o].1) - (p[a].1 - p[o].1) * (p[b].0 - p[o].0)
+    };
+    // Andrew's monotone chain.
+    let mut hull: Vec<usize> = Vec::with_capacity(2 * idx.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let it: Box<dyn Iterator<Item = &usize>> = if pass == 0 {
+            Box::new(idx.iter())
+        } else {
+            Box::new(idx.iter().rev())
+        };
+        for &i in it {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], i) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(i);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+/// Nearest point to the origin over the fan triangles of `r`'s outline along `u`: each
+/// triangle lies in conv(r), so this bounds the distance from above; the caller's
+/// certificate decides whether it is the answer.
+fn nearest_in_fan(r: &[Vector3<f64>], u: &Vector3<f64>) -> Vector3<f64> {
+    let h = outline(r, u);
+    match h.len() {
+        0 => nearest_in_hull(&r[..r.len().min(SMALL_R)]),
+        1 => r[h[0]],
+        2 => closest_on_segment(&r[h[0]], &r[h[1]]),
+        n => {
+            let mut best = r[h[0]];
+            let mut bd = f64::INFINITY;
+            for k in 1..n - 1 {
+                let z = closest_on_triangle(&r[h[0]], &r[h[k]], &r[h[k + 1]]);
+                if z.norm_squared() < bd {
+                    bd = z.norm_squared();
+                    best = z;
+                }
+            }
+            best
+        }
+    }
+}
+
+/// Candidate facet normals for a large `r`: the normals (facing `u`) of the three
+/// largest fan triangles of its outline.
+fn fan_normals(r: &[Vector3<f64>], u: &Vector3<f64>) -> Vec<Vector3<f64>> {
+    let h = outline(r, u);
+    let mut tris: Vec<(f64, Vector3<f64>)> = (1..h.len().saturating_sub(1))
+        .filter_map(|k| {
+            let w = (r[h[k]] - r[h[0]]).cross(&(r[h[k + 1]] - r[h[0]]));
+            let l = w.norm();
+            (l > 0.0).then(|| (l, if w.dot(u) < 0.0 { -w / l } else { w / l }))
+        })
+        .collect();
+    tris.sort_by(|a, b| b.0.total_cmp(&a.0));
+    tris.into_iter().take(3).map(|t| t.1).collect()
+}
+
+fn centroid(v: &[Point3<f64>]) -> Point3<f64> {
+    let sum: Vector3<f64> = v.iter().map(|p| p.coords).sum();
+    Point3::from(sum / v.len().max(1) as f64)
 }
 
 /// The point of `conv(r)` nearest the origin: the minimum over all triangles of `r` (the
