@@ -19,8 +19,8 @@
 //!
 //! The tolerance is widened (1e-9, 1e-6, 1e-3 times the meshes' size) until the answer is
 //! certified or `R` grows too large; then the exact method runs. An exactly touching pair
-//! (distance below ~1e-15 m) often makes EPA return a meaningless normal: those calls fall
-//! back (rare in practice: a pose a nanometre away is handled by GJK).
+//! often makes EPA return a meaningless normal: then A is pulled back a micrometre, GJK's
+//! separating direction there is certified at the original pose (see `touching`).
 
 use super::glam::{gjk_epa, GjkEpa, GlamCloud};
 use super::mtd_exact::{closest_on_segment, closest_on_triangle, mtd_exact, Mtd};
