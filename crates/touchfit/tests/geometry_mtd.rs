@@ -341,3 +341,52 @@ fn many_sided_faces_polish_or_fall_back_counted() {
         }
     );
 }
+
+/// Longer sweep for release runs: `TOUCHFIT_MTD_STRESS=20000 cargo test --release -p
+/// touchfit --test geometry_mtd stress -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn stress_fast_vs_exact() {
+    let n: usize = std::env::var("TOUCHFIT_MTD_STRESS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2000);
+    let mut rng = ChaCha8Rng::seed_from_u64(0x5eed);
+    let mut tally = Tally {
+        checked: 0,
+        apart: 0,
+        overlap: 0,
+        touching: 0,
+        worst: 0.0,
+    };
+    let (mut calls, mut fallbacks) = (0, 0);
+    while tally.checked < n {
+        let na = rng.random_range(4..120);
+        let nb = rng.random_range(4..120);
+        let a = if rng.random_bool(0.5) {
+            ellipsoid(&mut rng, na.max(4), "A")
+        } else {
+            blob(&mut rng, na.max(4) * 2, "A")
+        };
+        let b = if rng.random_bool(0.5) {
+            ellipsoid(&mut rng, nb.max(4), "B")
+        } else {
+            blob(&mut rng, nb.max(4) * 2, "B")
+        };
+        let fast = MtdFast::new(&a, &b);
+        for _ in 0..10 {
+            let x_wa = rand_pose(&mut rng, 0.25);
+            let x_wb = rand_pose(&mut rng, 0.25);
+            compare(&mut tally, &fast, &a, &x_wa, &b, &x_wb, "stress");
+            let e = mtd_exact(&a, &x_wa, &b, &x_wb).unwrap();
+            let touch = Translation3::from(e.translation) * x_wa;
+            compare(&mut tally, &fast, &a, &touch, &b, &x_wb, "stress touching");
+        }
+        calls += fast.report().calls;
+        fallbacks += fast.report().fallbacks;
+    }
+    println!(
+        "stress: checked {} (apart {}, overlap {}, touching {}), worst {:.3e}, fallbacks {fallbacks}/{calls}",
+        tally.checked, tally.apart, tally.overlap, tally.touching, tally.worst
+    );
+}
