@@ -33,6 +33,8 @@ enum Command {
     Ik(cmd::ik::IkArgs),
     /// Convert a Cartesian path file to a timed, singularity-free joint trajectory.
     Convert(cmd::convert::ConvertArgs),
+    /// Signed minimal translational distance between two convex meshes (OBJ/STL).
+    Mtd(cmd::mtd::MtdArgs),
     /// Speed figures measured side by side in one run (medians and ratios).
     Bench(bench::BenchArgs),
 }
@@ -72,6 +74,7 @@ fn main() -> ExitCode {
         Command::Fit(a) => cmd::fit::run(&a),
         Command::Ik(a) => cmd::ik::run(&a),
         Command::Convert(a) => cmd::convert::run(&a),
+        Command::Mtd(a) => cmd::mtd::run(&a),
         Command::Bench(a) => bench::run(&a),
     };
     match result {

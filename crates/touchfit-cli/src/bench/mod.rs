@@ -10,6 +10,7 @@ use serde::Serialize;
 use std::time::Instant;
 
 mod control;
+mod geometry;
 mod kinematics;
 mod path;
 
@@ -72,6 +73,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     rows.extend(kinematics::run(a.quick));
     rows.extend(control::run(a.quick));
     rows.extend(path::run(a.quick));
+    rows.extend(geometry::run(a.quick));
     if a.json {
         println!("{}", serde_json::json!({ "rows": rows }));
     } else {
