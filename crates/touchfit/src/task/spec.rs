@@ -199,8 +199,8 @@ pub enum ShapeSpec {
     },
     /// The cradle of dissertation 4.5: a block on the table with a blind half-cylinder
     /// groove along +z in its top, closed by a back wall at the +z end. Frame: origin at the
-    /// centre of the bottom face, y up (the table normal), z along the groove towards the
-    /// back wall, x across. Built as convex pieces (tangent slabs around the groove).
+    /// centre of the top face, y up (the table normal), z along the groove towards the
+    /// back wall, x across; the block reaches down to y = -height, where it stands. Built as convex pieces (tangent slabs around the groove).
     Cradle(CradleSpec),
 }
 
@@ -994,6 +994,8 @@ pub fn cradle_pieces(c: &CradleSpec, name: &str) -> Result<Vec<ConvexMesh>, Stri
             c.slabs
         ));
     }
+    // Built with the bottom at y = 0, then shifted down by the height so that the top face
+    // is y = 0 (the frame origin).
     let (w2, h, l2) = (c.width / 2.0, c.height, c.length / 2.0);
     let r = c.slot_radius;
     let z0 = -l2;
@@ -1130,9 +1132,9 @@ mod tests {
         // No vertex of any piece lies strictly inside the groove's circle (in the groove's z range).
         for p in &pieces[..pieces.len() - 1] {
             for v in p.vertices() {
-                let d = ((v.x).powi(2) + (v.y - c.height).powi(2)).sqrt();
+                let d = ((v.x).powi(2) + (v.y).powi(2)).sqrt();
                 assert!(
-                    d >= c.slot_radius - 1e-9 || v.y > c.height - 1e-12,
+                    d >= c.slot_radius - 1e-9 || v.y > -1e-12,
                     "{} at {v:?} d {d}",
                     p.name()
                 );
@@ -1142,7 +1144,7 @@ mod tests {
         for p in &pieces[..pieces.len() - 1] {
             for z in [-0.12, 0.0, 0.1] {
                 assert!(
-                    p.plane_distance(&Point3::new(0.0, c.height - 0.5 * c.slot_radius, z)) > 0.0
+                    p.plane_distance(&Point3::new(0.0, -0.5 * c.slot_radius, z)) > 0.0
                 );
             }
         }
