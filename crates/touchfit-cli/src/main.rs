@@ -9,6 +9,7 @@ use std::process::ExitCode;
 mod args;
 mod bench;
 mod cmd;
+mod plots;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -35,6 +36,9 @@ enum Command {
     Convert(cmd::convert::ConvertArgs),
     /// Speed figures measured side by side in one run (medians and ratios).
     Bench(bench::BenchArgs),
+    /// Render the report figures from synthetic data (smoke test of plotting and fonts).
+    #[command(hide = true)]
+    PlotsSelftest(cmd::plots_selftest::PlotsSelftestArgs),
 }
 
 fn main() -> ExitCode {
@@ -73,6 +77,7 @@ fn main() -> ExitCode {
         Command::Ik(a) => cmd::ik::run(&a),
         Command::Convert(a) => cmd::convert::run(&a),
         Command::Bench(a) => bench::run(&a),
+        Command::PlotsSelftest(a) => cmd::plots_selftest::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -5,3 +5,4 @@ pub mod demo;
 pub mod fit;
 pub mod fk;
 pub mod ik;
+pub mod plots_selftest;
