@@ -248,6 +248,18 @@ fn padded(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
     (lo - frac * span, hi + frac * span)
 }
 
+/// Tick label with as many decimals as a tenth of `span` needs, and no "-0.0".
+fn tick_label(v: f64, span: f64) -> String {
+    let step = (span / 10.0).abs().max(1e-12);
+    let decimals = (-step.log10().floor()).clamp(0.0, 6.0) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.parse::<f64>() == Ok(0.0) {
+        format!("{:.decimals$}", 0.0)
+    } else {
+        s
+    }
+}
+
 /// Shortens `text` with an ellipsis until it fits in `max_px` pixels.
 fn fit_text<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -336,6 +348,8 @@ pub fn forces_png(
         .configure_mesh()
         .x_desc("time (s)")
         .y_desc("estimated end-effector force (N), world axes")
+        .x_label_formatter(&|v| tick_label(*v, t_hi - t_lo))
+        .y_label_formatter(&|v| tick_label(*v, f_hi - f_lo))
         .label_style((FONT, 15))
         .axis_desc_style((FONT, 17))
         .light_line_style(RGBColor(235, 235, 235))
@@ -363,6 +377,12 @@ pub fn forces_png(
             }
         }
         let colour = FORCE_COLOURS[k];
+        // A run of one sample has no length; show it as a dot.
+        chart.draw_series(
+            runs.iter()
+                .filter(|r| r.len() == 1)
+                .map(|r| Circle::new(r[0], 3, colour.filled())),
+        )?;
         chart
             .draw_series(
                 runs.into_iter()
@@ -489,8 +509,8 @@ pub fn topview_png(
         .y_desc("world y (m)")
         .label_style((FONT, 15))
         .axis_desc_style((FONT, 17))
-        .x_label_formatter(&|v| format!("{v:.3}"))
-        .y_label_formatter(&|v| format!("{v:.3}"))
+        .x_label_formatter(&|v| tick_label(*v, 2.0 * hx))
+        .y_label_formatter(&|v| tick_label(*v, 2.0 * hy))
         .light_line_style(RGBColor(240, 240, 240))
         .bold_line_style(RGBColor(220, 220, 220))
         .draw()?;

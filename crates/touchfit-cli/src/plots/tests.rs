@@ -553,3 +553,74 @@ fn success_png_rejects_bad_input() {
     assert!(e.contains("marker 0 (\"m\")"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn unwritable_path_is_an_error_naming_it() {
+    let path = std::env::temp_dir()
+        .join(format!("touchfit-plots-missing-{}", std::process::id()))
+        .join("no")
+        .join("f.png");
+    let e = forces_png(&path, &constant_samples([1.0, 2.0, 3.0], 1.0), &[], "x")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("f.png"), "{e}");
+}
+
+#[test]
+fn single_sample_and_many_short_steps_still_render() {
+    let dir = temp_dir("forces-edge");
+    let one = [ForceSample {
+        t: 3.0,
+        f: [1.0, -1.0, 0.5],
+    }];
+    forces_png(&dir.join("one.png"), &one, &[], "one sample").unwrap();
+    load_png(&dir.join("one.png"), FIG_SIZE);
+    // Ten steps, some far too short for their names: shortened, not overprinted or dropped.
+    let names = [
+        "approach",
+        "guarded move to side face",
+        "exploratory slide",
+        "align",
+        "lift",
+        "put down",
+        "roll into slot",
+        "slide to stop",
+        "release",
+        "retreat",
+    ];
+    let mut t = 0.0;
+    let steps: Vec<StepSpan> = names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            let d = if i % 3 == 1 { 0.1 } else { 1.0 };
+            t += d;
+            StepSpan {
+                name: (*n).into(),
+                t0: t - d,
+                t1: t,
+            }
+        })
+        .collect();
+    let samples: Vec<ForceSample> = (0..=400)
+        .map(|i| {
+            let t = t * f64::from(i) / 400.0;
+            ForceSample {
+                t,
+                f: [(3.0 * t).sin() * 8.0, 2.0, -(t * 0.5).cos() * 5.0],
+            }
+        })
+        .collect();
+    forces_png(&dir.join("many.png"), &samples, &steps, "ten steps").unwrap();
+    load_png(&dir.join("many.png"), FIG_SIZE);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn tick_labels_have_enough_decimals_and_no_negative_zero() {
+    assert_eq!(tick_label(-1e-17, 2.0), "0.0");
+    assert_eq!(tick_label(0.125, 0.2), "0.12"); // round half to even in the formatter
+    assert_eq!(tick_label(0.6, 0.25), "0.60");
+    assert_eq!(tick_label(0.6, 0.05), "0.600");
+    assert_eq!(tick_label(250.0, 1000.0), "250");
+}
