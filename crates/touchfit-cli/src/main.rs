@@ -9,6 +9,7 @@ use std::process::ExitCode;
 mod args;
 mod bench;
 mod cmd;
+mod plots;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -37,6 +38,9 @@ enum Command {
     Mtd(cmd::mtd::MtdArgs),
     /// Speed figures measured side by side in one run (medians and ratios).
     Bench(bench::BenchArgs),
+    /// Render the report figures from synthetic data (smoke test of plotting and fonts).
+    #[command(hide = true)]
+    PlotsSelftest(cmd::plots_selftest::PlotsSelftestArgs),
 }
 
 fn main() -> ExitCode {
@@ -76,6 +80,7 @@ fn main() -> ExitCode {
         Command::Convert(a) => cmd::convert::run(&a),
         Command::Mtd(a) => cmd::mtd::run(&a),
         Command::Bench(a) => bench::run(&a),
+        Command::PlotsSelftest(a) => cmd::plots_selftest::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -6,3 +6,4 @@ pub mod fit;
 pub mod fk;
 pub mod ik;
 pub mod mtd;
+pub mod plots_selftest;
