@@ -1,0 +1,323 @@
+//! Scene descriptions: data only, serde-friendly, so that a task-file loader can build them.
+//!
+//! A [`Scene`] says everything the simulator needs and nothing it computes: the arm model,
+//! the held part A (shape and its pose `x_ea` on the tool plate), the static parts B with
+//! their *true* poses `x_wb`, the table, friction, the encoder model and the physics settings.
+//! [`crate::SimRobot::new`] turns it into a running simulation.
+//!
+//! Shape frames: every shape is described in its own part frame. A cylinder's axis is the
+//! part frame's z axis, centred on the origin (rapier's cylinders run along y; the builder
+//! turns them).
+
+use crate::error::SimError;
+use serde::{Deserialize, Serialize};
+use touchfit::{ArmModel, Joints, Pose};
+
+/// A part's geometry in its own frame. Every piece must be convex; concave parts are
+/// compounds of convex pieces (see [`PartShape::cradle`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum PartShape {
+    /// A box centred on the origin with these half-extents along x, y, z (m).
+    Cuboid {
+        /// Half-extents (m).
+        half_extents: [f64; 3],
+    },
+    /// A cylinder with its axis along z, centred on the origin.
+    Cylinder {
+        /// Radius (m).
+        radius: f64,
+        /// Half of the length along z (m).
+        half_height: f64,
+    },
+    /// A sphere centred on the origin.
+    Ball {
+        /// Radius (m).
+        radius: f64,
+    },
+    /// The convex hull of a point set (m, part frame).
+    ConvexHull {
+        /// At least 4 points, not all coplanar.
+        points: Vec<[f64; 3]>,
+    },
+    /// A union of convex pieces, each placed in the part frame. Pieces may overlap; they
+    /// may not themselves be compounds.
+    Compound {
+        /// (pose of the piece in the part frame, piece).
+        pieces: Vec<(Pose, PartShape)>,
+    },
+}
+
+/// Dimensions of a cradle: a block with a half-cylindrical groove open at the top and
+/// blind at one end, the part B of the dissertation's cradle experiment (Chapter 5).
+///
+/// Part frame: the groove axis is the x axis; the block's top face is the plane z = 0 and
+/// the groove is the half-cylinder `y^2 + z^2 <= radius^2, z <= 0`; the block spans
+/// x in [-length/2, length/2], y in [-width/2, width/2], z in [-height, 0]; the blind end
+/// is a wall of thickness `end_wall` at the +x end.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CradleDims {
+    /// Length along the groove (m).
+    pub length: f64,
+    /// Width across the groove (m); more than 2 * radius.
+    pub width: f64,
+    /// Height of the block below its top face (m); more than radius.
+    pub height: f64,
+    /// Groove radius (m).
+    pub radius: f64,
+    /// Number of flat slabs approximating the half-cylinder (>= 4).
+    pub slabs: usize,
+    /// Thickness of the wall closing the +x end (m); 0 for a through slot.
+    pub end_wall: f64,
+}
+
+impl PartShape {
+    /// A compound cradle: bottom block, two side blocks, `slabs` flat slabs tangent to the
+    /// groove circle and an end wall (see [`CradleDims`]). The slabs' inner faces form the
+    /// polygon circumscribed about the circle, so the groove surface lies between the radius
+    /// and radius / cos(pi / (2 slabs)).
+    pub fn cradle(d: &CradleDims) -> Result<PartShape, SimError> {
+        let ok = d.length > 0.0
+            && d.radius > 0.0
+            && d.width > 2.0 * d.radius
+            && d.height > d.radius
+            && d.slabs >= 4
+            && d.end_wall >= 0.0
+            && d.end_wall < d.length
+            && [d.length, d.width, d.height, d.radius, d.end_wall]
+                .iter()
+                .all(|v| v.is_finite());
+        if !ok {
+            return Err(SimError::BadShape {
+                part: "cradle".into(),
+                reason: format!(
+                    "needs length > end_wall >= 0, width > 2 radius, height > radius, \
+                     slabs >= 4, finite values; got {d:?}"
+                ),
+            });
+        }
+        let (l, w, h, r) = (d.length, d.width, d.height, d.radius);
+        let trans = |x: f64, y: f64, z: f64| Pose::translation(x, y, z);
+        let mut pieces = Vec::new();
+        // Bottom block: under the groove, z in [-h, -r].
+        pieces.push((
+            trans(0.0, 0.0, -(h + r) / 2.0),
+            PartShape::Cuboid {
+                half_extents: [l / 2.0, w / 2.0, (h - r) / 2.0],
+            },
+        ));
+        // Side blocks: |y| in [r, w/2], z in [-r, 0].
+        for s in [-1.0, 1.0] {
+            pieces.push((
+                trans(0.0, s * (r + w / 2.0) / 2.0, -r / 2.0),
+                PartShape::Cuboid {
+                    half_extents: [l / 2.0, (w / 2.0 - r) / 2.0, r / 2.0],
+                },
+            ));
+        }
+        // Slabs: slab k is tangent to the circle at angle phi_k from -z towards +y; its inner
+        // face is 2 r tan(dphi/2) wide, so neighbours meet at the circumscribed polygon's
+        // corners; it is r thick outwards so that it reaches into the blocks (overlap is fine).
+        let dphi = std::f64::consts::PI / d.slabs as f64;
+        let half_w = r * (dphi / 2.0).tan();
+        let slab_len = l - d.end_wall;
+        for k in 0..d.slabs {
+            let phi = -std::f64::consts::FRAC_PI_2 + (k as f64 + 0.5) * dphi;
+            // Outward normal at the tangent point.
+            let n = nalgebra::Vector3::new(0.0, phi.sin(), -phi.cos());
+            let centre = n * (r + r / 2.0);
+            // The slab's local z (its thickness) along n; antiparallel (n = -z, an odd slab
+            // count) has no unique shortest rotation, so turn by pi about x there.
+            let rot = nalgebra::UnitQuaternion::rotation_between(&nalgebra::Vector3::z(), &n)
+                .unwrap_or_else(|| {
+                    nalgebra::UnitQuaternion::from_axis_angle(
+                        &nalgebra::Vector3::x_axis(),
+                        std::f64::consts::PI,
+                    )
+                });
+            pieces.push((
+                Pose::from_parts(
+                    nalgebra::Translation3::new(-d.end_wall / 2.0, centre.y, centre.z),
+                    rot,
+                ),
+                PartShape::Cuboid {
+                    half_extents: [slab_len / 2.0, half_w, r / 2.0],
+                },
+            ));
+        }
+        if d.end_wall > 0.0 {
+            pieces.push((
+                trans(l / 2.0 - d.end_wall / 2.0, 0.0, -r / 2.0),
+                PartShape::Cuboid {
+                    half_extents: [d.end_wall / 2.0, w / 2.0, r / 2.0],
+                },
+            ));
+        }
+        Ok(PartShape::Compound { pieces })
+    }
+}
+
+/// The part held by the arm, rigidly fixed to the tool plate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HeldPart {
+    /// A name for reports.
+    pub name: String,
+    /// Geometry in the part frame A.
+    pub shape: PartShape,
+    /// Pose of A in the tool-plate frame E (`x_ea`).
+    pub x_ea: Pose,
+    /// Mass of the part (kg), at the origin of A. 0 (the default) keeps the model's gravity
+    /// compensation exact; a non-zero mass is a load the model does not know about.
+    #[serde(default)]
+    pub mass: f64,
+}
+
+/// A clamped part on the table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StaticPart {
+    /// A name for reports.
+    pub name: String,
+    /// Geometry in the part frame B.
+    pub shape: PartShape,
+    /// The *true* pose of B in the world (`x_wb`); the estimators never see it.
+    pub x_wb: Pose,
+}
+
+/// The table: a slab whose top face is the plane z = -`height_below_shoulder`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Table {
+    /// Distance from the shoulder (world origin) down to the table top (m).
+    pub height_below_shoulder: f64,
+    /// Half-size of the table top along x and y, centred under the shoulder (m).
+    pub half_size: f64,
+}
+
+impl Default for Table {
+    /// The WAM's shoulder sits about 0.35 m above its mounting surface; the table top is
+    /// taken 0.35 m below the shoulder, 2 m x 2 m.
+    fn default() -> Self {
+        Table {
+            height_below_shoulder: 0.35,
+            half_size: 1.0,
+        }
+    }
+}
+
+/// Encoder model: what the joint sensors report.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SensorModel {
+    /// Encoder resolution (rad); readings are rounded to multiples of it. 0 = exact.
+    pub quantum: f64,
+    /// Standard deviation of Gaussian noise added to each position reading (rad).
+    pub position_noise: f64,
+    /// Standard deviation of Gaussian noise added to each velocity reading (rad/s).
+    pub velocity_noise: f64,
+    /// Seed of the noise generator; a run is reproducible bit for bit from it.
+    pub seed: u64,
+}
+
+impl Default for SensorModel {
+    /// The WAM's joint encoders resolve about 4096 counts per motor revolution through
+    /// gear ratios near 40:1, about 4e-5 rad at the joint; no extra noise.
+    fn default() -> Self {
+        SensorModel {
+            quantum: 4.0e-5,
+            position_noise: 0.0,
+            velocity_noise: 0.0,
+            seed: 0,
+        }
+    }
+}
+
+/// Physics settings. Defaults follow the measured facts in the project notes (rapier.md).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PhysicsSettings {
+    /// Physics steps per control period (>= 1).
+    pub substeps: usize,
+    /// rapier's solver iterations per physics step (>= 1).
+    pub solver_iterations: usize,
+    /// Natural frequency of the contact constraint against static parts (Hz); higher means
+    /// less penetration (about 0.03 mm at 60 Hz and 20 N, 0.007 mm at 120 Hz).
+    pub contact_natural_frequency: f64,
+    /// Gravity along -z (m/s^2).
+    pub gravity: f64,
+}
+
+impl Default for PhysicsSettings {
+    fn default() -> Self {
+        PhysicsSettings {
+            substeps: 1,
+            solver_iterations: 4,
+            contact_natural_frequency: 120.0,
+            gravity: 9.81,
+        }
+    }
+}
+
+/// Collision shapes of the links. Link i's shape runs from the origin of DH frame i-1 to
+/// the origin of frame i: a capsule of `radius[i-1]` (a ball where the two origins
+/// coincide), except link 7, a cylinder ending flush with the tool plate so that nothing
+/// of the arm protrudes past the plate towards the held part.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LinkShapes {
+    /// Radius per link (m); 0 leaves that link without a collider.
+    pub radius: [f64; 7],
+}
+
+impl Default for LinkShapes {
+    /// Sized from the WAM's outline, rounded: the shoulder pieces (links 1, 2) get no
+    /// collider (they sit at the shoulder, well above the table and away from parts); upper
+    /// arm and elbow 5 cm, forearm 4.5 cm, wrist 4 cm, tool plate 4.5 cm.
+    fn default() -> Self {
+        LinkShapes {
+            radius: [0.0, 0.0, 0.05, 0.05, 0.045, 0.04, 0.045],
+        }
+    }
+}
+
+/// Everything needed to build a simulation. Data only.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Scene {
+    /// The arm model. Not serialised: a loader sets it from its model file (default: the WAM).
+    #[serde(skip, default = "ArmModel::wam")]
+    pub arm: ArmModel,
+    /// Initial joint configuration (rad).
+    pub q0: Joints,
+    /// Link collision shapes.
+    #[serde(default)]
+    pub links: LinkShapes,
+    /// The part held by the arm, if any.
+    pub held: Option<HeldPart>,
+    /// Static parts on the table, with their true poses.
+    #[serde(default)]
+    pub parts: Vec<StaticPart>,
+    /// The table, if any.
+    pub table: Option<Table>,
+    /// Coulomb friction coefficient between every pair of surfaces.
+    pub friction: f64,
+    /// Encoder model.
+    #[serde(default)]
+    pub sensor: SensorModel,
+    /// Physics settings.
+    #[serde(default)]
+    pub physics: PhysicsSettings,
+}
+
+impl Scene {
+    /// The WAM at `q0` in free space over the default table, friction 0.3, default sensor
+    /// and physics settings, nothing held.
+    #[must_use]
+    pub fn wam_free(q0: Joints) -> Scene {
+        Scene {
+            arm: ArmModel::wam(),
+            q0,
+            links: LinkShapes::default(),
+            held: None,
+            parts: Vec::new(),
+            table: Some(Table::default()),
+            friction: 0.3,
+            sensor: SensorModel::default(),
+            physics: PhysicsSettings::default(),
+        }
+    }
+}
