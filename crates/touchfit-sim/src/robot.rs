@@ -243,6 +243,8 @@ impl SimRobot {
             setting(&format!("q0[{i}]"), scene.q0[i], true, "must be finite")?;
             let r = scene.links.radius[i];
             setting(&format!("links.radius[{i}]"), r, r >= 0.0, "must be >= 0")?;
+            let ar = scene.armature[i];
+            setting(&format!("armature[{i}]"), ar, ar >= 0.0, "must be >= 0")?;
             let d = m.joint_damping[i];
             setting(
                 &format!("arm.joint_damping[{i}]"),
@@ -418,6 +420,10 @@ impl SimRobot {
             let damping = mb.damping_mut();
             for (i, id) in ids.iter().enumerate() {
                 damping[*id] = m.joint_damping[i];
+            }
+            let armature = mb.armature_mut();
+            for (i, id) in ids.iter().enumerate() {
+                armature[*id] = scene.armature[i];
             }
             mb.forward_kinematics(&world.bodies, false);
             mb.update_rigid_bodies(&mut world.bodies, true);

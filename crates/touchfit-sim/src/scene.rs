@@ -275,6 +275,17 @@ impl Default for LinkShapes {
     }
 }
 
+/// Reflected motor (rotor) inertia of the WAM's joints, kg m^2: rotor inertia times the
+/// square of the cable-drive ratio. The model file has no such figures; these are estimates
+/// (shoulder and elbow motors about 1e-5 kg m^2 through ratios of 18-42, wrist motors about
+/// 4e-6 through 9.5-15). They matter: without them the wrist's link inertias alone
+/// (down to 7.6e-5 kg m^2 for link 7) make libbarrett's derivative gains unstable at
+/// 500 Hz (kd dt / I = 1.3 for joint 7), which the real arm is not.
+#[must_use]
+pub fn default_armature() -> Joints {
+    Joints::from([0.02, 0.01, 0.01, 0.005, 5e-4, 5e-4, 5e-4])
+}
+
 /// Everything needed to build a simulation. Data only.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Scene {
@@ -295,6 +306,10 @@ pub struct Scene {
     pub table: Option<Table>,
     /// Coulomb friction coefficient between every pair of surfaces.
     pub friction: f64,
+    /// Reflected motor inertia per joint (kg m^2), added to the diagonal of the joint-space
+    /// mass matrix (see [`default_armature`]).
+    #[serde(default = "default_armature")]
+    pub armature: Joints,
     /// Encoder model.
     #[serde(default)]
     pub sensor: SensorModel,
@@ -316,6 +331,7 @@ impl Scene {
             parts: Vec::new(),
             table: Some(Table::default()),
             friction: 0.3,
+            armature: default_armature(),
             sensor: SensorModel::default(),
             physics: PhysicsSettings::default(),
         }

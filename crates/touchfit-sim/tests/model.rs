@@ -34,12 +34,33 @@ fn free_motion_matches_the_model_dynamics() {
     let dynamics = ArmDynamics::new(&model);
     let tau = Joints::from([1.0, -2.0, 0.5, 1.0, 0.1, -0.2, 0.05]);
     let mut sim = SimRobot::new(&scene).unwrap();
-    let qdd = dynamics
-        .forward_dynamics(&q_test(), &Joints::zeros(), &tau)
+    // The simulator adds reflected motor inertia (armature) to the mass matrix's diagonal.
+    let m = dynamics.mass_matrix(&q_test()) + touchfit::JointMatrix::from_diagonal(&scene.armature);
+    let qdd = m
+        .lu()
+        .solve(&(tau - dynamics.gravity_torques(&q_test())))
         .unwrap();
     sim.apply_torques(&tau).unwrap();
     let qd = sim.truth().qd;
     let expected = qdd * sim.period();
+    // Also without armature, against the library's own forward dynamics.
+    let mut bare = scene.clone();
+    bare.armature = Joints::zeros();
+    let mut sim_bare = SimRobot::new(&bare).unwrap();
+    sim_bare.apply_torques(&tau).unwrap();
+    let qdd_bare = dynamics
+        .forward_dynamics(&q_test(), &Joints::zeros(), &tau)
+        .unwrap();
+    let qd_bare = sim_bare.truth().qd;
+    for i in 0..DOF {
+        let e = qdd_bare[i] * sim.period();
+        assert!(
+            (qd_bare[i] - e).abs() < 0.02 * (qdd_bare * sim.period()).amax() + 1e-6,
+            "no armature, joint {}: sim {} model {e}",
+            i + 1,
+            qd_bare[i]
+        );
+    }
     for i in 0..DOF {
         let err = (qd[i] - expected[i]).abs();
         assert!(
