@@ -113,6 +113,13 @@ fn pieces(
             if let Some(i) = points.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
                 return Err(bad(format!("hull point {i} is not finite")));
             }
+            // parry builds a flat "hull" of coplanar points; a solid needs volume.
+            if points.len() < 4 || !has_volume(points) {
+                return Err(bad(format!(
+                    "the {} hull points are degenerate (fewer than 4, or all coplanar)",
+                    points.len()
+                )));
+            }
             let pts: Vec<DVec3> = points
                 .iter()
                 .map(|p| DVec3::new(p[0], p[1], p[2]))
@@ -145,6 +152,20 @@ fn pieces(
             out
         }
     })
+}
+
+/// Whether a point set spans three dimensions: the smallest singular value of the centred
+/// points is not negligible against the largest.
+fn has_volume(points: &[[f64; 3]]) -> bool {
+    let n = points.len() as f64;
+    let c = points
+        .iter()
+        .fold(Vector3::zeros(), |a, p| a + Vector3::from(*p))
+        / n;
+    let m = ::nalgebra::DMatrix::from_fn(points.len(), 3, |i, j| points[i][j] - c[j]);
+    let sv = m.singular_values();
+    let (lo, hi) = (sv.min(), sv.max());
+    hi > 0.0 && lo > 1e-9 * hi
 }
 
 /// A collider builder for a shape placed at `x` (in its parent body's frame), with the
@@ -261,6 +282,9 @@ impl SimRobot {
         ip.dt = period / ph.substeps as f64;
         ip.num_solver_iterations = ph.solver_iterations;
         ip.contact_recycling = false;
+        // Clustering hands the solver merged manifolds and leaves the narrow-phase ones
+        // without impulses; the ground-truth contact forces read the latter.
+        ip.contact_clustering = false;
         ip.static_contact_softness.natural_frequency = ph.contact_natural_frequency;
 
         // The multibody: a fixed root at the shoulder, then link i in DH frame i. Joint i

@@ -1,0 +1,193 @@
+//! Scene building: encoder quantisation, bad input named in errors, and contact with a
+//! compound part (a ball pressed into a cradle's groove seats where geometry says) and a
+//! convex-hull part (behaves like the equivalent box).
+
+mod common;
+
+use common::*;
+use nalgebra::Vector3;
+use touchfit::{JointController, Joints, Pose, Robot};
+use touchfit_sim::{CradleDims, HeldPart, PartShape, Scene, SimError, SimRobot, StaticPart};
+
+#[test]
+fn encoder_readings_are_quantised_around_the_truth() {
+    let q0 = Joints::from([0.3, 0.7, -0.4, 1.6, 0.5, -0.6, 0.8]);
+    let mut scene = Scene::wam_free(q0);
+    scene.sensor.quantum = 1e-3;
+    let mut sim = SimRobot::new(&scene).unwrap();
+    for _ in 0..20 {
+        let s = sim.apply_torques(&Joints::zeros()).unwrap();
+        let t = sim.truth();
+        for i in 0..7 {
+            let counts = s.q[i] / 1e-3;
+            assert!((counts - counts.round()).abs() < 1e-9);
+            assert!((s.q[i] - t.q[i]).abs() <= 0.5e-3 + 1e-12);
+        }
+    }
+}
+
+#[test]
+fn bad_input_is_named() {
+    let mut scene = Scene::wam_free(Joints::zeros());
+    scene.q0[3] = f64::NAN;
+    let e = SimRobot::new(&scene).unwrap_err();
+    assert!(e.to_string().contains("q0[3]"), "{e}");
+
+    let mut scene = Scene::wam_free(Joints::zeros());
+    scene.parts.push(StaticPart {
+        name: "flat".into(),
+        shape: PartShape::ConvexHull {
+            points: vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [1.0, 1.0, 0.0],
+            ],
+        },
+        x_wb: Pose::identity(),
+    });
+    let e = SimRobot::new(&scene).unwrap_err();
+    assert!(
+        matches!(e, SimError::BadShape { ref part, .. } if part == "flat"),
+        "{e}"
+    );
+
+    let inner = PartShape::Compound {
+        pieces: vec![(Pose::identity(), PartShape::Ball { radius: 0.1 })],
+    };
+    let mut scene = Scene::wam_free(Joints::zeros());
+    scene.parts.push(StaticPart {
+        name: "nested".into(),
+        shape: PartShape::Compound {
+            pieces: vec![(Pose::identity(), inner)],
+        },
+        x_wb: Pose::identity(),
+    });
+    let e = SimRobot::new(&scene).unwrap_err();
+    assert!(e.to_string().contains("nested"), "{e}");
+
+    let bad = CradleDims {
+        length: 0.2,
+        width: 0.04,
+        height: 0.05,
+        radius: 0.03,
+        slabs: 12,
+        end_wall: 0.01,
+    };
+    assert!(PartShape::cradle(&bad).is_err());
+
+    let mut scene = Scene::wam_free(Joints::zeros());
+    scene.physics.substeps = 0;
+    assert!(SimRobot::new(&scene)
+        .unwrap_err()
+        .to_string()
+        .contains("substeps"));
+}
+
+/// Presses a held part straight down at (0.4, 0) with the tool down, planned `overlap`
+/// below `nominal_z` for the tool plate; returns the final true tool-plate height and the
+/// number of contact points with part 0.
+fn press(held: HeldPart, part: StaticPart, tool_z_start: f64, tool_z_goal: f64) -> (f64, usize) {
+    let model = touchfit::ArmModel::wam();
+    let a = Vector3::new(0.4, 0.0, tool_z_start);
+    let b = Vector3::new(0.4, 0.0, tool_z_goal);
+    let q0 = ik(&model, &tool_down(a), &reference_posture());
+    let knots = line_knots(&model, a, b, 0.001, &q0);
+    let mut scene = Scene::wam_free(q0);
+    scene.held = Some(held);
+    scene.parts.push(part);
+    let mut sim = SimRobot::new(&scene).unwrap();
+    let mut ctl = JointController::experiments(&model);
+    let log = run(&mut sim, &mut ctl, &knots, 0.4, 400, None);
+    let t = &log.last().unwrap().truth;
+    assert!(!t.links_in_contact());
+    (t.x_we.translation.z, t.held_contacts_with(0).count())
+}
+
+#[test]
+fn ball_seats_in_the_cradle_groove() {
+    let dims = CradleDims {
+        length: 0.2,
+        width: 0.1,
+        height: 0.06,
+        radius: 0.025,
+        slabs: 16,
+        end_wall: 0.01,
+    };
+    let top = -0.24;
+    let rb = 0.02;
+    let ball = HeldPart {
+        name: "ball".into(),
+        shape: PartShape::Ball { radius: rb },
+        x_ea: Pose::translation(0.0, 0.0, 0.08),
+        mass: 0.0,
+    };
+    let cradle = StaticPart {
+        name: "cradle".into(),
+        shape: PartShape::cradle(&dims).unwrap(),
+        x_wb: Pose::translation(0.4, 0.0, top),
+    };
+    // The ball rests on the two slabs either side of the bottom (tangent at +-dphi/2): its
+    // centre sits (r - rb) / cos(dphi / 2) below the groove axis.
+    let dphi = std::f64::consts::PI / dims.slabs as f64;
+    let seat_centre = top - (dims.radius - rb) / (dphi / 2.0).cos();
+    let start = top + 0.005 + 0.08;
+    let goal = seat_centre - 0.01 + 0.08;
+    let (z, n) = press(ball, cradle, start, goal);
+    let centre = z - 0.08;
+    println!(
+        "ball centre {:.3} mm from the analytic seat, {n} contact points",
+        (centre - seat_centre) * 1e3
+    );
+    assert!(
+        (centre - seat_centre).abs() < 2e-4,
+        "{} m",
+        centre - seat_centre
+    );
+    assert!(n >= 1, "no contact with the cradle");
+}
+
+#[test]
+fn convex_hull_block_behaves_like_the_box() {
+    let h = [0.1, 0.15, 0.05];
+    let corners: Vec<[f64; 3]> = (0..8)
+        .map(|k| {
+            [
+                if k & 1 == 0 { -h[0] } else { h[0] },
+                if k & 2 == 0 { -h[1] } else { h[1] },
+                if k & 4 == 0 { -h[2] } else { h[2] },
+            ]
+        })
+        .collect();
+    let face = -0.25;
+    let at = Pose::translation(0.4, 0.0, face - 0.05);
+    let start = face + 0.005 + PEG_LENGTH;
+    let goal = face - 0.01 + PEG_LENGTH;
+    let boxed = press(
+        peg(),
+        StaticPart {
+            name: "box".into(),
+            shape: PartShape::Cuboid { half_extents: h },
+            x_wb: at,
+        },
+        start,
+        goal,
+    );
+    let hull = press(
+        peg(),
+        StaticPart {
+            name: "hull".into(),
+            shape: PartShape::ConvexHull { points: corners },
+            x_wb: at,
+        },
+        start,
+        goal,
+    );
+    println!(
+        "rest height: box {:.4} mm, hull {:.4} mm",
+        (boxed.0 - PEG_LENGTH - face) * 1e3,
+        (hull.0 - PEG_LENGTH - face) * 1e3
+    );
+    assert!((boxed.0 - PEG_LENGTH - face).abs() < 2e-4);
+    assert!((hull.0 - boxed.0).abs() < 5e-5);
+}
