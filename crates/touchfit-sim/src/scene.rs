@@ -232,9 +232,12 @@ impl Default for SensorModel {
 /// Physics settings. Defaults follow the measured facts in the project notes (rapier.md).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PhysicsSettings {
-    /// Physics steps per control period (>= 1).
+    /// Physics steps per control period (>= 1). Default 1 (2 ms steps): the checks hold at
+    /// that step; more substeps cost proportionally.
     pub substeps: usize,
-    /// rapier's solver iterations per physics step (>= 1).
+    /// rapier's solver iterations per physics step (>= 1). Default 1: every check of the
+    /// crate (tracking, force estimate, slide contact error, cradle seat) came out the same
+    /// with 4, and each iteration recomputes the multibody's mass matrix, the dominant cost.
     pub solver_iterations: usize,
     /// Natural frequency of the contact constraint against static parts (Hz); higher means
     /// less penetration (about 0.03 mm at 60 Hz and 20 N, 0.007 mm at 120 Hz).
@@ -247,7 +250,7 @@ impl Default for PhysicsSettings {
     fn default() -> Self {
         PhysicsSettings {
             substeps: 1,
-            solver_iterations: 4,
+            solver_iterations: 1,
             contact_natural_frequency: 120.0,
             gravity: 9.81,
         }

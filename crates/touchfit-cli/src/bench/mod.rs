@@ -10,6 +10,7 @@ use serde::Serialize;
 use std::time::Instant;
 
 mod kinematics;
+mod sim;
 
 /// One measured figure.
 #[derive(Debug, Clone, Serialize)]
@@ -68,6 +69,7 @@ pub struct BenchArgs {
 pub fn run(a: &BenchArgs) -> Result<()> {
     let mut rows: Vec<BenchRow> = Vec::new();
     rows.extend(kinematics::run(a.quick));
+    rows.extend(sim::run(a.quick));
     if a.json {
         println!("{}", serde_json::json!({ "rows": rows }));
     } else {
