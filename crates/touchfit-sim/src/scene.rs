@@ -340,3 +340,85 @@ impl Scene {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scene_round_trips_through_json() {
+        let mut s = Scene::wam_free(Joints::from([0.1, 0.2, 0.3, 1.4, 0.5, 0.6, 0.7]));
+        s.parts.push(StaticPart {
+            name: "cradle".into(),
+            shape: PartShape::cradle(&CradleDims {
+                length: 0.2,
+                width: 0.1,
+                height: 0.06,
+                radius: 0.021,
+                slabs: 8,
+                end_wall: 0.01,
+            })
+            .unwrap(),
+            x_wb: Pose::translation(0.4, 0.0, -0.25),
+        });
+        s.held = Some(HeldPart {
+            name: "peg".into(),
+            shape: PartShape::ConvexHull {
+                points: vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            },
+            x_ea: Pose::translation(0.0, 0.0, 0.05),
+            mass: 0.1,
+        });
+        let text = serde_json::to_string(&s).unwrap();
+        let back: Scene = serde_json::from_str(&text).unwrap();
+        // serde_json's float parsing may be off by an ulp; compare the values numerically.
+        let (a, b) = (
+            serde_json::to_value(&s).unwrap(),
+            serde_json::to_value(&back).unwrap(),
+        );
+        assert!(close(&a, &b), "{a}\n{b}");
+        assert_eq!(back.held.as_ref().unwrap().name, "peg");
+    }
+
+    fn close(a: &serde_json::Value, b: &serde_json::Value) -> bool {
+        use serde_json::Value as V;
+        match (a, b) {
+            (V::Number(x), V::Number(y)) => {
+                let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+                (x - y).abs() <= 1e-15 * (1.0 + x.abs())
+            }
+            (V::Array(x), V::Array(y)) => {
+                x.len() == y.len() && x.iter().zip(y).all(|(u, v)| close(u, v))
+            }
+            (V::Object(x), V::Object(y)) => {
+                x.len() == y.len() && x.iter().all(|(k, u)| y.get(k).is_some_and(|v| close(u, v)))
+            }
+            _ => a == b,
+        }
+    }
+
+    #[test]
+    fn cradle_groove_is_tangent_to_the_circle() {
+        // Every slab's inner face is at the groove radius from the axis: the piece centre
+        // lies 1.5 r out along its normal, half a thickness (r/2) behind the face.
+        let d = CradleDims {
+            length: 0.2,
+            width: 0.1,
+            height: 0.06,
+            radius: 0.021,
+            slabs: 12,
+            end_wall: 0.0,
+        };
+        let PartShape::Compound { pieces } = PartShape::cradle(&d).unwrap() else {
+            panic!("a cradle is a compound")
+        };
+        assert_eq!(pieces.len(), 3 + 12);
+        for (x, _) in &pieces[3..] {
+            let n = x.rotation * nalgebra::Vector3::z();
+            let c = x.translation.vector;
+            let inner = c - n * (d.radius / 2.0);
+            assert!((nalgebra::Vector2::new(inner.y, inner.z).norm() - d.radius).abs() < 1e-12);
+            assert!(n.z <= 1e-12, "slab faces point into the groove from below");
+        }
+    }
+}

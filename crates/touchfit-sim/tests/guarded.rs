@@ -91,8 +91,12 @@ fn pressing_force_is_bounded_and_estimated() {
         }
         if t.time > 0.9 {
             steady += 1;
+            // The library's Eq. 22 (QR), cross-checked against an SVD solve.
+            let f_est = touchfit::estimate_force(&model, &t.q, &t.tau_pid)
+                .unwrap()
+                .force;
             let w = force_estimate(&model, &t.q, &t.tau_pid);
-            let f_est = Vector3::new(w[0], w[1], w[2]);
+            assert!((Vector3::new(w[0], w[1], w[2]) - f_est).norm() < 1e-6 * (1.0 + f_est.norm()));
             worst_ratio = worst_ratio.max((f_est - f_true).norm() / f_true.norm());
         }
     }
