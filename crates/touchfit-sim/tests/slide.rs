@@ -64,7 +64,34 @@ fn slides_along_a_face_keeping_contact() {
         let x_we = fk(&model, &t.q);
         let p = peg_support(&x_we, &-Vector3::z());
         worst = worst.max((p.z - FACE_Z).abs());
+        // The simulator's own contact points lie on the face too, with upward normals.
+        for c in t.truth.held_contacts_with(0) {
+            assert!(
+                (c.point_w.z - FACE_Z).abs() < 1e-4,
+                "truth point {:?}",
+                c.point_w
+            );
+            assert!(c.normal_w.z > 0.99, "truth normal {:?}", c.normal_w);
+        }
     }
+    // Coulomb friction while sliding: the block's force on the peg opposes the motion (+y)
+    // and is mu = 0.3 times the normal force.
+    let mut ratios = Vec::new();
+    for w in log[s..e].windows(2) {
+        let v = (w[1].truth.x_we.translation.y - w[0].truth.x_we.translation.y) / 0.002;
+        if v > 0.02 {
+            let f = w[1].truth.held_force_from(0);
+            assert!(f.y < 0.0, "friction does not oppose sliding: {f:?}");
+            ratios.push(-f.y / f.z);
+        }
+    }
+    ratios.sort_by(f64::total_cmp);
+    let mu = ratios[ratios.len() / 2];
+    println!(
+        "sliding friction ratio (median over {} ticks): {mu:.3}",
+        ratios.len()
+    );
+    assert!((mu - scene.friction).abs() < 0.03, "{mu}");
     let tilt = log[s..e]
         .iter()
         .map(|t| (t.truth.x_we.rotation * Vector3::z()).angle(&-Vector3::z()))
