@@ -13,6 +13,7 @@ mod control;
 mod geometry;
 mod kinematics;
 mod path;
+mod sim;
 
 /// One measured figure.
 #[derive(Debug, Clone, Serialize)]
@@ -74,6 +75,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     rows.extend(control::run(a.quick));
     rows.extend(path::run(a.quick));
     rows.extend(geometry::run(a.quick));
+    rows.extend(sim::run(a.quick));
     if a.json {
         println!("{}", serde_json::json!({ "rows": rows }));
     } else {
