@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod args;
+mod assembly;
 mod bench;
 mod cmd;
 mod plots;
@@ -36,6 +37,8 @@ enum Command {
     Convert(cmd::convert::ConvertArgs),
     /// Signed minimal translational distance between two convex meshes (OBJ/STL).
     Mtd(cmd::mtd::MtdArgs),
+    /// One simulated assembly of a task file, with report.json, log.csv and plots.
+    Run(cmd::run::RunArgs),
     /// Speed figures measured side by side in one run (medians and ratios).
     Bench(bench::BenchArgs),
     /// Render the report figures from synthetic data (smoke test of plotting and fonts).
@@ -79,6 +82,7 @@ fn main() -> ExitCode {
         Command::Ik(a) => cmd::ik::run(&a),
         Command::Convert(a) => cmd::convert::run(&a),
         Command::Mtd(a) => cmd::mtd::run(&a),
+        Command::Run(a) => cmd::run::run(&a),
         Command::Bench(a) => bench::run(&a),
         Command::PlotsSelftest(a) => cmd::plots_selftest::run(&a),
     };

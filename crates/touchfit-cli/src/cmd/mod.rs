@@ -7,3 +7,4 @@ pub mod fk;
 pub mod ik;
 pub mod mtd;
 pub mod plots_selftest;
+pub mod run;

@@ -400,15 +400,22 @@ fn run_step<'a>(
 
     // Stop criteria: Eq. 32 for every step (for a free move it means an unplanned contact).
     // Contact steps measure the error where A touches (its feature's contact point at the
-    // start); other steps at A's origin: either way on the held part, not the plate.
+    // start): the torque-limited wrist lets the plate swing back onto its plan while the part
+    // is blocked. Free moves measure it at the tool plate, as Eq. 32 does: the far end of a
+    // long part lags in fast free motion without any contact.
     let x_ba_start = *planned.x_ba.first().expect("a plan has knots");
-    let error_point_a = contact_point_a(task, step, &x_ba_start).unwrap_or_else(Point3::origin);
+    let error_point_e = if step.kind.seeks_contact() || step.kind == StepKind::Slide {
+        let p_a = contact_point_a(task, step, &x_ba_start).unwrap_or_else(Point3::origin);
+        (task.x_ea * p_a).coords
+    } else {
+        Vector3::zeros()
+    };
     follower.options = FollowOptions {
         stop: StopCriteria {
             position_error_max: task.motion.position_error_max_m,
             force_max: None,
         },
-        error_point_e: (task.x_ea * error_point_a).coords,
+        error_point_e,
         ..FollowOptions::from_model(model)
     };
     follower.orientation_hold = if step.orientation_hold {

@@ -11,6 +11,6 @@ pub use executor::{
 };
 pub use plan::{feature_plane_distance, plan_step, PlanError, PlannedContact, PlannedStep};
 pub use spec::{
-    cradle_pieces, CradleSpec, EstimatorKind, Feature, FeatureSpec, MotionSpec, Part, PoseSpec,
-    ShapeSpec, Step, StepKind, TableSpec, TaskError, TaskSpec, Truth,
+    cradle_pieces, CradleSpec, EstimatorKind, Feature, FeatureSpec, Goal as TaskGoal, MotionSpec,
+    Part, PoseSpec, ShapeSpec, Step, StepKind, TableSpec, TaskError, TaskSpec, Truth,
 };

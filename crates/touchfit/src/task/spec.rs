@@ -405,7 +405,29 @@ struct TaskFile {
     #[serde(rename = "static")]
     fixed: PartSpecFile,
     truth: Option<TruthSpecFile>,
+    goal: Option<GoalSpecFile>,
     steps: Vec<StepSpecFile>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GoalSpecFile {
+    x_ba: PoseSpec,
+    position_tolerance: f64,
+    axis_tolerance_deg: f64,
+}
+
+/// When the assembly counts as done: A's pose in B's frame, compared by the position of A's
+/// origin and the direction of A's z axis (rotation about A's own z is free: the cradle's
+/// cylinder is symmetric about it). Scoring compares the true poses with it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Goal {
+    /// A's pose in B's frame when assembled.
+    pub x_ba: Pose,
+    /// Largest distance of A's origin from the goal (m).
+    pub position_tolerance: f64,
+    /// Largest angle between A's z axis and the goal's (rad).
+    pub axis_tolerance: f64,
 }
 
 /// A part after validation.
@@ -479,6 +501,8 @@ pub struct TaskSpec {
     pub x_wb_nominal: Pose,
     /// Truth for the simulator and scoring; `None` for a task meant for a real robot.
     pub truth: Option<Truth>,
+    /// When the assembly counts as done (for scoring).
+    pub goal: Option<Goal>,
     /// The steps, in order.
     pub steps: Vec<Step>,
 }
@@ -647,6 +671,15 @@ fn validate(
         None => None,
     };
 
+    let goal = match &f.goal {
+        Some(g) => Some(Goal {
+            x_ba: g.x_ba.to_pose("goal.x_ba", bad)?,
+            position_tolerance: positive(g.position_tolerance, "goal.position_tolerance", bad)?,
+            axis_tolerance: positive(g.axis_tolerance_deg, "goal.axis_tolerance_deg", bad)?
+                .to_radians(),
+        }),
+        None => None,
+    };
     if f.steps.is_empty() {
         return Err(bad("steps".into(), "a task needs at least one step".into()));
     }
@@ -823,6 +856,7 @@ fn validate(
         fixed,
         x_wb_nominal,
         truth,
+        goal,
         steps,
     })
 }
@@ -1143,9 +1177,7 @@ mod tests {
         // The groove's centre line is free: points on the axis are outside every groove piece.
         for p in &pieces[..pieces.len() - 1] {
             for z in [-0.12, 0.0, 0.1] {
-                assert!(
-                    p.plane_distance(&Point3::new(0.0, -0.5 * c.slot_radius, z)) > 0.0
-                );
+                assert!(p.plane_distance(&Point3::new(0.0, -0.5 * c.slot_radius, z)) > 0.0);
             }
         }
         // Bad dimensions are errors.

@@ -1,0 +1,111 @@
+//! `touchfit run` end to end on the real simulator: the report, log and plots are written
+//! with the fields the report format promises; malformed task files fail before any motion.
+
+use std::path::Path;
+use std::process::Command;
+
+fn touchfit() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_touchfit"))
+}
+
+fn cradle() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tasks/cradle.toml")
+}
+
+#[test]
+fn run_writes_report_log_and_plots() {
+    let dir = std::env::temp_dir().join(format!("touchfit-run-{}", std::process::id()));
+    let out = touchfit()
+        .args([
+            "run",
+            cradle().to_str().unwrap(),
+            "--no-estimation",
+            "--out",
+            dir.to_str().unwrap(),
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "success",
+        "failure",
+        "estimation",
+        "x_wb_nominal",
+        "x_wb_true",
+        "x_wb_final",
+        "estimates",
+        "initial_error_m",
+        "initial_error_deg",
+        "final_error_m",
+        "final_error_deg",
+        "peak_force_n",
+        "steps",
+        "sim_time_s",
+        "wall_time_s",
+    ] {
+        assert!(r.get(key).is_some(), "report lacks {key}");
+    }
+    assert_eq!(r["estimation"], false);
+    // Without estimation the final estimate is the nominal pose.
+    assert_eq!(r["x_wb_final"], r["x_wb_nominal"]);
+    assert_eq!(r["x_wb_true"].as_array().unwrap().len(), 16);
+    // The dissertation's second experiment: 6.2 cm / 26.4 deg from nominal (Eq. 71).
+    assert!((r["initial_error_m"].as_f64().unwrap() - 0.062).abs() < 1e-3);
+    assert!((r["initial_error_deg"].as_f64().unwrap() - 26.4).abs() < 0.1);
+    let report_file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    assert_eq!(report_file, r);
+    // The log has one row per control tick that the steps report.
+    let log = std::fs::read_to_string(dir.join("log.csv")).unwrap();
+    let rows = log.lines().count() - 1;
+    let ticks: u64 = r["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["samples"].as_u64().unwrap())
+        .sum();
+    assert_eq!(rows as u64, ticks);
+    assert!(log.lines().next().unwrap().starts_with("time,step,q1"));
+    for png in ["forces.png", "topview.png"] {
+        let bytes = std::fs::read(dir.join(png)).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{png}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn malformed_task_fails_before_motion_naming_the_place() {
+    let text = std::fs::read_to_string(cradle()).unwrap().replacen(
+        "feature_b = \"side_face\"",
+        "feature_b = \"no_such_face\"",
+        1,
+    );
+    let dir = std::env::temp_dir().join(format!("touchfit-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, text).unwrap();
+    let out = touchfit()
+        .args([
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            dir.join("o").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("feature_b") && err.contains("no_such_face"),
+        "{err}"
+    );
+    assert!(!dir.join("o").join("log.csv").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
