@@ -27,12 +27,14 @@
 #![warn(missing_docs)]
 
 mod estimate;
+mod geometry;
 mod kinematics;
 mod math;
 mod model;
 mod robot;
 
 pub use estimate::*;
+pub use geometry::*;
 pub use kinematics::*;
 pub use math::{
     inverse_pose, manhattan, pose_from_row_major, pose_from_translation_axis_angle,
