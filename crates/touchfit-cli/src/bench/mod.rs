@@ -9,6 +9,7 @@ use clap::Args;
 use serde::Serialize;
 use std::time::Instant;
 
+mod estimate;
 mod kinematics;
 
 /// One measured figure.
@@ -68,6 +69,7 @@ pub struct BenchArgs {
 pub fn run(a: &BenchArgs) -> Result<()> {
     let mut rows: Vec<BenchRow> = Vec::new();
     rows.extend(kinematics::run(a.quick));
+    rows.extend(estimate::run(a.quick));
     if a.json {
         println!("{}", serde_json::json!({ "rows": rows }));
     } else {

@@ -9,11 +9,11 @@ use serde::Deserialize;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use touchfit::{
-    circle_in_world, contact_points, fit_circle_plane, fit_line_plane, fit_plane,
+    circle_in_world, contact_points, fit_circle_plane, fit_line_plane, fit_meshes, fit_plane,
     fit_plane_orthogonal, fit_plane_plane, fit_surface, pose_from_row_major, pose_to_row_major,
-    update_from_plane_fit, update_from_plane_fit_free, CircleCost, CylinderSurface,
-    EllipsoidSurface, Estimate, FacePlane, ImplicitSurface, LmOptions, PlaneFit, Pose,
-    SphereSurface,
+    update_from_plane_fit, update_from_plane_fit_free, Bounds, CircleCost, CylinderSurface,
+    DirectSearchMethod, EllipsoidSurface, Estimate, FacePlane, ImplicitSurface, LmOptions,
+    MeshCost, MeshFitOptions, MtdMethod, PlaneFit, Pose, PoseDof, SphereSurface,
 };
 
 /// Arguments of `touchfit fit`.
@@ -111,11 +111,14 @@ struct FitFile {
     mtd: Option<String>,
     #[serde(default)]
     step: Option<Vec<f64>>,
+    #[serde(default)]
+    mesh_cost: Option<String>,
+    #[serde(default)]
+    coarse_poses: Option<usize>,
 }
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-#[allow(dead_code)] // read by the mesh kind
 struct BoundsSpec {
     lower: Vec<f64>,
     upper: Vec<f64>,
@@ -423,11 +426,79 @@ pub fn fit_value(value: Value, base: &Path) -> Result<FitOutput> {
 }
 
 fn mesh_fit(f: &FitFile, base: &Path) -> Result<FitOutput> {
-    let _ = (
-        base, &f.mesh_a, &f.mesh_b, &f.free, &f.method, &f.bounds, &f.mtd, &f.step,
-    );
-    let _ = DVector::<f64>::zeros(0);
-    bail!("kind \"mesh\" needs the MTD of the geometry module, which this build does not have yet")
+    let kind = "mesh";
+    let resolve = |p: &PathBuf| {
+        if p.is_absolute() {
+            p.clone()
+        } else {
+            base.join(p)
+        }
+    };
+    let mesh_a = touchfit::read_mesh(resolve(need(&f.mesh_a, "mesh_a", kind)?))?;
+    let mesh_b = touchfit::read_mesh(resolve(need(&f.mesh_b, "mesh_b", kind)?))?;
+    let x_we = poses(f)?;
+    let x_ea = pose(need(&f.x_ea, "x_ea", kind)?, "x_ea")?;
+    let x_wb = pose(need(&f.x_wb, "x_wb", kind)?, "x_wb")?;
+    let free: Vec<PoseDof> = need(&f.free, "free", kind)?
+        .iter()
+        .map(|s| PoseDof::parse(s))
+        .collect::<Result<_, _>>()?;
+    let method = match f.method.as_deref().unwrap_or("nelder-mead") {
+        "nelder-mead" => DirectSearchMethod::NelderMead,
+        "hooke-jeeves" => DirectSearchMethod::HookeJeeves,
+        other => bail!("unknown method {other:?} (expected \"nelder-mead\" or \"hooke-jeeves\")"),
+    };
+    let mtd = match f.mtd.as_deref().unwrap_or("fast") {
+        "fast" => MtdMethod::Fast,
+        "exact" => MtdMethod::Exact,
+        other => bail!("unknown mtd {other:?} (expected \"fast\" or \"exact\")"),
+    };
+    let cost = match f.mesh_cost.as_deref().unwrap_or("mean-abs") {
+        "mean-abs" => MeshCost::MeanAbs,
+        "mean-square" => MeshCost::MeanSquare,
+        other => bail!("unknown mesh_cost {other:?} (expected \"mean-abs\" or \"mean-square\")"),
+    };
+    let n = free.len();
+    let vec_n = |v: &Vec<f64>, what: &str| -> Result<DVector<f64>> {
+        if v.len() != n {
+            bail!("{what} has {} entries for {n} free DOFs", v.len());
+        }
+        Ok(DVector::from_column_slice(v))
+    };
+    let bounds = match &f.bounds {
+        Some(b) => Some(Bounds {
+            lower: vec_n(&b.lower, "bounds.lower")?,
+            upper: vec_n(&b.upper, "bounds.upper")?,
+        }),
+        None => None,
+    };
+    let step = match &f.step {
+        Some(s) => Some(vec_n(s, "step")?),
+        None => None,
+    };
+    let opts = MeshFitOptions {
+        method,
+        cost,
+        bounds,
+        step,
+        coarse_poses: f.coarse_poses,
+        ..Default::default()
+    };
+    let fit = fit_meshes(&x_we, &x_ea, &x_wb, &free, &mesh_a, &mesh_b, mtd, &opts)?;
+    let notes = vec![format!(
+        "{} cost evaluations over {} poses; mean |MTD| {:.3e} m at the optimum",
+        fit.evaluations,
+        x_we.len(),
+        fit.cost
+    )];
+    Ok(FitOutput {
+        kind: kind.into(),
+        estimate: fit.estimate,
+        plane: None,
+        x_wb: Some(fit.x_wb),
+        x_ea: Some(fit.x_ea),
+        notes,
+    })
 }
 
 /// Runs the command.

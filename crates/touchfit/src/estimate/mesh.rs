@@ -26,6 +26,7 @@ use rayon::prelude::*;
 
 use super::direct_search::{hooke_jeeves, nelder_mead, Bounds, DirectSearchOptions};
 use super::estimate::{least_squares_covariance, Estimate, EstimateError};
+use crate::geometry::{mtd_exact, ConvexMesh, MtdFast, MtdMethod};
 use crate::math::Pose;
 
 /// One of the 12 pose parameters a mesh fit may free (see the module docs).
@@ -163,6 +164,18 @@ pub struct MeshFitOptions {
     pub step: Option<DVector<f64>>,
     /// Stopping rules.
     pub search: DirectSearchOptions,
+    /// Coarse-to-fine: if `Some(k)` with `k` less than the number of poses, the direct
+    /// search runs on `k` evenly strided poses only, and its optimum is then polished on
+    /// all poses by at most [`MeshFitOptions::polish_iterations`] Gauss-Newton steps on the
+    /// per-pose signed distances (finite-difference Jacobian, steps halved until the sum
+    /// of squares decreases, bounds respected). The result is then the least-squares
+    /// optimum of the signed MTDs, i.e. that of [`MeshCost::MeanSquare`]. Most of a
+    /// direct search's evaluations are spent far from the optimum, where a subset tells
+    /// the way as well as the full set; this cuts the full-set evaluations from ~800 to
+    /// ~40 for 6 DOFs.
+    pub coarse_poses: Option<usize>,
+    /// Gauss-Newton steps of the polish after a coarse search (default 3).
+    pub polish_iterations: usize,
     /// Finite-difference step for the covariance, translations (m). 1e-5 m: above the
     /// rounding of a distance of ~0.5 m (1e-16 relative) by far, below the 1e-4 m scale on
     /// which the closest features of ~200-vertex meshes change.
@@ -179,6 +192,8 @@ impl Default for MeshFitOptions {
             bounds: None,
             step: None,
             search: DirectSearchOptions::default(),
+            coarse_poses: None,
+            polish_iterations: 3,
             fd_step_m: 1e-5,
             fd_step_rad: 1e-4,
         }
@@ -197,7 +212,8 @@ pub struct MeshFit {
     pub estimate: Estimate,
     /// The cost at the optimum (m for MeanAbs, m^2 for MeanSquare).
     pub cost: f64,
-    /// Cost evaluations (each over all poses).
+    /// Cost evaluations of the direct search (over the subset when coarse) plus evaluations
+    /// of the per-pose distances over all poses (polish and covariance Jacobian).
     pub evaluations: usize,
 }
 
@@ -283,45 +299,115 @@ where
                 .map(|d| if d.is_rotation() { 0.02 } else { 0.005 }),
         ),
     };
-    let f = |p: &DVector<f64>| {
-        let (x_wb, x_ea) = poses_from_params(x_wb0, x_ea0, free, p);
-        mesh_cost(x_we, &x_ea, &x_wb, &distance, opts.cost)
-    };
-    let x0 = DVector::zeros(n);
-    let report = match opts.method {
-        DirectSearchMethod::NelderMead => {
-            nelder_mead(f, &x0, &step, opts.bounds.as_ref(), &opts.search)?
+    let search = |poses: &[Pose],
+                  x0: &DVector<f64>,
+                  step: &DVector<f64>,
+                  sopts: &DirectSearchOptions| {
+        let f = |p: &DVector<f64>| {
+            let (x_wb, x_ea) = poses_from_params(x_wb0, x_ea0, free, p);
+            mesh_cost(poses, &x_ea, &x_wb, &distance, opts.cost)
+        };
+        match opts.method {
+            DirectSearchMethod::NelderMead => nelder_mead(f, x0, step, opts.bounds.as_ref(), sopts),
+            DirectSearchMethod::HookeJeeves => {
+                hooke_jeeves(f, x0, step, opts.bounds.as_ref(), sopts)
+            }
         }
-        DirectSearchMethod::HookeJeeves => {
-            hooke_jeeves(f, &x0, &step, opts.bounds.as_ref(), &opts.search)?
-        }
     };
-    // Covariance from the finite-difference Jacobian of the per-pose distances.
+    // Per-pose signed distances and their central-difference Jacobian at `p`.
     let resid_at = |p: &DVector<f64>| {
         let (x_wb, x_ea) = poses_from_params(x_wb0, x_ea0, free, p);
         DVector::from_vec(signed_distances(x_we, &x_ea, &x_wb, &distance))
     };
-    let r = resid_at(&report.x);
-    let mut jac = DMatrix::zeros(x_we.len(), n);
-    for (k, d) in free.iter().enumerate() {
-        let h = if d.is_rotation() {
-            opts.fd_step_rad
-        } else {
-            opts.fd_step_m
-        };
-        let mut xp = report.x.clone();
-        let mut xm = report.x.clone();
-        xp[k] += h;
-        xm[k] -= h;
-        let col = (resid_at(&xp) - resid_at(&xm)) / (2.0 * h);
-        jac.set_column(k, &col);
+    let jacobian_at = |p: &DVector<f64>| {
+        let mut jac = DMatrix::zeros(x_we.len(), n);
+        for (k, d) in free.iter().enumerate() {
+            let h = if d.is_rotation() {
+                opts.fd_step_rad
+            } else {
+                opts.fd_step_m
+            };
+            let mut xp = p.clone();
+            let mut xm = p.clone();
+            xp[k] += h;
+            xm[k] -= h;
+            let col = (resid_at(&xp) - resid_at(&xm)) / (2.0 * h);
+            jac.set_column(k, &col);
+        }
+        jac
+    };
+    let x0 = DVector::zeros(n);
+    let mut polished = false;
+    let mut report = match opts.coarse_poses {
+        Some(k) if k > n && k < x_we.len() => {
+            let subset: Vec<Pose> = (0..k).map(|i| x_we[i * x_we.len() / k]).collect();
+            search(&subset, &x0, &step, &opts.search)?
+        }
+        _ => search(x_we, &x0, &step, &opts.search)?,
+    };
+    let mut r = resid_at(&report.x);
+    let mut jac = jacobian_at(&report.x);
+    let mut full_evaluations = 1 + 2 * n;
+    if report.x.len() == n && opts.coarse_poses.is_some_and(|k| k > n && k < x_we.len()) {
+        polished = true;
+        for _ in 0..opts.polish_iterations {
+            // Gauss-Newton step J dx = -r by SVD (rank is checked below for the covariance).
+            let Ok(dx) = jac.clone().svd(true, true).solve(&(-&r), 1e-12) else {
+                break;
+            };
+            let ss = r.norm_squared();
+            let mut t = 1.0;
+            let mut improved = false;
+            for _ in 0..5 {
+                let mut x = &report.x + &dx * t;
+                if let Some(b) = &opts.bounds {
+                    b.clamp(&mut x);
+                }
+                let rn = resid_at(&x);
+                full_evaluations += 1;
+                if rn.iter().all(|v| v.is_finite()) && rn.norm_squared() < ss {
+                    report.x = x;
+                    r = rn;
+                    improved = true;
+                    break;
+                }
+                t *= 0.5;
+            }
+            if !improved {
+                break;
+            }
+            jac = jacobian_at(&report.x);
+            full_evaluations += 2 * n;
+            report.iterations += 1;
+            if (&dx * t).amax() < 1e-9 {
+                break;
+            }
+        }
+        report.f = mesh_cost(
+            x_we,
+            &poses_from_params(x_wb0, x_ea0, free, &report.x).1,
+            &poses_from_params(x_wb0, x_ea0, free, &report.x).0,
+            &distance,
+            opts.cost,
+        );
+    }
+    report.evaluations += full_evaluations;
+    if let Some(i) = r.iter().position(|v| !v.is_finite()) {
+        return Err(EstimateError::Solver {
+            method: "mesh fit",
+            reason: format!("the distance at pose {i} is not finite at the optimum"),
+        });
     }
     let names: Vec<String> = free.iter().map(|d| d.name().to_string()).collect();
     let (covariance, rms) = least_squares_covariance(&jac, &r, &names)?;
     let (x_wb, x_ea) = poses_from_params(x_wb0, x_ea0, free, &report.x);
-    let method = match opts.method {
-        DirectSearchMethod::NelderMead => "nelder-mead",
-        DirectSearchMethod::HookeJeeves => "hooke-jeeves",
+    let method = match (opts.method, polished) {
+        (DirectSearchMethod::NelderMead, false) => "nelder-mead",
+        (DirectSearchMethod::HookeJeeves, false) => "hooke-jeeves",
+        (DirectSearchMethod::NelderMead, true) => "nelder-mead (subset) + gauss-newton (all poses)",
+        (DirectSearchMethod::HookeJeeves, true) => {
+            "hooke-jeeves (subset) + gauss-newton (all poses)"
+        }
     };
     Ok(MeshFit {
         x_wb,
@@ -339,6 +425,43 @@ where
         cost: report.f,
         evaluations: report.evaluations,
     })
+}
+
+/// [`fit_mesh`] with the signed MTD between two convex meshes (Fig. 18, Fig. 19) as the
+/// distance: `MtdMethod::Fast` (GJK/EPA, polished; prepared once for all calls) or
+/// `MtdMethod::Exact` (the Minkowski-difference hull, slow; the reference). An MTD that
+/// fails counts as NaN, i.e. an infinitely bad candidate.
+pub fn fit_meshes(
+    x_we: &[Pose],
+    x_ea0: &Pose,
+    x_wb0: &Pose,
+    free: &[PoseDof],
+    mesh_a: &ConvexMesh,
+    mesh_b: &ConvexMesh,
+    mtd: MtdMethod,
+    opts: &MeshFitOptions,
+) -> Result<MeshFit, EstimateError> {
+    match mtd {
+        MtdMethod::Fast => {
+            let fast = MtdFast::new(mesh_a, mesh_b);
+            fit_mesh(
+                x_we,
+                x_ea0,
+                x_wb0,
+                free,
+                |a: &Pose, b: &Pose| fast.mtd(a, b).map_or(f64::NAN, |r| r.mtd.distance),
+                opts,
+            )
+        }
+        MtdMethod::Exact => fit_mesh(
+            x_we,
+            x_ea0,
+            x_wb0,
+            free,
+            |a: &Pose, b: &Pose| mtd_exact(mesh_a, a, mesh_b, b).map_or(f64::NAN, |m| m.distance),
+            opts,
+        ),
+    }
 }
 
 #[cfg(test)]
@@ -548,5 +671,77 @@ mod tests {
             ..Default::default()
         };
         assert!(fit_mesh(&poses, &x_ea, &x_wb0, &free, dist, &bad).is_err());
+    }
+
+    #[test]
+    fn real_meshes_all_six_dofs_within_sigma() {
+        // Three slides of a faceted cylinder (24 vertices) on a box, 300 poses; fast MTD.
+        let sc = crate::estimate::synthetic::mesh_slides(300, 12, 10e-6, 1e-5, 9).unwrap();
+        let x_wb0 = pose(
+            &Vector3::new(0.003, -0.002, 0.002),
+            &Vector3::new(0.01, -0.01, 0.02),
+        ) * sc.x_wb;
+        let free = [
+            PoseDof::BTx,
+            PoseDof::BTy,
+            PoseDof::BTz,
+            PoseDof::BRx,
+            PoseDof::BRy,
+            PoseDof::BRz,
+        ];
+        let opts = MeshFitOptions {
+            bounds: Some(Bounds {
+                lower: DVector::from_vec(vec![-0.02, -0.02, -0.02, -0.1, -0.1, -0.1]),
+                upper: DVector::from_vec(vec![0.02, 0.02, 0.02, 0.1, 0.1, 0.1]),
+            }),
+            coarse_poses: Some(100),
+            ..Default::default()
+        };
+        let fit = fit_meshes(
+            &sc.x_we,
+            &sc.x_ea,
+            &x_wb0,
+            &free,
+            &sc.mesh_a,
+            &sc.mesh_b,
+            MtdMethod::Fast,
+            &opts,
+        )
+        .unwrap();
+        assert!(fit.estimate.converged);
+        let dt = sc.x_wb.translation.vector - x_wb0.translation.vector;
+        let dr = (sc.x_wb.rotation * x_wb0.rotation.inverse()).scaled_axis();
+        let truth = [dt.x, dt.y, dt.z, dr.x, dr.y, dr.z];
+        let s = fit.estimate.sigma();
+        for k in 0..6 {
+            let e = fit.estimate.params[k] - truth[k];
+            assert!(
+                e.abs() < 4.0 * s[k],
+                "{}: error {e:e}, sigma {:e}",
+                free[k].name(),
+                s[k]
+            );
+            // Micrometres and tens of microradians: the data are informative.
+            assert!(
+                s[k] < if k < 3 { 1e-5 } else { 1e-3 },
+                "{}: sigma {:e}",
+                free[k].name(),
+                s[k]
+            );
+        }
+        // Only the top face: the position in the table plane and the spin are undetermined.
+        let top: Vec<Pose> = sc.x_we[..100].to_vec();
+        let e = fit_meshes(
+            &top,
+            &sc.x_ea,
+            &x_wb0,
+            &free,
+            &sc.mesh_a,
+            &sc.mesh_b,
+            MtdMethod::Fast,
+            &opts,
+        )
+        .unwrap_err();
+        assert!(matches!(e, EstimateError::Undetermined { .. }), "{e:?}");
     }
 }

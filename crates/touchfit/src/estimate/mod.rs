@@ -11,6 +11,7 @@ mod lm;
 mod mesh;
 mod plane;
 mod surface;
+mod synthetic;
 mod update;
 
 pub use circle::{
@@ -25,8 +26,8 @@ pub use estimate::{
 };
 pub use lm::LmOptions;
 pub use mesh::{
-    fit_mesh, mesh_cost, poses_from_params, signed_distances, DirectSearchMethod, MeshCost,
-    MeshFit, MeshFitOptions, PoseDof,
+    fit_mesh, fit_meshes, mesh_cost, poses_from_params, signed_distances, DirectSearchMethod,
+    MeshCost, MeshFit, MeshFitOptions, PoseDof,
 };
 pub use plane::{
     contact_points, fit_line_plane, fit_plane, fit_plane_orthogonal, fit_plane_plane, PlaneFit,
@@ -35,6 +36,7 @@ pub use surface::{
     fit_surface, rotation_derivative, CylinderSurface, EllipsoidSurface, ImplicitSurface,
     SphereSurface, SurfaceFit,
 };
+pub use synthetic::{cylinder_mesh, mesh_slides, MeshSlides};
 pub use update::{
     rotate_in_contact, translate_along_to_contact, translate_onto_face, update_from_plane_fit,
     update_from_plane_fit_free, FacePlane,
