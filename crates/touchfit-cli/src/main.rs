@@ -27,6 +27,8 @@ enum Command {
     Fk(cmd::fk::FkArgs),
     /// Fit B's pose (plane, surface, circle edge, mesh) to logged contact data (JSON).
     Fit(cmd::fit::FitArgs),
+    /// Signed minimal translational distance between two convex meshes (OBJ/STL).
+    Mtd(cmd::mtd::MtdArgs),
     /// Speed figures measured side by side in one run (medians and ratios).
     Bench(bench::BenchArgs),
 }
@@ -36,6 +38,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Fk(a) => cmd::fk::run(&a),
         Command::Fit(a) => cmd::fit::run(&a),
+        Command::Mtd(a) => cmd::mtd::run(&a),
         Command::Bench(a) => bench::run(&a),
     };
     match result {

@@ -50,9 +50,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         n.as_slice()
     );
     println!(
-        "rms algebraic residual {:.2e}, sigma(a, b, c) = {:.2e?}",
+        "rms algebraic residual {:.2e}, largest sigma of (a, b, c) = {:.2e}",
         fit.estimate.rms,
-        fit.estimate.sigma().as_slice()
+        fit.estimate.sigma().max()
     );
 
     // 4.4: rotate B about the table normal through the last contact point, then translate

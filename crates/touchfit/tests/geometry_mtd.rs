@@ -76,6 +76,12 @@ fn compare(
     let e = mtd_exact(a, x_wa, b, x_wb).unwrap();
     let f = fast.mtd(x_wa, x_wb).unwrap();
     let err = (f.mtd.distance - e.distance).abs();
+    if std::env::var("MTD_DEBUG").is_ok() && f.fallback.is_some() {
+        println!(
+            "{what}: fallback {:?} at exact {:.3e}",
+            f.fallback, e.distance
+        );
+    }
     assert!(
         err <= AGREE,
         "{what}: fast {} vs exact {} (|diff| = {err:.3e}), fallback {:?}",
@@ -228,7 +234,7 @@ fn fast_matches_exact_on_near_degenerate_contacts() {
         tally.checked, tally.worst, r.fallbacks, r.calls
     );
     assert!(tally.apart > 5 && tally.overlap > 5);
-    assert!(r.fallbacks * 5 <= r.calls, "{r:?}");
+    assert!(r.fallbacks * 20 <= r.calls, "{r:?}");
 }
 
 #[test]
@@ -269,4 +275,118 @@ fn cubes_at_known_offsets_fast_and_exact() {
     let f = fast.mtd(&x_wa, &x_wb).unwrap();
     assert!((e.distance - expect).abs() < 1e-14);
     assert!((f.mtd.distance - expect).abs() < 1e-12);
+}
+
+/// Face-face and vertex-face contacts between prisms with many-sided faces: 40-gons are
+/// polished over the outline of the supporting features; 70-gons give 4,900 vertex
+/// differences, more than the polishing takes, so the fast path must fall back, say so,
+/// count it and still return the exact value.
+#[test]
+fn many_sided_faces_polish_or_fall_back_counted() {
+    let prism = |name: &str, sides: usize| {
+        let pts: Vec<Point3<f64>> = (0..2 * sides)
+            .map(|i| {
+                let phi = 2.0 * std::f64::consts::PI * (i % sides) as f64 / sides as f64;
+                let z = if i < sides { 0.0 } else { 0.02 };
+                Point3::new(0.05 * phi.cos(), 0.05 * phi.sin(), z)
+            })
+            .collect();
+        ConvexMesh::from_points(name, &pts).unwrap()
+    };
+    let x_wb = Pose::identity();
+    let flat = Pose::from_parts(Translation3::new(0.001, 0.002, 0.025), Default::default());
+    let tilted = Pose::from_parts(
+        Translation3::new(0.001, 0.002, 0.025),
+        UnitQuaternion::from_scaled_axis(Vector3::new(0.05, 0.02, 0.0)),
+    );
+    let sunk = Translation3::new(0.0, 0.0, -0.01);
+    let (a, b) = (prism("A", 40), prism("B", 40));
+    let fast = MtdFast::new(&a, &b);
+    for (x_wa, gap) in [
+        (flat, 0.005),
+        (tilted, f64::NAN),
+        (sunk * flat, -0.005),
+        (sunk * tilted, f64::NAN),
+    ] {
+        let f = fast.mtd(&x_wa, &x_wb).unwrap();
+        let e = mtd_exact(&a, &x_wa, &b, &x_wb).unwrap();
+        assert!(f.fallback.is_none(), "{:?}", f.fallback);
+        assert!(
+            (f.mtd.distance - e.distance).abs() < AGREE,
+            "{} {}",
+            f.mtd.distance,
+            e.distance
+        );
+        if gap.is_finite() {
+            assert!((e.distance - gap).abs() < 1e-12, "{}", e.distance);
+        }
+    }
+    assert_eq!(
+        fast.report(),
+        touchfit::MtdFastReport {
+            calls: 4,
+            fallbacks: 0
+        }
+    );
+    let (a, b) = (prism("A", 70), prism("B", 70));
+    let fast = MtdFast::new(&a, &b);
+    let f = fast.mtd(&flat, &x_wb).unwrap();
+    assert_eq!(f.fallback, Some(touchfit::FallbackReason::LargeFeature));
+    assert!((f.mtd.distance - 0.005).abs() < 1e-12, "{}", f.mtd.distance);
+    assert_eq!(
+        fast.report(),
+        touchfit::MtdFastReport {
+            calls: 1,
+            fallbacks: 1
+        }
+    );
+}
+
+/// Longer sweep for release runs: `TOUCHFIT_MTD_STRESS=20000 cargo test --release -p
+/// touchfit --test geometry_mtd stress -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn stress_fast_vs_exact() {
+    let n: usize = std::env::var("TOUCHFIT_MTD_STRESS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2000);
+    let mut rng = ChaCha8Rng::seed_from_u64(0x5eed);
+    let mut tally = Tally {
+        checked: 0,
+        apart: 0,
+        overlap: 0,
+        touching: 0,
+        worst: 0.0,
+    };
+    let (mut calls, mut fallbacks) = (0, 0);
+    while tally.checked < n {
+        let na = rng.random_range(4..120);
+        let nb = rng.random_range(4..120);
+        let a = if rng.random_bool(0.5) {
+            ellipsoid(&mut rng, na.max(4), "A")
+        } else {
+            blob(&mut rng, na.max(4) * 2, "A")
+        };
+        let b = if rng.random_bool(0.5) {
+            ellipsoid(&mut rng, nb.max(4), "B")
+        } else {
+            blob(&mut rng, nb.max(4) * 2, "B")
+        };
+        let fast = MtdFast::new(&a, &b);
+        for _ in 0..10 {
+            let x_wa = rand_pose(&mut rng, 0.25);
+            let x_wb = rand_pose(&mut rng, 0.25);
+            compare(&mut tally, &fast, &a, &x_wa, &b, &x_wb, "stress");
+            let e = mtd_exact(&a, &x_wa, &b, &x_wb).unwrap();
+            let touch = Translation3::from(e.translation) * x_wa;
+            compare(&mut tally, &fast, &a, &touch, &b, &x_wb, "stress touching");
+        }
+        calls += fast.report().calls;
+        fallbacks += fast.report().fallbacks;
+    }
+    println!(
+        "stress: checked {} (apart {}, overlap {}, touching {}), worst {:.3e}, fallbacks {fallbacks}/{calls}",
+        tally.checked, tally.apart, tally.overlap, tally.touching, tally.worst
+    );
 }

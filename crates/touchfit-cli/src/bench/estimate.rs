@@ -109,9 +109,21 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
         PoseDof::BRz,
     ];
     let mut cases = vec![
-        ("nelder-mead on 100, gauss-newton polish on all", DirectSearchMethod::NelderMead, Some(100)),
-        ("nelder-mead on 200, gauss-newton polish on all", DirectSearchMethod::NelderMead, Some(200)),
-        ("hooke-jeeves on 200, gauss-newton polish on all", DirectSearchMethod::HookeJeeves, Some(200)),
+        (
+            "nelder-mead on 100, gauss-newton polish on all",
+            DirectSearchMethod::NelderMead,
+            Some(100),
+        ),
+        (
+            "nelder-mead on 200, gauss-newton polish on all",
+            DirectSearchMethod::NelderMead,
+            Some(200),
+        ),
+        (
+            "hooke-jeeves on 200, gauss-newton polish on all",
+            DirectSearchMethod::HookeJeeves,
+            Some(200),
+        ),
     ];
     if !quick {
         cases.push((

@@ -10,6 +10,7 @@ use serde::Serialize;
 use std::time::Instant;
 
 mod estimate;
+mod geometry;
 mod kinematics;
 
 /// One measured figure.
@@ -70,6 +71,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     let mut rows: Vec<BenchRow> = Vec::new();
     rows.extend(kinematics::run(a.quick));
     rows.extend(estimate::run(a.quick));
+    rows.extend(geometry::run(a.quick));
     if a.json {
         println!("{}", serde_json::json!({ "rows": rows }));
     } else {

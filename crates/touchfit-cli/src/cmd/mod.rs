@@ -2,3 +2,4 @@
 
 pub mod fit;
 pub mod fk;
+pub mod mtd;

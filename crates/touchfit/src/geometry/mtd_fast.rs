@@ -16,8 +16,11 @@
 //!   at a facet normal of `T`; every facet plane of `conv(R)` facing `u` is a candidate
 //!   and `h_T` is evaluated exactly on each. Each candidate is an upper bound, and the true
 //!   facet is among them once `R` holds it.
+//!
 //! The tolerance is widened (1e-9, 1e-6, 1e-3 times the meshes' size) until the answer is
-//! certified or `R` grows too large; then the exact method runs.
+//! certified or `R` grows too large; then the exact method runs. An exactly touching pair
+//! often makes EPA return a meaningless normal: then A is pulled back a micrometre, GJK's
+//! separating direction there is certified at the original pose (see `touching`).
 
 use super::glam::{gjk_epa, GjkEpa, GlamCloud};
 use super::mtd_exact::{closest_on_segment, closest_on_triangle, mtd_exact, Mtd};
@@ -67,9 +70,13 @@ pub struct MtdFastReport {
     pub fallbacks: usize,
 }
 
-/// Largest difference set `R` polished; bigger supporting features (more than ~5
-/// coplanar vertices on each side) go to the exact method.
-const MAX_R: usize = 32;
+/// Largest difference set `R` polished; bigger supporting features go to the exact
+/// method.
+const MAX_R: usize = 4096;
+
+/// Up to this size `R` is searched over all its triples; above it (a vertex or a face
+/// against a face of many vertices) over a fan of its outline seen along the direction.
+const SMALL_R: usize = 12;
 
 #[derive(Debug, Clone)]
 struct Prepared {
@@ -126,6 +133,23 @@ impl Prepared {
 /// A pair of meshes prepared for many fast MTD queries at different poses (the
 /// estimators' cost functions call it thousands of times per evaluation). Thread-safe:
 /// `mtd` takes `&self`; the fallback counter is atomic.
+///
+/// # Example
+/// ```
+/// use nalgebra::{Translation3, Vector3};
+/// use touchfit::{ConvexMesh, MtdFast, Pose};
+/// let a = ConvexMesh::cuboid("a", &Vector3::repeat(0.5)).unwrap();
+/// let b = ConvexMesh::cuboid("b", &Vector3::repeat(0.5)).unwrap();
+/// let fast = MtdFast::new(&a, &b);
+/// // Unit cubes 1.25 m apart centre to centre: a 0.25 m gap ...
+/// let x_wb = Pose::from_parts(Translation3::new(1.25, 0.0, 0.0), Default::default());
+/// let r = fast.mtd(&Pose::identity(), &x_wb).unwrap();
+/// assert!((r.mtd.distance - 0.25).abs() < 1e-12);
+/// // ... and 0.75 m apart: 0.25 m of overlap (negative).
+/// let x_wb = Pose::from_parts(Translation3::new(0.75, 0.0, 0.0), Default::default());
+/// assert!((fast.mtd(&Pose::identity(), &x_wb).unwrap().mtd.distance + 0.25).abs() < 1e-12);
+/// assert_eq!(fast.report().calls, 2);
+/// ```
 #[derive(Debug)]
 pub struct MtdFast {
     a: ConvexMesh,
@@ -178,8 +202,12 @@ impl MtdFast {
         self.calls.fetch_add(1, Ordering::Relaxed);
         let outcome = match gjk_epa(&self.pa.cloud, x_wa, &self.pb.cloud, x_wb) {
             GjkEpa::Apart { direction, .. } => self.polish_apart(x_wa, x_wb, &direction),
-            GjkEpa::Overlap { normal, depth } => self.polish_overlap(x_wa, x_wb, &normal, depth),
-            GjkEpa::Failed(_) => Err(FallbackReason::GjkEpaFailed),
+            GjkEpa::Overlap { normal, depth } => self
+                .polish_overlap(x_wa, x_wb, &normal, depth)
+                .or_else(|e| self.touching(x_wa, x_wb).ok_or(e)),
+            GjkEpa::Failed(_) => self
+                .touching(x_wa, x_wb)
+                .ok_or(FallbackReason::GjkEpaFailed),
         };
         match outcome {
             Ok(mtd) => Ok(MtdResult {
@@ -216,16 +244,19 @@ impl MtdFast {
         &self,
         x_wa: &Pose,
         x_wb: &Pose,
-        u: &Vector3<f64>,
+        u0: &Vector3<f64>,
     ) -> Result<Mtd, FallbackReason> {
         let size = self.a.size() + self.b.size();
         let cert = 1e-11 * self.scale(x_wa, x_wb);
-        for rel in [1e-9, 1e-6, 1e-3] {
+        let mut u = *u0;
+        // Each level twice: a failed certificate still improves the direction (the
+        // nearest point of conv(R) is nearer the truth than GJK's), as in a GJK step.
+        for rel in [1e-9, 1e-9, 1e-6, 1e-6, 1e-3, 1e-3] {
             let tol = rel * size;
             // Nearest feature of T seen along -u: A's vertices extreme along +u, B's
             // along -u.
-            let (_, sa) = self.pa.support_set(x_wa, u, tol, true);
-            let (_, sb) = self.pb.support_set(x_wb, u, tol, false);
+            let (_, sa) = self.pa.support_set(x_wa, &u, tol, true);
+            let (_, sb) = self.pb.support_set(x_wb, &u, tol, false);
             if sa.len() * sb.len() > MAX_R {
                 return Err(FallbackReason::LargeFeature);
             }
@@ -233,7 +264,11 @@ impl MtdFast {
                 .iter()
                 .flat_map(|y| sa.iter().map(move |x| y - x))
                 .collect();
-            let z = nearest_in_hull(&r);
+            let z = if r.len() <= SMALL_R {
+                nearest_in_hull(&r)
+            } else {
+                nearest_in_fan(&r, &u)
+            };
             let d = z.norm();
             if d <= cert {
                 // The origin is (within rounding) on conv(R) ⊆ T: touching.
@@ -244,15 +279,42 @@ impl MtdFast {
                 });
             }
             let w = z / d;
-            if self.min_along(x_wa, x_wb, &w) >= d - cert {
+            // The certificate's slack bounds the error of the answer: no point of T is
+            // nearer than d - slack. It must absorb the rounding of w = z / |z|, which
+            // grows as 1/|z| times the extent of the contact features (1e-17 / 1e-7 *
+            // 0.2 m = 2e-11 m at a 100 nm gap), hence an absolute 1e-10 m.
+            if self.min_along(x_wa, x_wb, &w) >= d - (cert + 1e-10) {
                 return Ok(Mtd {
                     distance: d,
                     translation: z,
                     feature: None,
                 });
             }
+            u = w;
         }
         Err(FallbackReason::Uncertified)
+    }
+
+    /// A (near-)touching pair where EPA gave no usable normal: pull A back from B by a
+    /// micrometre-scale step, let GJK find the separating direction there, and certify at
+    /// the original pose that T lies behind that plane (`min_t w . t >= -slack`, so the
+    /// origin is not inside T beyond the slack); then polish as for an apart pair.
+    fn touching(&self, x_wa: &Pose, x_wb: &Pose) -> Option<Mtd> {
+        let size = self.a.size() + self.b.size();
+        let slack = 1e-11 * self.scale(x_wa, x_wb) + 1e-10;
+        let ca = x_wa * centroid(&self.pa.verts);
+        let cb = x_wb * centroid(&self.pb.verts);
+        let away = (ca - cb).try_normalize(0.0).unwrap_or_else(Vector3::x);
+        let nudged = nalgebra::Translation3::from(away * (1e-6 * size)) * x_wa;
+        let GjkEpa::Apart { direction, .. } =
+            gjk_epa(&self.pa.cloud, &nudged, &self.pb.cloud, x_wb)
+        else {
+            return None;
+        };
+        if self.min_along(x_wa, x_wb, &direction) < -slack {
+            return None;
+        }
+        self.polish_apart(x_wa, x_wb, &direction).ok()
     }
 
     fn polish_overlap(
@@ -286,7 +348,12 @@ impl MtdFast {
                 .iter()
                 .flat_map(|y| sa.iter().map(move |x| y - x))
                 .collect();
-            for w in supporting_normals(&r, &dir, tol.max(cert)) {
+            let candidates = if r.len() <= SMALL_R {
+                supporting_normals(&r, &dir, tol.max(cert))
+            } else {
+                fan_normals(&r, &dir)
+            };
+            for w in candidates {
                 if tried.iter().any(|c| (c - w).norm() < 1e-13) {
                     continue;
                 }
@@ -300,7 +367,12 @@ impl MtdFast {
         }
         // The origin must be inside T (h > 0 in every direction), and the polished depth
         // may only improve on EPA's by its own inaccuracy.
-        if !(best_h >= -cert) || (best_h - depth_epa).abs() > 1e-6 * size + 1e-3 * depth_epa.abs() {
+        // GJK put the origin in T, so a depth bound within rounding of zero is a touching
+        // contact whatever EPA said; otherwise EPA's depth must agree to its accuracy.
+        if best_h.is_nan()
+            || best_h < -cert
+            || (best_h > cert && (best_h - depth_epa).abs() > 1e-6 * size + 1e-3 * depth_epa.abs())
+        {
             return Err(FallbackReason::Uncertified);
         }
         let d = best_h.max(0.0);
@@ -310,6 +382,89 @@ impl MtdFast {
             feature: None,
         })
     }
+}
+
+/// Outline of `r` seen along `u` (2D convex hull of the projections, counter-clockwise),
+/// as indices into `r`.
+fn outline(r: &[Vector3<f64>], u: &Vector3<f64>) -> Vec<usize> {
+    let e1 = u
+        .cross(&if u.x.abs() < 0.6 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        })
+        .normalize();
+    let e2 = u.cross(&e1);
+    let p: Vec<(f64, f64)> = r.iter().map(|q| (e1.dot(q), e2.dot(q))).collect();
+    let mut idx: Vec<usize> = (0..r.len()).collect();
+    idx.sort_by(|&a, &b| p[a].0.total_cmp(&p[b].0).then(p[a].1.total_cmp(&p[b].1)));
+    let cross = |o: usize, a: usize, b: usize| {
+        (p[a].0 - p[o].0) * (p[b].1 - p[o].1) - (p[a].1 - p[o].1) * (p[b].0 - p[o].0)
+    };
+    // Andrew's monotone chain.
+    let mut hull: Vec<usize> = Vec::with_capacity(2 * idx.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let it: Box<dyn Iterator<Item = &usize>> = if pass == 0 {
+            Box::new(idx.iter())
+        } else {
+            Box::new(idx.iter().rev())
+        };
+        for &i in it {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], i) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(i);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+/// Nearest point to the origin over the fan triangles of `r`'s outline along `u`: each
+/// triangle lies in conv(r), so this bounds the distance from above; the caller's
+/// certificate decides whether it is the answer.
+fn nearest_in_fan(r: &[Vector3<f64>], u: &Vector3<f64>) -> Vector3<f64> {
+    let h = outline(r, u);
+    match h.len() {
+        0 => nearest_in_hull(&r[..r.len().min(SMALL_R)]),
+        1 => r[h[0]],
+        2 => closest_on_segment(&r[h[0]], &r[h[1]]),
+        n => {
+            let mut best = r[h[0]];
+            let mut bd = f64::INFINITY;
+            for k in 1..n - 1 {
+                let z = closest_on_triangle(&r[h[0]], &r[h[k]], &r[h[k + 1]]);
+                if z.norm_squared() < bd {
+                    bd = z.norm_squared();
+                    best = z;
+                }
+            }
+            best
+        }
+    }
+}
+
+/// Candidate facet normals for a large `r`: the normals (facing `u`) of the three
+/// largest fan triangles of its outline.
+fn fan_normals(r: &[Vector3<f64>], u: &Vector3<f64>) -> Vec<Vector3<f64>> {
+    let h = outline(r, u);
+    let mut tris: Vec<(f64, Vector3<f64>)> = (1..h.len().saturating_sub(1))
+        .filter_map(|k| {
+            let w = (r[h[k]] - r[h[0]]).cross(&(r[h[k + 1]] - r[h[0]]));
+            let l = w.norm();
+            (l > 0.0).then(|| (l, if w.dot(u) < 0.0 { -w / l } else { w / l }))
+        })
+        .collect();
+    tris.sort_by(|a, b| b.0.total_cmp(&a.0));
+    tris.into_iter().take(3).map(|t| t.1).collect()
+}
+
+fn centroid(v: &[Point3<f64>]) -> Point3<f64> {
+    let sum: Vector3<f64> = v.iter().map(|p| p.coords).sum();
+    Point3::from(sum / v.len().max(1) as f64)
 }
 
 /// The point of `conv(r)` nearest the origin: the minimum over all triangles of `r` (the
