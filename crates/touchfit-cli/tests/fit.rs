@@ -164,3 +164,27 @@ fn bad_inputs_fail_with_one_clear_line() {
     assert!(!ok && err.contains("reading"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn mesh_fit_recovers_all_six_dofs() {
+    let (v, truth) = fit_json("mesh.json");
+    let x = nums(&v["x_wb"]);
+    let t = nums(&truth["x_wb"]);
+    let s = nums(&v["sigma"]);
+    assert_eq!(v["names"].as_array().unwrap().len(), 6);
+    for (k, i) in [3usize, 7, 11].into_iter().enumerate() {
+        assert!(
+            (x[i] - t[i]).abs() < 4.0 * s[k],
+            "translation {i}: {} vs {}",
+            x[i],
+            t[i]
+        );
+    }
+    // Rotation entries: within 4 sigma of the largest rotation sigma.
+    let sr = s[3].max(s[4]).max(s[5]);
+    for i in [0usize, 1, 2, 4, 5, 6, 8, 9, 10] {
+        assert!((x[i] - t[i]).abs() < 4.0 * sr, "rotation entry {i}");
+    }
+    assert_eq!(v["converged"], true);
+    assert!(v["x_ea"].as_array().unwrap().len() == 16);
+}
