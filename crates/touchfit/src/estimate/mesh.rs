@@ -176,6 +176,10 @@ pub struct MeshFitOptions {
     pub coarse_poses: Option<usize>,
     /// Gauss-Newton steps of the polish after a coarse search (default 3).
     pub polish_iterations: usize,
+    /// `x_tolerance` of the coarse search (fraction of the initial step; default 1e-3, i.e.
+    /// 5 um and 2e-5 rad): the polish takes it from there, so the subset search need not
+    /// resolve what only the full set can.
+    pub coarse_tolerance: f64,
     /// Finite-difference step for the covariance, translations (m). 1e-5 m: above the
     /// rounding of a distance of ~0.5 m (1e-16 relative) by far, below the 1e-4 m scale on
     /// which the closest features of ~200-vertex meshes change.
@@ -194,6 +198,7 @@ impl Default for MeshFitOptions {
             search: DirectSearchOptions::default(),
             coarse_poses: None,
             polish_iterations: 3,
+            coarse_tolerance: 1e-3,
             fd_step_m: 1e-5,
             fd_step_rad: 1e-4,
         }
@@ -341,7 +346,11 @@ where
     let mut report = match opts.coarse_poses {
         Some(k) if k > n && k < x_we.len() => {
             let subset: Vec<Pose> = (0..k).map(|i| x_we[i * x_we.len() / k]).collect();
-            search(&subset, &x0, &step, &opts.search)?
+            let coarse_opts = DirectSearchOptions {
+                x_tolerance: opts.coarse_tolerance.max(opts.search.x_tolerance),
+                ..opts.search
+            };
+            search(&subset, &x0, &step, &coarse_opts)?
         }
         _ => search(x_we, &x0, &step, &opts.search)?,
     };
