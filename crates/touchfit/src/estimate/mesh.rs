@@ -348,6 +348,8 @@ where
             let subset: Vec<Pose> = (0..k).map(|i| x_we[i * x_we.len() / k]).collect();
             let coarse_opts = DirectSearchOptions {
                 x_tolerance: opts.coarse_tolerance.max(opts.search.x_tolerance),
+                // The simplex size alone decides: the cost spread of a subset says little.
+                f_tolerance: f64::INFINITY,
                 ..opts.search
             };
             search(&subset, &x0, &step, &coarse_opts)?
