@@ -39,6 +39,7 @@ enum Command {
     Mtd(cmd::mtd::MtdArgs),
     /// One simulated assembly of a task file, with report.json, log.csv and plots.
     Run(cmd::run::RunArgs),
+    /// Signed minimal translational distance between two convex meshes (OBJ/STL).
     /// Speed figures measured side by side in one run (medians and ratios).
     Bench(bench::BenchArgs),
     /// Render the report figures from synthetic data (smoke test of plotting and fonts).

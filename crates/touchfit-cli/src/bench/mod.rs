@@ -10,6 +10,7 @@ use serde::Serialize;
 use std::time::Instant;
 
 mod control;
+mod estimate;
 mod geometry;
 mod kinematics;
 mod path;
@@ -74,6 +75,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     rows.extend(kinematics::run(a.quick));
     rows.extend(control::run(a.quick));
     rows.extend(path::run(a.quick));
+    rows.extend(estimate::run(a.quick));
     rows.extend(geometry::run(a.quick));
     rows.extend(sim::run(a.quick));
     if a.json {
