@@ -14,7 +14,9 @@ use touchfit::{
     execute, pose_to_row_major, preflight, ExecEvent, ExecOptions, Execution, Joints, Pose, Robot,
     RobotError, RobotState, ShapeSpec, TaskSpec,
 };
-use touchfit_sim::{HeldPart, PartShape, Scene, SensorModel, SimRobot, StaticPart, Table};
+use touchfit_sim::{
+    ArmBody, HeldPart, Obstacle, PartShape, Scene, SensorModel, SimRobot, StaticPart, Table,
+};
 
 /// The simulator scene of a task with B at `x_wb_true`.
 ///
@@ -96,7 +98,9 @@ pub fn scene_for(task: &TaskSpec, x_wb_true: &Pose, seed: u64) -> Result<(Scene,
 struct Scored {
     sim: SimRobot,
     peak_force: f64,
-    arm_hit_part: bool,
+    /// First time (s) of each kind of contact: held part with B, held part with the table,
+    /// an arm link with B, an arm link with the table.
+    first_contact: [Option<f64>; 4],
 }
 
 impl Robot for Scored {
@@ -110,7 +114,15 @@ impl Robot for Scored {
         let s = self.sim.apply_torques(tau)?;
         let t = self.sim.truth();
         self.peak_force = self.peak_force.max(t.held_force_from(0).norm());
-        self.arm_hit_part |= t.links_in_contact();
+        for c in &t.contacts {
+            let k = match (c.arm, c.obstacle) {
+                (ArmBody::Held, Obstacle::Part(_)) => 0,
+                (ArmBody::Held, _) => 1,
+                (ArmBody::Link(_), Obstacle::Part(_)) => 2,
+                (ArmBody::Link(_), _) => 3,
+            };
+            self.first_contact[k].get_or_insert(t.time);
+        }
         Ok(s)
     }
 }
@@ -195,7 +207,7 @@ pub fn run_once(task: &TaskSpec, opts: &RunOptions) -> Result<RunOutcome> {
     let mut robot = Scored {
         sim,
         peak_force: 0.0,
-        arm_hit_part: false,
+        first_contact: [None; 4],
     };
 
     let mut log = match &opts.out {
@@ -352,7 +364,12 @@ pub fn run_once(task: &TaskSpec, opts: &RunOptions) -> Result<RunOutcome> {
         "final_error_deg": e1_deg,
         "seat": seat.map(|s| json!({"position_error_m": s.position_error_m, "axis_error_deg": s.axis_error_deg, "error_b": s.error_b})),
         "peak_force_n": robot.peak_force,
-        "arm_links_touched_parts": robot.arm_hit_part,
+        "first_contact_s": {
+            "held_part_with_static_part": robot.first_contact[0],
+            "held_part_with_table": robot.first_contact[1],
+            "arm_link_with_static_part": robot.first_contact[2],
+            "arm_link_with_table": robot.first_contact[3],
+        },
         "steps": steps,
         "sim_time_s": execution.end_time,
         "wall_time_s": wall_s,
