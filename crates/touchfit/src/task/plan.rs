@@ -228,13 +228,13 @@ mod tests {
         let x_we = t.x_wb_nominal * x_ba * t.x_ea.inverse();
         let p = plan_step(&t, step, &t.x_wb_nominal, &x_we).unwrap();
         let c = p.contact.unwrap();
-        // Approach leaves the rim 3 cm from the face (by construction of the task).
+        // Approach leaves the rim 10 cm from the face (by construction of the task).
         assert!(
-            (c.start_distance - 0.03).abs() < 2e-4,
+            (c.start_distance - 0.10).abs() < 2e-4,
             "{}",
             c.start_distance
         );
-        assert!((c.travel - (c.to_contact + 0.08)).abs() < 1e-12);
+        assert!((c.travel - (c.to_contact + step.overshoot)).abs() < 1e-12);
         // At the end the model's features overlap by the overshoot.
         let end = p.x_ba.last().unwrap();
         let Feature::Plane(face) = t.feature_b("side_face").unwrap() else {
@@ -242,7 +242,7 @@ mod tests {
         };
         let rim = t.feature_a("bottom_edge").unwrap().transformed(end);
         let s = feature_plane_distance(&rim, face).unwrap();
-        assert!((s + 0.08).abs() < 1e-9, "{s}");
+        assert!((s + step.overshoot).abs() < 1e-9, "{s}");
         // World knots are the B-frame knots mapped through x_wb and the grasp.
         for (xb, xw) in p.x_ba.iter().zip(p.path.knots()) {
             let back = t.x_wb_nominal * xb * t.x_ea.inverse();
@@ -262,7 +262,7 @@ mod tests {
         let t = cradle();
         let step = t.steps.iter().find(|s| s.name == "explore_side").unwrap();
         // A touching the face (model distance 0).
-        let x_ba = Translation3::new(0.03, 0.0, 0.0) * t.steps[0].target.unwrap();
+        let x_ba = Translation3::new(0.10, 0.0, 0.0) * t.steps[0].target.unwrap();
         let x_we = t.x_wb_nominal * x_ba * t.x_ea.inverse();
         let p = plan_step(&t, step, &t.x_wb_nominal, &x_we).unwrap();
         let Feature::Plane(face) = t.feature_b("side_face").unwrap() else {
