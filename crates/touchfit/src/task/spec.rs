@@ -1038,8 +1038,8 @@ pub fn cradle_pieces(c: &CradleSpec, name: &str) -> Result<Vec<ConvexMesh>, Stri
         |poly: &[(f64, f64)], za: f64, zb: f64, label: &str| -> Result<ConvexMesh, String> {
             let mut pts = Vec::with_capacity(poly.len() * 2);
             for &(x, y) in poly {
-                pts.push(Point3::new(x, y, za));
-                pts.push(Point3::new(x, y, zb));
+                pts.push(Point3::new(x, y - h, za));
+                pts.push(Point3::new(x, y - h, zb));
             }
             ConvexMesh::from_points(format!("{name}/{label}"), &pts).map_err(|e| e.to_string())
         };
@@ -1180,6 +1180,35 @@ mod tests {
                 assert!(p.plane_distance(&Point3::new(0.0, -0.5 * c.slot_radius, z)) > 0.0);
             }
         }
+        // The block's outline: x in [-w/2, w/2], y in [-height, 0] (top face at the origin),
+        // z in [-l/2, l/2]; the floor piece fills the block below the groove.
+        let (mut lo, mut hi) = (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        );
+        for p in &pieces {
+            for v in p.vertices() {
+                lo = lo.inf(&v.coords);
+                hi = hi.sup(&v.coords);
+            }
+        }
+        let (w2, l2) = (c.width / 2.0, c.length / 2.0);
+        assert!(
+            (lo - Vector3::new(-w2, -c.height, -l2)).norm() < 1e-12,
+            "{lo:?}"
+        );
+        assert!((hi - Vector3::new(w2, 0.0, l2)).norm() < 1e-12, "{hi:?}");
+        let floor = &pieces[0];
+        for v in floor.vertices() {
+            assert!(
+                v.y >= -c.height - 1e-12 && v.y <= -c.slot_radius + 1e-12,
+                "{v:?}"
+            );
+        }
+        assert!(floor.plane_distance(&Point3::new(0.0, -c.slot_radius - 0.01, 0.0)) < 0.0);
+        // A point in a side wall, just below the top, is inside some piece.
+        let wall = Point3::new(0.5 * (c.slot_radius + w2), -0.002, 0.0);
+        assert!(pieces.iter().any(|p| p.plane_distance(&wall) < 0.0));
         // Bad dimensions are errors.
         assert!(cradle_pieces(
             &CradleSpec {
