@@ -410,9 +410,16 @@ fn run_step<'a>(
     } else {
         Vector3::zeros()
     };
+    // A slide is planned `penetration` inside the face, so that much error is expected
+    // there: Eq. 32's threshold applies to the deviation beyond it.
+    let expected_error = if step.kind == StepKind::Slide {
+        step.penetration
+    } else {
+        0.0
+    };
     follower.options = FollowOptions {
         stop: StopCriteria {
-            position_error_max: task.motion.position_error_max_m,
+            position_error_max: task.motion.position_error_max_m + expected_error,
             force_max: None,
         },
         error_point_e,
