@@ -84,8 +84,8 @@ pub fn feature_plane_distance(fa: &Feature, plane: &Plane) -> Option<f64> {
     }
 }
 
-/// The world pose of A's feature distance along B's plane: the pair of step features
-/// resolved to (feature of A in B's frame, plane of B).
+/// The step's feature pair resolved for a distance measurement: A's feature expressed in B's
+/// frame (A at `x_ba`) and B's plane.
 fn pair(task: &TaskSpec, step: &Step, x_ba: &Pose) -> Result<(Feature, Plane), PlanError> {
     let incomplete = |m: &str| PlanError::Incomplete {
         step: step.name.clone(),
