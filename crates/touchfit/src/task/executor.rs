@@ -419,8 +419,9 @@ fn run_step<'a>(
     };
     follower.options = FollowOptions {
         stop: StopCriteria {
-            position_error_max: task.motion.position_error_max_m + expected_error,
-            force_max: None,
+            position_error_max: step.stop_error.unwrap_or(task.motion.position_error_max_m)
+                + expected_error,
+            force_max: step.stop_force,
         },
         error_point_e,
         ..FollowOptions::from_model(model)
@@ -499,7 +500,15 @@ fn run_step<'a>(
                 );
             }
             let q_stop = report.final_state.q;
-            let p = contact_w(&q_stop);
+            // Where the features touch at the stop: the extreme point of A's feature for the
+            // sensed orientation at the stop (Eqs. 58-61), not the one fixed at the start. A
+            // disk pushed face-on against a wall tilts a little under the push, and its
+            // nearest rim point then moves by up to r sin(tilt).
+            let x_ba_stop = x_wb.inverse() * fk(model, &q_stop) * task.x_ea;
+            let p_a_stop = contact_point_a(task, step, &x_ba_stop).unwrap_or(p_a);
+            let contact_stop_w =
+                |q: &Joints| (fk(model, q) * task.x_ea).transform_point(&p_a_stop).coords;
+            let p = contact_stop_w(&q_stop);
             let n_w = x_wb.rotation * plane_b.normal.into_inner();
             let x_new = match translate_along_to_contact(x_wb, &n_w, &p, &face) {
                 Ok(x) => x,
@@ -510,7 +519,7 @@ fn run_step<'a>(
             let tail = sensed.len().saturating_sub(25);
             let d: Vec<f64> = sensed[tail..]
                 .iter()
-                .map(|(q, _)| n_w.dot(&contact_w(q)))
+                .map(|(q, _)| n_w.dot(&contact_stop_w(q)))
                 .collect();
             let sigma = std_dev(&d);
             UpdateRecord {
@@ -562,13 +571,18 @@ fn run_step<'a>(
                 .sum::<f64>()
                 / points.len() as f64)
                 .sqrt();
+            // The least-squares covariance assumes independent residuals; along a slide they
+            // are not (the part's small tracking wobble, friction), so the sigmas are widened
+            // by the AR(1) effective sample size of the residuals in time order.
+            let residuals: Vec<f64> = points.iter().map(|p| fit.signed_distance(p)).collect();
+            let widen = ar1_widening(&residuals);
             UpdateRecord {
                 step: step.name.clone(),
                 estimator,
                 x_wb: x_new,
                 sigma: vec![
-                    ("rz".into(), sigma_angle),
-                    ("t_n".into(), fit.offset_sigma_at(&last)),
+                    ("rz".into(), sigma_angle * widen),
+                    ("t_n".into(), fit.offset_sigma_at(&last) * widen),
                 ],
                 contact_points: points,
                 rms_m: rms,
@@ -576,6 +590,26 @@ fn run_step<'a>(
         }
     };
     Ok((record, Some(update)))
+}
+
+/// The factor `sqrt(n / n_eff)` by which serially correlated residuals widen a
+/// least-squares standard deviation, with `n_eff = n (1 - rho) / (1 + rho)` for the lag-1
+/// autocorrelation `rho` of the residuals (an AR(1) model; negative `rho` is taken as 0, so
+/// the factor is at least 1).
+#[must_use]
+pub fn ar1_widening(residuals: &[f64]) -> f64 {
+    let n = residuals.len();
+    if n < 3 {
+        return 1.0;
+    }
+    let m = residuals.iter().sum::<f64>() / n as f64;
+    let c0: f64 = residuals.iter().map(|r| (r - m).powi(2)).sum();
+    if c0 <= 0.0 {
+        return 1.0;
+    }
+    let c1: f64 = residuals.windows(2).map(|w| (w[0] - m) * (w[1] - m)).sum();
+    let rho = (c1 / c0).clamp(0.0, 0.999);
+    ((1.0 + rho) / (1.0 - rho)).sqrt()
 }
 
 fn std_dev(v: &[f64]) -> f64 {
@@ -640,4 +674,60 @@ pub fn step_feature_distance(
         return None;
     };
     feature_plane_distance(&fa, p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ar1_widening;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+
+    /// Series of an AR(1) process with coefficient `rho` and unit innovations.
+    fn ar1(rng: &mut rand_chacha::ChaCha8Rng, n: usize, rho: f64) -> Vec<f64> {
+        let e = Normal::new(0.0, 1.0).unwrap();
+        let mut x = e.sample(rng) / (1.0 - rho * rho).sqrt();
+        (0..n)
+            .map(|_| {
+                x = rho * x + e.sample(rng);
+                x
+            })
+            .collect()
+    }
+
+    #[test]
+    fn ar1_widening_makes_the_sigma_of_a_mean_match_its_spread() {
+        // The independent truth: the spread of the sample mean over many seeded series.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for rho in [0.0, 0.5, 0.9] {
+            let (n, trials) = (400, 400);
+            let mut means = Vec::new();
+            let mut predicted = 0.0;
+            for _ in 0..trials {
+                let x = ar1(&mut rng, n, rho);
+                let m = x.iter().sum::<f64>() / n as f64;
+                let sd = (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
+                predicted += sd / (n as f64).sqrt() * ar1_widening(&x) / f64::from(trials);
+                means.push(m);
+            }
+            let mm = means.iter().sum::<f64>() / f64::from(trials);
+            let spread = (means.iter().map(|v| (v - mm).powi(2)).sum::<f64>()
+                / f64::from(trials - 1))
+            .sqrt();
+            let ratio = predicted / spread;
+            assert!(
+                (0.85..1.15).contains(&ratio),
+                "rho {rho}: predicted {predicted}, observed {spread}"
+            );
+        }
+    }
+
+    #[test]
+    fn ar1_widening_is_one_for_short_constant_or_anticorrelated_series() {
+        assert_eq!(ar1_widening(&[1.0, 2.0]), 1.0);
+        assert_eq!(ar1_widening(&[3.0; 10]), 1.0);
+        let alternating: Vec<f64> = (0..50)
+            .map(|k| if k % 2 == 0 { 1.0 } else { -1.0 })
+            .collect();
+        assert_eq!(ar1_widening(&alternating), 1.0);
+    }
 }

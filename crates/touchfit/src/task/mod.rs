@@ -6,11 +6,12 @@ mod plan;
 mod spec;
 
 pub use executor::{
-    execute, preflight, step_feature_distance, task_controller, ExecEvent, ExecFailure,
-    ExecOptions, Execution, StepRecord, UpdateRecord,
+    ar1_widening, execute, preflight, step_feature_distance, task_controller, ExecEvent,
+    ExecFailure, ExecOptions, Execution, StepRecord, UpdateRecord,
 };
 pub use plan::{feature_plane_distance, plan_step, PlanError, PlannedContact, PlannedStep};
 pub use spec::{
     cradle_pieces, CradleSpec, EstimatorKind, Feature, FeatureSpec, Goal as TaskGoal, MotionSpec,
-    Part, PoseSpec, ShapeSpec, Step, StepKind, TableSpec, TaskError, TaskSpec, Truth,
+    Part, PoseSpec, Reported, Scenario, ShapeSpec, Step, StepKind, TableSpec, TaskError, TaskSpec,
+    Truth,
 };

@@ -290,6 +290,26 @@ struct TruthSpecFile {
     encoder_resolution_rad: f64,
     #[serde(default)]
     seed: u64,
+    #[serde(default)]
+    scenarios: Vec<ScenarioSpecFile>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioSpecFile {
+    name: String,
+    x_wb: PoseSpec,
+    #[serde(default)]
+    source: String,
+    #[serde(default)]
+    reported: Option<ReportedSpecFile>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ReportedSpecFile {
+    nominal: bool,
+    estimation: bool,
 }
 
 fn default_friction() -> f64 {
@@ -309,6 +329,31 @@ pub struct Truth {
     pub encoder_resolution_rad: f64,
     /// Seed of the simulator's random draws.
     pub seed: u64,
+    /// Named alternative true poses of B (`touchfit demo` runs each with and without
+    /// estimation); empty when the task defines none.
+    pub scenarios: Vec<Scenario>,
+}
+
+/// A named true pose of B for the simulator, with what a reference reported for it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Name, unique in the task.
+    pub name: String,
+    /// The true pose of B.
+    pub x_wb: Pose,
+    /// Where it comes from (free text, e.g. "Eq. 71").
+    pub source: String,
+    /// Seated without and with estimation, as the source reported it.
+    pub reported: Option<Reported>,
+}
+
+/// Outcomes a reference reported for a scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Reported {
+    /// Seated on the nominal pose, without estimation.
+    pub nominal: bool,
+    /// Seated with estimation.
+    pub estimation: bool,
 }
 
 /// The kinds of step.
@@ -388,6 +433,10 @@ struct StepSpecFile {
     orientation_hold: Option<bool>,
     #[serde(default)]
     speed_scale: Option<f64>,
+    #[serde(default)]
+    stop_error: Option<f64>,
+    #[serde(default)]
+    stop_force: Option<f64>,
     #[serde(default)]
     estimate: Option<EstimateSpecFile>,
 }
@@ -470,6 +519,12 @@ pub struct Step {
     pub orientation_hold: bool,
     /// Factor on the task's speed limits for this step (0, 1].
     pub speed_scale: f64,
+    /// This step's Eq. 32 threshold (m) in place of the task's `position_error_max_m`: a
+    /// contact move that must stop soon after touching (a part put down into a groove, whose
+    /// rim would lever it up if the arm kept pushing) sets a smaller one.
+    pub stop_error: Option<f64>,
+    /// Stop when the estimated end-effector force of Eq. 22 exceeds this (N).
+    pub stop_force: Option<f64>,
     /// The estimator run after the step, if it is exploratory.
     pub estimator: Option<EstimatorKind>,
 }
@@ -660,12 +715,35 @@ fn validate(
                     "must be a non-negative number".into(),
                 ));
             }
+            let mut scenarios: Vec<Scenario> = Vec::with_capacity(t.scenarios.len());
+            for (k, sc) in t.scenarios.iter().enumerate() {
+                let at = |what: &str| format!("truth.scenarios[{k}] (`{}`).{what}", sc.name);
+                if sc.name.trim().is_empty() {
+                    return Err(bad(
+                        format!("truth.scenarios[{k}].name"),
+                        "must not be empty".into(),
+                    ));
+                }
+                if scenarios.iter().any(|o| o.name == sc.name) {
+                    return Err(bad(at("name"), "is used by an earlier scenario".into()));
+                }
+                scenarios.push(Scenario {
+                    name: sc.name.clone(),
+                    x_wb: sc.x_wb.to_pose(&at("x_wb"), bad)?,
+                    source: sc.source.clone(),
+                    reported: sc.reported.map(|r| Reported {
+                        nominal: r.nominal,
+                        estimation: r.estimation,
+                    }),
+                });
+            }
             Some(Truth {
                 x_wb: t.x_wb.to_pose("truth.x_wb", bad)?,
                 friction: t.friction,
                 encoder_noise_rad: t.encoder_noise_rad,
                 encoder_resolution_rad: t.encoder_resolution_rad,
                 seed: t.seed,
+                scenarios,
             })
         }
         None => None,
@@ -759,6 +837,14 @@ fn validate(
             Some(v) => v,
             None => 1.0,
         };
+        let stop_error = s
+            .stop_error
+            .map(|v| positive(v, &at("stop_error"), bad))
+            .transpose()?;
+        let stop_force = s
+            .stop_force
+            .map(|v| positive(v, &at("stop_force"), bad))
+            .transpose()?;
         // What each kind needs.
         let need = |cond: bool, what: &str| -> Result<(), TaskError> {
             if cond {
@@ -839,6 +925,8 @@ fn validate(
             penetration,
             orientation_hold: s.orientation_hold.unwrap_or(s.kind == StepKind::Slide),
             speed_scale,
+            stop_error,
+            stop_force,
             estimator,
         });
     }
