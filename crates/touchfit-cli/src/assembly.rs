@@ -101,6 +101,71 @@ struct Scored {
     /// First time (s) of each kind of contact: held part with B, held part with the table,
     /// an arm link with B, an arm link with the table.
     first_contact: [Option<f64>; 4],
+    /// truth.csv, written every `TRUTH_EVERY` periods: where A truly is in B's true frame.
+    truth_log: Option<TruthLog>,
+}
+
+/// Periods between rows of truth.csv (50 Hz at the 500 Hz control rate).
+const TRUTH_EVERY: usize = 10;
+
+/// The writer of truth.csv and what it needs to express A in B's true frame.
+struct TruthLog {
+    /// Line-buffered: 50 rows a second, and an interrupted run keeps every row.
+    w: std::io::LineWriter<std::fs::File>,
+    x_aac: Pose,
+    x_wb: Pose,
+    ticks: usize,
+    error: Option<std::io::Error>,
+}
+
+impl TruthLog {
+    const HEADER: &'static str =
+        "time,ax_b,ay_b,az_b,axis_x_b,axis_y_b,axis_z_b,force_ab_n,force_link_b_n,force_link_table_n,force_a_table_n,contact_x_b,contact_y_b,contact_z_b";
+
+    fn record(&mut self, t: &touchfit_sim::SimTruth) {
+        self.ticks += 1;
+        if self.error.is_some() || self.ticks % TRUTH_EVERY != 0 {
+            return;
+        }
+        let Some(x_wac) = t.x_wa else { return };
+        let x_ba = self.x_wb.inverse() * x_wac * self.x_aac.inverse();
+        let p = x_ba.translation.vector;
+        let z = x_ba.rotation * Vector3::z();
+        let mut f = [0.0; 4];
+        // The held part's strongest contact with B, in B's frame.
+        let mut strongest: Option<(f64, Vector3<f64>)> = None;
+        for c in &t.contacts {
+            if c.arm == ArmBody::Held
+                && matches!(c.obstacle, Obstacle::Part(_))
+                && strongest.is_none_or(|(fmax, _)| c.normal_force > fmax)
+            {
+                strongest = Some((c.normal_force, c.point_w));
+            }
+            let k = match (c.arm, c.obstacle) {
+                (ArmBody::Held, Obstacle::Part(_)) => 0,
+                (ArmBody::Link(_), Obstacle::Part(_)) => 1,
+                (ArmBody::Link(_), Obstacle::Table) => 2,
+                (ArmBody::Held, Obstacle::Table) => 3,
+            };
+            f[k] += c.normal_force;
+        }
+        let mut line = format!(
+            "{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3},{:.3},{:.3},{:.3}",
+            t.time, p.x, p.y, p.z, z.x, z.y, z.z, f[0], f[1], f[2], f[3]
+        );
+        match strongest {
+            Some((_, c_w)) => {
+                let c = self
+                    .x_wb
+                    .inverse_transform_point(&nalgebra::Point3::from(c_w));
+                line.push_str(&format!(",{:.6},{:.6},{:.6}", c.x, c.y, c.z));
+            }
+            None => line.push_str(",,,"),
+        }
+        if let Err(e) = writeln!(self.w, "{line}") {
+            self.error = Some(e);
+        }
+    }
 }
 
 impl Robot for Scored {
@@ -122,6 +187,9 @@ impl Robot for Scored {
                 (ArmBody::Link(_), _) => 3,
             };
             self.first_contact[k].get_or_insert(t.time);
+        }
+        if let Some(l) = self.truth_log.as_mut() {
+            l.record(&t);
         }
         Ok(s)
     }
@@ -204,10 +272,30 @@ pub fn run_once(task: &TaskSpec, opts: &RunOptions) -> Result<RunOutcome> {
     let x_wb_true = opts.x_wb_true.unwrap_or(truth.x_wb);
     let (scene, x_aac) = scene_for(task, &x_wb_true, opts.seed)?;
     let sim = SimRobot::new(&scene).map_err(|e| anyhow::anyhow!("simulator: {e}"))?;
+    let truth_log = match &opts.out {
+        Some(dir) => {
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("cannot create {}", dir.display()))?;
+            let path = dir.join("truth.csv");
+            let f = std::fs::File::create(&path)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            let mut w = std::io::LineWriter::new(f);
+            writeln!(w, "{}", TruthLog::HEADER)?;
+            Some(TruthLog {
+                w,
+                x_aac,
+                x_wb: x_wb_true,
+                ticks: 0,
+                error: None,
+            })
+        }
+        None => None,
+    };
     let mut robot = Scored {
         sim,
         peak_force: 0.0,
         first_contact: [None; 4],
+        truth_log,
     };
 
     let mut log = match &opts.out {
@@ -286,6 +374,12 @@ pub fn run_once(task: &TaskSpec, opts: &RunOptions) -> Result<RunOutcome> {
     }
     if let Some(e) = io_error {
         bail!("writing log.csv: {e}");
+    }
+    if let Some(l) = robot.truth_log.as_mut() {
+        if let Some(e) = l.error.take() {
+            bail!("writing truth.csv: {e}");
+        }
+        l.w.flush().context("writing truth.csv")?;
     }
     let wall_s = wall.elapsed().as_secs_f64();
 
