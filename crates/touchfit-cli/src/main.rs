@@ -25,8 +25,10 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// The main job; for now the kinematics demo (FK, IK branches, closest-IK path conversion).
+    /// The main job: the cradle experiments of Chapter 5, each with and without estimation.
     Demo(cmd::demo::DemoArgs),
+    /// The kinematics demo: FK, IK branches, closest-IK path conversion by every search.
+    KinematicsDemo(cmd::kinematics_demo::KinematicsDemoArgs),
     /// Forward kinematics: the tool-plate pose for a joint configuration.
     Fk(cmd::fk::FkArgs),
     /// Fit B's pose (plane, surface, circle edge, mesh) to logged contact data (JSON).
@@ -39,7 +41,8 @@ enum Command {
     Mtd(cmd::mtd::MtdArgs),
     /// One simulated assembly of a task file, with report.json, log.csv and plots.
     Run(cmd::run::RunArgs),
-    /// Signed minimal translational distance between two convex meshes (OBJ/STL).
+    /// Success rate against B's initial pose error, with and without estimation.
+    Sweep(cmd::sweep::SweepArgs),
     /// Speed figures measured side by side in one run (medians and ratios).
     Bench(bench::BenchArgs),
     /// Render the report figures from synthetic data (smoke test of plotting and fonts).
@@ -78,12 +81,14 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Demo(a) => cmd::demo::run(&a),
+        Command::KinematicsDemo(a) => cmd::kinematics_demo::run(&a),
         Command::Fk(a) => cmd::fk::run(&a),
         Command::Fit(a) => cmd::fit::run(&a),
         Command::Ik(a) => cmd::ik::run(&a),
         Command::Convert(a) => cmd::convert::run(&a),
         Command::Mtd(a) => cmd::mtd::run(&a),
         Command::Run(a) => cmd::run::run(&a),
+        Command::Sweep(a) => cmd::sweep::run(&a),
         Command::Bench(a) => bench::run(&a),
         Command::PlotsSelftest(a) => cmd::plots_selftest::run(&a),
     };

@@ -183,7 +183,7 @@ fn ik_errors_are_one_line() {
 
 #[test]
 fn demo_runs_and_the_fast_searches_are_never_farther() {
-    let out = touchfit(&["demo", "--reps", "1"]);
+    let out = touchfit(&["kinematics-demo", "--reps", "1"]);
     assert!(
         out.status.success(),
         "{}",

@@ -2,7 +2,7 @@
 //! the demo's densely sampled path (81 knots, 1 mm apart), converted backwards knot by knot.
 
 use super::{median_ns, BenchRow};
-use crate::cmd::demo::{convert_backwards, goal_configuration, slide_path};
+use crate::cmd::kinematics_demo::{convert_backwards, goal_configuration, slide_path};
 use std::time::Instant;
 use touchfit::{fk, jacobian_world, ArmModel, Joints, SearchMethod, SearchOptions, WamIk};
 

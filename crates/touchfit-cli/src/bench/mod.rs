@@ -9,6 +9,7 @@ use clap::Args;
 use serde::Serialize;
 use std::time::Instant;
 
+mod assembly;
 mod control;
 mod estimate;
 mod geometry;
@@ -78,6 +79,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     rows.extend(estimate::run(a.quick));
     rows.extend(geometry::run(a.quick));
     rows.extend(sim::run(a.quick));
+    rows.extend(assembly::run(a.quick));
     if a.json {
         println!("{}", serde_json::json!({ "rows": rows }));
     } else {

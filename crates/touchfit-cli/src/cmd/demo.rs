@@ -1,248 +1,328 @@
-//! `touchfit demo`: for now the kinematics demonstration (a later issue makes the assembly
-//! demo the main job; this module can then become `touchfit demo kinematics` or an example).
-//!
-//! It shows forward kinematics at a few configurations, every IK branch of one pose, and the
-//! dissertation's path conversion (3.2.1): a densely sampled straight slide of the tool
-//! plate converted knot by knot backwards from the goal, each knot's closest IK solution to
-//! the next knot's, by every closest-IK search, with evaluations, times and differences.
+//! `touchfit demo`: the main job. The dissertation's table of Chapter 5 reproduced in the
+//! simulator: each of the task's scenarios (for the cradle, the three experiments, Eqs. 68,
+//! 71 and 74, as the true pose of B) assembled with and without estimation, scored from the
+//! simulator's truth, printed as a table beside what the dissertation reported, and written
+//! to `OUT/demo.json` and `OUT/demo.md` with every run's report, logs and plots in
+//! `OUT/<scenario>-<estimation|nominal>/`.
 
-use anyhow::{bail, Result};
+use crate::assembly::{run_once, RunOptions};
+use anyhow::{bail, Context, Result};
 use clap::Args;
-use nalgebra::{Translation3, Vector3};
+use rayon::prelude::*;
+use serde_json::{json, Value};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
-use touchfit::{
-    closest_ik, fk, grasp_posture, manhattan, manipulability, ArmModel, Joints, Pose, SearchMethod,
-    SearchOptions, WamIk,
-};
+use touchfit::{Pose, Reported, TaskSpec};
 
 /// Arguments of `touchfit demo`.
 #[derive(Debug, Args)]
 pub struct DemoArgs {
-    /// Repetitions of each path conversion for the timing medians.
-    #[arg(long, default_value_t = 15)]
-    pub reps: usize,
+    /// The task file; its `[[truth.scenarios]]` are the rows of the table.
+    #[arg(long, default_value = "tasks/cradle.toml")]
+    pub task: PathBuf,
+    /// Output folder.
+    #[arg(long, default_value = "out/demo")]
+    pub out: PathBuf,
+    /// Simulations run at once (default: all cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Seed of the simulator's sensor noise (default: the task's truth.seed).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Print demo.json's content on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
 }
 
-/// The demo path: the tool plate tilted in front of the robot, slid 8 cm along a horizontal
-/// diagonal in 1 mm knots (81 poses) while turning 10 degrees about its own z axis, as a
-/// held part might be screwed along a slot. Returns the knots, goal last.
-pub fn slide_path(model: &ArmModel) -> Vec<Pose> {
-    let q_mid = Joints::from(DEMO_MID);
-    let x_mid = fk(model, &q_mid);
-    let dir = Vector3::new(0.6, 0.8, 0.0);
-    (0..=80)
-        .map(|k| {
-            let s = -0.04 + 0.001 * f64::from(k);
-            let turn = nalgebra::UnitQuaternion::from_axis_angle(
-                &Vector3::z_axis(),
-                (10f64).to_radians() * s / 0.08,
-            );
-            Translation3::from(dir * s) * x_mid * turn
-        })
-        .collect()
-}
-
-/// The configuration at the middle of the demo path. From the grasp-posture goal, the path
-/// passes the wrist singularity (theta6 = 0) about a third of the way back, where the
-/// searches part ways.
-pub const DEMO_MID: [f64; 7] = [0.1, 1.3, 0.9, 2.4, -1.6, 0.5, 0.0];
-
-/// The goal configuration of a path: the grasp-posture heuristic of 3.2.1 at the last knot.
-pub fn goal_configuration(model: &ArmModel, ik: &WamIk, knots: &[Pose]) -> Option<Joints> {
-    let goal = knots.last()?;
-    grasp_posture(model, ik, goal, &model.home, 0.01).map(|g| g.joints)
-}
-
-/// One conversion of a path to joints.
+/// One cell of the table: a scenario run with or without estimation.
 #[derive(Debug, Clone)]
-pub struct PathRun {
-    /// Joint configuration per knot (same order as the knots).
-    pub joints: Vec<Joints>,
-    /// Analytic IK evaluations over all knots (the goal's not included).
-    pub evaluations: usize,
-    /// Knots where the search found nothing and the exhaustive search was used instead.
-    pub fallbacks: usize,
+pub struct DemoRun {
+    /// Scenario name.
+    pub scenario: String,
+    /// Estimation on?
+    pub estimation: bool,
+    /// Seated (from the simulator's truth)?
+    pub seated: bool,
+    /// The run's report (report.json).
+    pub report: Value,
 }
 
-/// Converts `knots` backwards from `goal_q` (the configuration at the last knot): each
-/// knot's closest IK solution to the next knot's configuration (3.2.1). A local search that
-/// finds nothing falls back to the exhaustive search. `None` if a knot is out of reach.
-pub fn convert_backwards(
-    ik: &WamIk,
-    knots: &[Pose],
-    goal_q: &Joints,
-    method: SearchMethod,
-    opts: &SearchOptions,
-) -> Option<PathRun> {
-    let n = knots.len();
-    let mut joints = vec![*goal_q; n];
-    let mut evaluations = 0;
-    let mut fallbacks = 0;
-    for k in (0..n.saturating_sub(1)).rev() {
-        let reference = joints[k + 1];
-        let sol = match closest_ik(ik, &knots[k], &reference, method, opts) {
-            Some(s) => s,
-            None => {
-                fallbacks += 1;
-                closest_ik(ik, &knots[k], &reference, SearchMethod::Exhaustive, opts)?
-            }
+/// A row of the table.
+#[derive(Debug, Clone)]
+pub struct DemoRow {
+    /// Scenario name.
+    pub name: String,
+    /// Where the scenario comes from.
+    pub source: String,
+    /// What the source reported.
+    pub reported: Option<Reported>,
+    /// Without estimation.
+    pub nominal: DemoRun,
+    /// With estimation.
+    pub estimation: DemoRun,
+}
+
+/// Runs every scenario of `task` with and without estimation, `jobs` at a time. A task
+/// without scenarios gives one row for its `[truth]` pose. Writes each run's output under
+/// `out` when given.
+pub fn run_scenarios(
+    task: &TaskSpec,
+    seed: u64,
+    jobs: usize,
+    out: Option<&Path>,
+) -> Result<Vec<DemoRow>> {
+    let truth = task
+        .truth
+        .as_ref()
+        .context("the task has no [truth] section: nothing to simulate")?;
+    let scenarios: Vec<(String, String, Option<Reported>, Pose)> = if truth.scenarios.is_empty() {
+        vec![("truth".into(), "[truth].x_wb".into(), None, truth.x_wb)]
+    } else {
+        truth
+            .scenarios
+            .iter()
+            .map(|s| (s.name.clone(), s.source.clone(), s.reported, s.x_wb))
+            .collect()
+    };
+    let cells: Vec<(usize, bool)> = (0..scenarios.len())
+        .flat_map(|i| [(i, true), (i, false)])
+        .collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .context("cannot start the worker threads")?;
+    let runs: Vec<Result<DemoRun>> = pool.install(|| {
+        cells
+            .par_iter()
+            .map(|&(i, estimation)| {
+                let (name, _, _, x_wb) = &scenarios[i];
+                let dir = out.map(|o| {
+                    o.join(format!(
+                        "{name}-{}",
+                        if estimation { "estimation" } else { "nominal" }
+                    ))
+                });
+                let o = run_once(
+                    task,
+                    &RunOptions {
+                        estimation,
+                        seed,
+                        x_wb_true: Some(*x_wb),
+                        out: dir,
+                    },
+                )
+                .with_context(|| {
+                    format!(
+                        "scenario `{name}` {} estimation",
+                        if estimation { "with" } else { "without" }
+                    )
+                })?;
+                Ok(DemoRun {
+                    scenario: name.clone(),
+                    estimation,
+                    seated: o.success,
+                    report: o.report,
+                })
+            })
+            .collect()
+    });
+    let mut runs = runs.into_iter().collect::<Result<Vec<_>>>()?;
+    let mut rows = Vec::with_capacity(scenarios.len());
+    for (name, source, reported, _) in scenarios {
+        let take = |runs: &mut Vec<DemoRun>, est: bool| {
+            let k = runs
+                .iter()
+                .position(|r| r.scenario == name && r.estimation == est)
+                .expect("every cell ran");
+            runs.remove(k)
         };
-        evaluations += sol.evaluations;
-        joints[k] = sol.joints;
+        let estimation = take(&mut runs, true);
+        let nominal = take(&mut runs, false);
+        rows.push(DemoRow {
+            name,
+            source,
+            reported,
+            nominal,
+            estimation,
+        });
     }
-    Some(PathRun {
-        joints,
-        evaluations,
-        fallbacks,
+    Ok(rows)
+}
+
+fn num(v: &Value, k: &str) -> f64 {
+    v[k].as_f64().unwrap_or(f64::NAN)
+}
+
+/// The standard deviations of the last estimate of each DOF (name -> sigma).
+fn final_sigmas(report: &Value) -> serde_json::Map<String, Value> {
+    let mut m = serde_json::Map::new();
+    if let Some(es) = report["estimates"].as_array() {
+        for e in es {
+            if let Some(s) = e["sigma"].as_object() {
+                for (k, v) in s {
+                    m.insert(
+                        format!("{k} ({})", e["step"].as_str().unwrap_or("?")),
+                        v.clone(),
+                    );
+                }
+            }
+        }
+    }
+    m
+}
+
+fn yes(b: bool) -> &'static str {
+    if b {
+        "seated"
+    } else {
+        "not seated"
+    }
+}
+
+/// The table as Markdown.
+pub fn table_markdown(task: &TaskSpec, rows: &[DemoRow]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "| scenario | initial error of B | without estimation | reported | with estimation | reported | final estimate error | peak force (with) |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    for r in rows {
+        let e = &r.estimation.report;
+        let n = &r.nominal.report;
+        let reason = |run: &DemoRun| match run.report["failure"].as_str() {
+            Some(f) if !run.seated => format!(" ({f})"),
+            _ => String::new(),
+        };
+        let _ = writeln!(
+            s,
+            "| {} ({}) | {:.1} mm / {:.1} deg | {}{} | {} | {}{} | {} | {:.2} mm / {:.3} deg | {:.0} N |",
+            r.name,
+            r.source,
+            num(e, "initial_error_m") * 1e3,
+            num(e, "initial_error_deg"),
+            yes(r.nominal.seated),
+            reason(&r.nominal),
+            r.reported.map_or("-", |x| yes(x.nominal)),
+            yes(r.estimation.seated),
+            reason(&r.estimation),
+            r.reported.map_or("-", |x| yes(x.estimation)),
+            num(e, "final_error_m") * 1e3,
+            num(e, "final_error_deg"),
+            num(e, "peak_force_n"),
+        );
+        let _ = n;
+    }
+    let agree = rows
+        .iter()
+        .filter_map(|r| {
+            r.reported.map(|x| {
+                u32::from(x.nominal == r.nominal.seated)
+                    + u32::from(x.estimation == r.estimation.seated)
+            })
+        })
+        .sum::<u32>();
+    let total = rows.iter().filter(|r| r.reported.is_some()).count() * 2;
+    if total > 0 {
+        let _ = writeln!(
+            s,
+            "\n{agree} of {total} outcomes agree with the reported ones (task `{}`).",
+            task.name
+        );
+    }
+    s
+}
+
+/// demo.json's content.
+pub fn summary_json(task: &TaskSpec, seed: u64, rows: &[DemoRow], wall_s: f64) -> Value {
+    let runs = |r: &DemoRun| {
+        json!({
+            "seated": r.seated,
+            "failure": r.report["failure"],
+            "initial_error_m": r.report["initial_error_m"],
+            "initial_error_deg": r.report["initial_error_deg"],
+            "final_error_m": r.report["final_error_m"],
+            "final_error_deg": r.report["final_error_deg"],
+            "sigma": final_sigmas(&r.report),
+            "seat": r.report["seat"],
+            "peak_force_n": r.report["peak_force_n"],
+            "sim_time_s": r.report["sim_time_s"],
+            "wall_time_s": r.report["wall_time_s"],
+        })
+    };
+    json!({
+        "task": task.name,
+        "seed": seed,
+        "wall_time_s": wall_s,
+        "scenarios": rows.iter().map(|r| json!({
+            "name": r.name,
+            "source": r.source,
+            "reported": r.reported.map(|x| json!({"nominal": x.nominal, "estimation": x.estimation})),
+            "nominal": runs(&r.nominal),
+            "estimation": runs(&r.estimation),
+        })).collect::<Vec<_>>(),
     })
 }
 
-/// Median wall time (s) of `reps` runs of `f`.
-fn median_s<T>(reps: usize, mut f: impl FnMut() -> T) -> f64 {
-    let mut t: Vec<f64> = (0..reps.max(1))
-        .map(|_| {
-            let s = Instant::now();
-            std::hint::black_box(f());
-            s.elapsed().as_secs_f64()
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[t.len() / 2]
-}
-
-fn fmt_q(q: &Joints) -> String {
-    q.iter()
-        .map(|v| format!("{v:7.4}"))
-        .collect::<Vec<_>>()
-        .join(" ")
-}
-
-/// Runs the demo.
+/// Runs the command.
 pub fn run(a: &DemoArgs) -> Result<()> {
-    let m = ArmModel::wam();
-    let ik = WamIk::new(&m)?;
-    println!("touchfit kinematics demo: {}", m.name);
-
-    println!("\n1. Forward kinematics (tool-plate position, manipulability sqrt(det(J J^T)))");
-    let zero = Joints::zeros();
-    let ready = Joints::from([0.0, 0.9, 0.0, 1.8, 0.0, 0.45, 0.0]);
-    let bent = Joints::from([0.3, -0.6, 1.2, 2.0, -2.0, 0.8, 1.0]);
-    for (name, q) in [
-        ("zero", zero),
-        ("home", m.home),
-        ("ready", ready),
-        ("bent", bent),
-    ] {
-        let p = fk(&m, &q).translation.vector;
-        println!(
-            "   {name:<6} q = [{}]  p = ({:7.4}, {:7.4}, {:7.4}) m  w = {:.5}",
-            fmt_q(&q),
-            p.x,
-            p.y,
-            p.z,
-            manipulability(&m, &q)
+    if !a.task.exists() {
+        bail!(
+            "task file {} not found: run from the repository root or pass --task",
+            a.task.display()
         );
     }
-    println!("   (zero: straight up at l1 + l2 + l3 = 0.91 m; home is folded, near-singular)");
-
-    println!("\n2. Analytic IK (Appendix A.2): every branch of the 'bent' pose at theta3 = 1.2");
-    let x = fk(&m, &bent);
-    let sols = ik.solve(&x, bent[2], &bent);
-    for s in sols.iter() {
-        let xs = fk(&m, s);
-        let err = (xs.translation.vector - x.translation.vector).norm()
-            + xs.rotation.angle_to(&x.rotation);
-        let mark = if manhattan(s, &bent) < 1e-9 {
-            "  <- q"
-        } else {
-            ""
-        };
-        println!("   [{}]  pose error {err:.1e}{mark}", fmt_q(s));
+    let task = TaskSpec::from_file(&a.task)?;
+    let seed = a
+        .seed
+        .unwrap_or_else(|| task.truth.as_ref().map_or(0, |t| t.seed));
+    let jobs = a.jobs.unwrap_or_else(rayon::current_num_threads);
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("cannot create {}", a.out.display()))?;
+    let t0 = Instant::now();
+    if !a.json {
+        eprintln!(
+            "touchfit demo: task `{}`, every scenario with and without estimation, {jobs} at a time",
+            task.name
+        );
     }
-    println!("   {} branch(es) inside the joint limits", sols.len());
-
-    println!("\n3. Path conversion (3.2.1): 8 cm slide of the tool plate, 1 mm knots, backwards");
-    let knots = slide_path(&m);
-    let Some(goal_q) = goal_configuration(&m, &ik, &knots) else {
-        bail!("the demo path's goal is out of reach");
-    };
-    println!(
-        "   {} knots; goal configuration by the grasp-posture heuristic: [{}]",
-        knots.len(),
-        fmt_q(&goal_q)
-    );
-    let opts = SearchOptions::default();
-    let mut runs = Vec::new();
-    for method in SearchMethod::ALL {
-        let Some(run) = convert_backwards(&ik, &knots, &goal_q, method, &opts) else {
-            bail!(
-                "the demo path is out of reach for the {} search",
-                method.name()
-            );
-        };
-        let secs = median_s(a.reps, || {
-            convert_backwards(&ik, &knots, &goal_q, method, &opts)
-        });
-        runs.push((method, run, secs));
+    let rows = run_scenarios(&task, seed, jobs, Some(&a.out))?;
+    let wall = t0.elapsed().as_secs_f64();
+    let summary = summary_json(&task, seed, &rows, wall);
+    let md = table_markdown(&task, &rows);
+    std::fs::write(
+        a.out.join("demo.json"),
+        serde_json::to_string_pretty(&summary)?,
+    )
+    .with_context(|| format!("cannot write {}", a.out.join("demo.json").display()))?;
+    std::fs::write(a.out.join("demo.md"), &md)
+        .with_context(|| format!("cannot write {}", a.out.join("demo.md").display()))?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+        return Ok(());
     }
-    let (_, ex_run, ex_secs) = runs[0].clone();
-    println!(
-        "   {:<13} {:>11} {:>9} {:>10} {:>9} {:>14} {:>9} {:>8}",
-        "search",
-        "evaluations",
-        "per knot",
-        "time (ms)",
-        "speed-up",
-        "max |dq| vs ex",
-        "max step",
-        "farther"
-    );
-    for (method, run, secs) in &runs {
-        let max_diff = run
-            .joints
+    println!("{md}");
+    for r in &rows {
+        let s = final_sigmas(&r.estimation.report);
+        let sig: Vec<String> = s
             .iter()
-            .zip(&ex_run.joints)
-            .map(|(a, b)| manhattan(a, b))
-            .fold(0.0, f64::max);
-        // At each knot, is this search's answer farther from its own reference than the
-        // exhaustive search's answer from that same reference?
-        let farther = (0..knots.len() - 1)
-            .filter(|&k| {
-                let r = run.joints[k + 1];
-                let ex = closest_ik(&ik, &knots[k], &r, SearchMethod::Exhaustive, &opts)
-                    .map_or(f64::INFINITY, |s| s.manhattan);
-                manhattan(&run.joints[k], &r) > ex + 1e-12
+            .map(|(k, v)| {
+                let v = v.as_f64().unwrap_or(f64::NAN);
+                if k.starts_with("rz") {
+                    format!("{k} {:.4} deg", v.to_degrees())
+                } else {
+                    format!("{k} {:.4} mm", v * 1e3)
+                }
             })
-            .count();
-        let max_step = run
-            .joints
-            .windows(2)
-            .map(|w| manhattan(&w[0], &w[1]))
-            .fold(0.0, f64::max);
-        println!(
-            "   {:<13} {:>11} {:>9.2} {:>10.3} {:>8.1}x {:>14.3} {:>9.4} {:>5}/{}{}",
-            method.name(),
-            run.evaluations,
-            run.evaluations as f64 / (knots.len() - 1) as f64,
-            secs * 1e3,
-            ex_secs / secs,
-            max_diff,
-            max_step,
-            farther,
-            knots.len() - 1,
-            if run.fallbacks > 0 {
-                format!("  ({} fallbacks)", run.fallbacks)
-            } else {
-                String::new()
-            }
-        );
+            .collect();
+        println!("{}: sigma of the estimates: {}", r.name, sig.join(", "));
     }
     println!(
-        "   speed-up: median time of the exhaustive conversion over this one (same run, {} reps);",
-        a.reps
+        "\n{} simulated assemblies in {wall:.1} s wall time; reports, logs and plots in {}/<scenario>-<estimation|nominal>/, the table in {}/demo.md",
+        rows.len() * 2,
+        a.out.display(),
+        a.out.display()
     );
-    println!("   max |dq| vs ex: largest Manhattan distance between its joint path and the exhaustive one;");
-    println!("   max step: largest Manhattan distance between neighbouring knots (smoothness of the path);");
-    println!("   farther: knots where it is farther from its reference than exhaustive search from the same reference.");
     Ok(())
 }

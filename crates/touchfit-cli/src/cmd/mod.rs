@@ -5,6 +5,8 @@ pub mod demo;
 pub mod fit;
 pub mod fk;
 pub mod ik;
+pub mod kinematics_demo;
 pub mod mtd;
 pub mod plots_selftest;
 pub mod run;
+pub mod sweep;

@@ -1,0 +1,66 @@
+//! Wall time per simulated assembly: the cradle task end to end (planning, path conversion,
+//! the 500 Hz controller on the simulator, estimation, scoring), with and without estimation.
+
+use super::BenchRow;
+use crate::assembly::{run_once, RunOptions};
+use std::path::Path;
+use std::time::Instant;
+use touchfit::TaskSpec;
+
+/// The cradle task file: `tasks/cradle.toml` under the working directory, else the one of
+/// the source tree the binary was built from.
+fn cradle() -> Option<TaskSpec> {
+    let here = Path::new("tasks/cradle.toml");
+    let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tasks/cradle.toml");
+    [here.to_path_buf(), built]
+        .iter()
+        .find(|p| p.exists())
+        .and_then(|p| TaskSpec::from_file(p).ok())
+}
+
+/// Measures the rows (median of repeated runs; one with `quick`).
+pub fn run(quick: bool) -> Vec<BenchRow> {
+    let Some(task) = cradle() else {
+        return Vec::new();
+    };
+    let reps = if quick { 1 } else { 5 };
+    let mut rows = Vec::new();
+    for estimation in [true, false] {
+        let mut walls = Vec::new();
+        let mut sim_s = 0.0;
+        for _ in 0..reps {
+            let t0 = Instant::now();
+            let Ok(o) = run_once(
+                &task,
+                &RunOptions {
+                    estimation,
+                    seed: 1,
+                    x_wb_true: None,
+                    out: None,
+                },
+            ) else {
+                return rows;
+            };
+            walls.push(t0.elapsed().as_secs_f64());
+            sim_s = o.execution.end_time;
+        }
+        walls.sort_by(f64::total_cmp);
+        let wall = walls[walls.len() / 2];
+        let label = if estimation {
+            "with estimation"
+        } else {
+            "without estimation"
+        };
+        rows.push(BenchRow::new(
+            "assembly",
+            &format!("cradle assembly wall time, {label}"),
+            wall,
+            "s",
+            format!(
+                "tasks/cradle.toml, B at Eq. 71, median of {reps}; {sim_s:.1} s simulated ({:.0}x real time)",
+                sim_s / wall
+            ),
+        ));
+    }
+    rows
+}
