@@ -544,7 +544,7 @@ fn run_step<'a>(
             let start_b = x_ba_start.translation.vector;
             let n_w = x_wb.rotation * plane_b.normal.into_inner();
             let held_back = opts.contact_fraction * step.penetration;
-            let points: Vec<Vector3<f64>> = sensed
+            let in_contact: Vec<&Joints> = sensed
                 .iter()
                 .filter(|(q, q_plan)| {
                     let x_ba_plan = x_wb.inverse() * fk(model, q_plan) * task.x_ea;
@@ -552,19 +552,44 @@ fn run_step<'a>(
                     progress > opts.slide_settle_m
                         && (contact_w(q) - contact_w(q_plan)).dot(&n_w) > held_back
                 })
-                .map(|(q, _)| contact_w(q))
+                .map(|(q, _)| q)
                 .collect();
+            // Each sample's contact point is the extreme point of A's feature towards the face
+            // for that sample's sensed orientation (Eqs. 58-61): the part tilts and yaws a
+            // little under the torque-limited wrist as it slides, and a point fixed in A's
+            // frame would drift along the rim. The face's direction comes from the estimate,
+            // so the fit runs twice: on the prior's normal, then on the fitted one.
             let table_normal = Vector3::z();
-            let fit = match fit_plane_orthogonal(&points, &[table_normal], None) {
-                Ok(f) => f,
-                Err(e) => return est_fail(e.to_string()),
+            let points_for = |x_wb_n: &Pose| -> Vec<Vector3<f64>> {
+                in_contact
+                    .iter()
+                    .map(|q| {
+                        let x_wa = fk(model, q) * task.x_ea;
+                        let p = contact_point_a(task, step, &(x_wb_n.inverse() * x_wa))
+                            .unwrap_or(p_a);
+                        x_wa.transform_point(&p).coords
+                    })
+                    .collect()
             };
-            let last = *points.last().expect("the fit needs points");
-            let (x_new, _angle, sigma_angle) =
-                match update_from_plane_fit(x_wb, &face, &fit, &table_normal, &last) {
-                    Ok(u) => u,
+            let mut x_prior = *x_wb;
+            let mut solved = None;
+            for _pass in 0..2 {
+                let points = points_for(&x_prior);
+                let fit = match fit_plane_orthogonal(&points, &[table_normal], None) {
+                    Ok(f) => f,
                     Err(e) => return est_fail(e.to_string()),
                 };
+                let last = *points.last().expect("the fit needs points");
+                let (x_new, _angle, sigma_angle) =
+                    match update_from_plane_fit(x_wb, &face, &fit, &table_normal, &last) {
+                        Ok(u) => u,
+                        Err(e) => return est_fail(e.to_string()),
+                    };
+                x_prior = x_new;
+                solved = Some((points, fit, last, x_new, sigma_angle));
+            }
+            let (points, fit, last, x_new, sigma_angle) =
+                solved.expect("the loop runs at least once");
             let rms = (points
                 .iter()
                 .map(|p| fit.signed_distance(p).powi(2))
