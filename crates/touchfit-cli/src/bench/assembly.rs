@@ -62,5 +62,33 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
             ),
         ));
     }
+    // Sweep throughput: trials (each with and without estimation) drawn as `touchfit sweep`
+    // draws them, run on every core.
+    let trials = if quick { 2 } else { 8 };
+    let t0 = Instant::now();
+    let ok = {
+        use rayon::prelude::*;
+        (0..trials)
+            .into_par_iter()
+            .map(|i| {
+                let d = crate::cmd::sweep::draw(1, i, 0.07, 30f64.to_radians());
+                crate::cmd::sweep::run_trial(&task, &d).is_ok()
+            })
+            .filter(|&ok| ok)
+            .count()
+    };
+    let wall = t0.elapsed().as_secs_f64();
+    if ok == trials {
+        rows.push(BenchRow::new(
+            "assembly",
+            "sweep throughput (cradle, 7 cm / 30 deg)",
+            trials as f64 / wall * 60.0,
+            "trials/min",
+            format!(
+                "{trials} trials of `touchfit sweep` (each run with and without estimation) on {} threads",
+                rayon::current_num_threads()
+            ),
+        ));
+    }
     rows
 }

@@ -565,8 +565,8 @@ fn run_step<'a>(
                     .iter()
                     .map(|q| {
                         let x_wa = fk(model, q) * task.x_ea;
-                        let p = contact_point_a(task, step, &(x_wb_n.inverse() * x_wa))
-                            .unwrap_or(p_a);
+                        let p =
+                            contact_point_a(task, step, &(x_wb_n.inverse() * x_wa)).unwrap_or(p_a);
                         x_wa.transform_point(&p).coords
                     })
                     .collect()
