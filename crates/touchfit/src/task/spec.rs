@@ -1240,6 +1240,50 @@ mod tests {
     }
 
     #[test]
+    fn scenarios_and_step_stop_thresholds_load_and_are_checked() {
+        let t = load(CRADLE).unwrap();
+        let sc = &t.truth.as_ref().unwrap().scenarios;
+        let names: Vec<&str> = sc.iter().map(|s| s.name.as_str()).collect();
+        assert_eq!(names, ["small", "large", "opposite"]);
+        // Eq. 71's matrix, as the task's default truth.
+        assert!(
+            (sc[1].x_wb.translation.vector - t.truth.as_ref().unwrap().x_wb.translation.vector)
+                .norm()
+                < 1e-12
+        );
+        assert_eq!(
+            sc[0].reported,
+            Some(Reported {
+                nominal: true,
+                estimation: true
+            })
+        );
+        let put_down = t.steps.iter().find(|s| s.name == "put_down").unwrap();
+        assert_eq!(put_down.stop_error, Some(0.005));
+        assert_eq!(put_down.stop_force, None);
+        // A repeated scenario name, a bad threshold: the error names the place.
+        let e = load(&CRADLE.replacen("name = \"large\"", "name = \"small\"", 1))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("truth.scenarios[1]") && e.contains("small"),
+            "{e}"
+        );
+        let e = load(&CRADLE.replacen("stop_error = 0.005", "stop_error = -0.005", 1))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("stop_error") && e.contains("steps["), "{e}");
+        let e = load(&CRADLE.replacen(
+            "speed_scale = 0.5\n",
+            "speed_scale = 0.5\nstop_force = nan\n",
+            1,
+        ))
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("stop_force"), "{e}");
+    }
+
+    #[test]
     fn cradle_pieces_leave_the_groove_clear() {
         let c = CradleSpec {
             width: 0.13,
