@@ -109,3 +109,54 @@ fn malformed_task_fails_before_motion_naming_the_place() {
     assert!(!dir.join("o").join("log.csv").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn scenario_picks_the_true_pose_and_an_unknown_one_is_named() {
+    let dir = std::env::temp_dir().join(format!("touchfit-scn-{}", std::process::id()));
+    let out = touchfit()
+        .args([
+            "run",
+            cradle().to_str().unwrap(),
+            "--scenario",
+            "small",
+            "--no-estimation",
+            "--out",
+            dir.to_str().unwrap(),
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // Eq. 68: 2.2 cm / 5 deg from nominal.
+    assert!((r["initial_error_m"].as_f64().unwrap() - 0.022).abs() < 1e-3);
+    assert!((r["initial_error_deg"].as_f64().unwrap() - 4.95).abs() < 0.1);
+    // truth.csv: the ground truth at 50 Hz with its documented columns.
+    let truth = std::fs::read_to_string(dir.join("truth.csv")).unwrap();
+    let header = truth.lines().next().unwrap();
+    assert!(
+        header.starts_with("time,ax_b,ay_b,az_b,axis_x_b"),
+        "{header}"
+    );
+    let sim_time = r["sim_time_s"].as_f64().unwrap();
+    let rows = truth.lines().count() - 1;
+    assert!(
+        (rows as f64 - sim_time * 50.0).abs() <= 2.0,
+        "{rows} rows for {sim_time} s"
+    );
+    let bad = touchfit()
+        .args(["run", cradle().to_str().unwrap(), "--scenario", "nope"])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("nope") && err.contains("small, large, opposite"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

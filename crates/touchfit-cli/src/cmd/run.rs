@@ -20,6 +20,9 @@ pub struct RunArgs {
     /// Output folder for report.json, log.csv, forces.png, topview.png.
     #[arg(long, default_value = "out/run")]
     pub out: PathBuf,
+    /// Put B at this scenario of the task's `[[truth.scenarios]]` instead of `[truth].x_wb`.
+    #[arg(long)]
+    pub scenario: Option<String>,
     /// Print the report as JSON on stdout.
     #[arg(long)]
     pub json: bool,
@@ -31,12 +34,34 @@ pub fn run(a: &RunArgs) -> Result<()> {
     let seed = a
         .seed
         .unwrap_or_else(|| task.truth.as_ref().map_or(0, |t| t.seed));
+    let x_wb_true = match &a.scenario {
+        None => None,
+        Some(name) => {
+            let scenarios = task.truth.as_ref().map_or(&[][..], |t| &t.scenarios[..]);
+            match scenarios.iter().find(|s| &s.name == name) {
+                Some(s) => Some(s.x_wb),
+                None => anyhow::bail!(
+                    "--scenario: task {} has no scenario `{name}` (it has: {})",
+                    task.name,
+                    if scenarios.is_empty() {
+                        "none".to_string()
+                    } else {
+                        scenarios
+                            .iter()
+                            .map(|s| s.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    }
+                ),
+            }
+        }
+    };
     let o = run_once(
         &task,
         &RunOptions {
             estimation: !a.no_estimation,
             seed,
-            x_wb_true: None,
+            x_wb_true,
             out: Some(a.out.clone()),
         },
     )?;
@@ -71,7 +96,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
             );
         }
         println!(
-            "  wrote {}/report.json, log.csv, forces.png, topview.png",
+            "  wrote {}/report.json, log.csv, truth.csv, forces.png, topview.png",
             a.out.display()
         );
     }
