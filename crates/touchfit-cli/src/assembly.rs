@@ -105,6 +105,17 @@ struct Scored {
     truth_log: Option<TruthLog>,
 }
 
+/// The kind of a contact, as an index: 0 the held part with B, 1 the held part with the
+/// table, 2 an arm link with B, 3 an arm link with the table.
+fn contact_kind(c: &touchfit_sim::ContactTruth) -> usize {
+    match (c.arm, c.obstacle) {
+        (ArmBody::Held, Obstacle::Part(_)) => 0,
+        (ArmBody::Held, Obstacle::Table) => 1,
+        (ArmBody::Link(_), Obstacle::Part(_)) => 2,
+        (ArmBody::Link(_), Obstacle::Table) => 3,
+    }
+}
+
 /// Periods between rows of truth.csv (50 Hz at the 500 Hz control rate).
 const TRUTH_EVERY: usize = 10;
 
@@ -141,17 +152,12 @@ impl TruthLog {
             {
                 strongest = Some((c.normal_force, c.point_w));
             }
-            let k = match (c.arm, c.obstacle) {
-                (ArmBody::Held, Obstacle::Part(_)) => 0,
-                (ArmBody::Link(_), Obstacle::Part(_)) => 1,
-                (ArmBody::Link(_), Obstacle::Table) => 2,
-                (ArmBody::Held, Obstacle::Table) => 3,
-            };
-            f[k] += c.normal_force;
+            f[contact_kind(c)] += c.normal_force;
         }
+        // Columns: A with B, links with B, links with the table, A with the table.
         let mut line = format!(
             "{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3},{:.3},{:.3},{:.3}",
-            t.time, p.x, p.y, p.z, z.x, z.y, z.z, f[0], f[1], f[2], f[3]
+            t.time, p.x, p.y, p.z, z.x, z.y, z.z, f[0], f[2], f[3], f[1]
         );
         match strongest {
             Some((_, c_w)) => {
@@ -180,13 +186,7 @@ impl Robot for Scored {
         let t = self.sim.truth();
         self.peak_force = self.peak_force.max(t.held_force_from(0).norm());
         for c in &t.contacts {
-            let k = match (c.arm, c.obstacle) {
-                (ArmBody::Held, Obstacle::Part(_)) => 0,
-                (ArmBody::Held, _) => 1,
-                (ArmBody::Link(_), Obstacle::Part(_)) => 2,
-                (ArmBody::Link(_), _) => 3,
-            };
-            self.first_contact[k].get_or_insert(t.time);
+            self.first_contact[contact_kind(c)].get_or_insert(t.time);
         }
         if let Some(l) = self.truth_log.as_mut() {
             l.record(&t);

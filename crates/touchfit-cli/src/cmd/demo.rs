@@ -190,7 +190,6 @@ pub fn table_markdown(task: &TaskSpec, rows: &[DemoRow]) -> String {
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
     for r in rows {
         let e = &r.estimation.report;
-        let n = &r.nominal.report;
         let reason = |run: &DemoRun| match run.report["failure"].as_str() {
             Some(f) if !run.seated => format!(" ({f})"),
             _ => String::new(),
@@ -212,7 +211,6 @@ pub fn table_markdown(task: &TaskSpec, rows: &[DemoRow]) -> String {
             num(e, "final_error_deg"),
             num(e, "peak_force_n"),
         );
-        let _ = n;
     }
     let agree = rows
         .iter()

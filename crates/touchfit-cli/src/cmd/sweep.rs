@@ -266,19 +266,22 @@ fn csv_line(row: &TrialRow, header: bool) -> Result<String> {
     Ok(String::from_utf8(w.into_inner()?)?)
 }
 
-/// Success-rate bins over `value(row)` in [0, hi), `n` bins.
+/// Whether `v` falls in bin `k` of `n` equal bins over [0, hi]: half-open [lo, up), the last
+/// bin closed, so every value in range is in exactly one bin.
+fn in_bin(v: f64, k: usize, n: usize, hi: f64) -> bool {
+    let w = hi / n as f64;
+    let (lo, up) = (w * k as f64, w * (k + 1) as f64);
+    v >= lo && (v < up || (k + 1 == n && v <= up))
+}
+
+/// Success-rate bins over `value(row)` in [0, hi], `n` bins.
 fn bins(rows: &[TrialRow], n: usize, hi: f64, value: impl Fn(&TrialRow) -> f64) -> Vec<Bin> {
     let w = hi / n as f64;
     (0..n)
         .map(|k| {
             let (lo, up) = (w * k as f64, w * (k + 1) as f64);
-            let inside: Vec<&TrialRow> = rows
-                .iter()
-                .filter(|r| {
-                    let v = value(r);
-                    v >= lo && (v < up || (k + 1 == n && v <= up))
-                })
-                .collect();
+            let inside: Vec<&TrialRow> =
+                rows.iter().filter(|r| in_bin(value(r), k, n, hi)).collect();
             let sw = inside.iter().filter(|r| r.seated_estimation).count();
             let so = inside.iter().filter(|r| r.seated_nominal).count();
             Bin {
@@ -294,7 +297,14 @@ fn bins(rows: &[TrialRow], n: usize, hi: f64, value: impl Fn(&TrialRow) -> f64) 
         .collect()
 }
 
-fn bin_json(b: &Bin, unit: &str, rows: &[TrialRow], value: &dyn Fn(&TrialRow) -> f64) -> Value {
+fn bin_json(
+    (k, b): (usize, &Bin),
+    n: usize,
+    hi: f64,
+    unit: &str,
+    rows: &[TrialRow],
+    value: &dyn Fn(&TrialRow) -> f64,
+) -> Value {
     let rate = |s: usize| {
         if b.n == 0 {
             Value::Null
@@ -303,10 +313,10 @@ fn bin_json(b: &Bin, unit: &str, rows: &[TrialRow], value: &dyn Fn(&TrialRow) ->
         }
     };
     let mut reasons: BTreeMap<String, usize> = BTreeMap::new();
-    for r in rows.iter().filter(|r| {
-        let v = value(r);
-        v >= b.lo && v <= b.hi && !r.breakdown.is_empty()
-    }) {
+    for r in rows
+        .iter()
+        .filter(|r| !r.breakdown.is_empty() && in_bin(value(r), k, n, hi))
+    {
         *reasons.entry(r.breakdown.clone()).or_default() += 1;
     }
     json!({
@@ -317,12 +327,24 @@ fn bin_json(b: &Bin, unit: &str, rows: &[TrialRow], value: &dyn Fn(&TrialRow) ->
     })
 }
 
-/// sweep.json's content from the finished rows (sorted by trial).
-pub fn summary(args: &SweepArgs, task: &TaskSpec, rows: &[TrialRow], wall_s: f64) -> Value {
-    let off = |r: &TrialRow| r.offset_m;
-    let ang = |r: &TrialRow| r.angle_deg.abs();
-    let bo = bins(rows, args.bins, args.max_offset_m, off);
-    let ba = bins(rows, args.bins, args.max_angle_deg, ang);
+fn offset_of(r: &TrialRow) -> f64 {
+    r.offset_m
+}
+
+fn angle_of(r: &TrialRow) -> f64 {
+    r.angle_deg.abs()
+}
+
+/// sweep.json's content from the finished rows (sorted by trial) and their bins over offset
+/// (`bo`) and |angle| (`ba`).
+pub fn summary(
+    args: &SweepArgs,
+    task: &TaskSpec,
+    rows: &[TrialRow],
+    bo: &[Bin],
+    ba: &[Bin],
+    wall_s: f64,
+) -> Value {
     let n = rows.len();
     let with = rows.iter().filter(|r| r.seated_estimation).count();
     let without = rows.iter().filter(|r| r.seated_nominal).count();
@@ -363,12 +385,12 @@ pub fn summary(args: &SweepArgs, task: &TaskSpec, rows: &[TrialRow], wall_s: f64
             "success_nominal": if n > 0 { json!(without as f64 / n as f64) } else { Value::Null },
             "ci95_nominal": plots::wilson_interval(without, n, 1.959964),
             "estimation_failures": reasons,
-            "estimation_below_90_percent_from_offset_m": first_below(&bo),
-            "estimation_below_90_percent_from_angle_deg": first_below(&ba),
+            "estimation_below_90_percent_from_offset_m": first_below(bo),
+            "estimation_below_90_percent_from_angle_deg": first_below(ba),
             "estimation_at_least_nominal_in_every_bin": bo.iter().chain(ba.iter()).all(|b| b.success_with >= b.success_without),
             "median_rotation_error_over_sigma": median(consistent),
-            "by_offset": bo.iter().map(|b| bin_json(b, "m", rows, &off)).collect::<Vec<_>>(),
-            "by_angle": ba.iter().map(|b| bin_json(b, "deg", rows, &ang)).collect::<Vec<_>>(),
+            "by_offset": bo.iter().enumerate().map(|kb| bin_json(kb, bo.len(), args.max_offset_m, "m", rows, &offset_of)).collect::<Vec<_>>(),
+            "by_angle": ba.iter().enumerate().map(|kb| bin_json(kb, ba.len(), args.max_angle_deg, "deg", rows, &angle_of)).collect::<Vec<_>>(),
         },
         "wall_time_s": wall_s,
         "trials_data": rows,
@@ -502,11 +524,11 @@ pub fn run(a: &SweepArgs) -> Result<()> {
     }
     done.sort_by_key(|r| r.trial);
     let wall = t0.elapsed().as_secs_f64();
-    let s = summary(a, &task, &done, wall);
+    let bo = bins(&done, a.bins, a.max_offset_m, offset_of);
+    let ba = bins(&done, a.bins, a.max_angle_deg, angle_of);
+    let s = summary(a, &task, &done, &bo, &ba, wall);
     std::fs::write(a.out.join("sweep.json"), serde_json::to_string_pretty(&s)?)
         .with_context(|| format!("cannot write {}", a.out.join("sweep.json").display()))?;
-    let bo = bins(&done, a.bins, a.max_offset_m, |r| r.offset_m);
-    let ba = bins(&done, a.bins, a.max_angle_deg, |r| r.angle_deg.abs());
     plots::success_png(
         &a.out.join("success.png"),
         &bo,
@@ -527,11 +549,11 @@ pub fn run(a: &SweepArgs) -> Result<()> {
     );
     println!("by offset (m)      n   with estimation       nominal");
     for b in &bo {
-        print_bin(b, 1.0, "m");
+        print_bin(b, "m");
     }
     println!("by |angle| (deg)   n   with estimation       nominal");
     for b in &ba {
-        print_bin(b, 1.0, "deg");
+        print_bin(b, "deg");
     }
     if let Some(r) = sm["estimation_failures"].as_object() {
         if !r.is_empty() {
@@ -548,7 +570,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
     Ok(())
 }
 
-fn print_bin(b: &Bin, scale: f64, unit: &str) {
+fn print_bin(b: &Bin, unit: &str) {
     let pct = |s: usize| {
         if b.n == 0 {
             "   -".to_string()
@@ -559,8 +581,8 @@ fn print_bin(b: &Bin, scale: f64, unit: &str) {
     let prec = if unit == "m" { 3 } else { 1 };
     println!(
         "{:>6.prec$}-{:<6.prec$} {:>4}   {} [{:>3.0}, {:>3.0}]   {} [{:>3.0}, {:>3.0}]",
-        b.lo * scale,
-        b.hi * scale,
+        b.lo,
+        b.hi,
         b.n,
         pct(b.success_with),
         b.ci_with.0 * 100.0,

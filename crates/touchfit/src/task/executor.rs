@@ -590,16 +590,12 @@ fn run_step<'a>(
             }
             let (points, fit, last, x_new, sigma_angle) =
                 solved.expect("the loop runs at least once");
-            let rms = (points
-                .iter()
-                .map(|p| fit.signed_distance(p).powi(2))
-                .sum::<f64>()
-                / points.len() as f64)
-                .sqrt();
+            let residuals: Vec<f64> = points.iter().map(|p| fit.signed_distance(p)).collect();
+            let rms =
+                (residuals.iter().map(|r| r * r).sum::<f64>() / residuals.len() as f64).sqrt();
             // The least-squares covariance assumes independent residuals; along a slide they
             // are not (the part's small tracking wobble, friction), so the sigmas are widened
             // by the AR(1) effective sample size of the residuals in time order.
-            let residuals: Vec<f64> = points.iter().map(|p| fit.signed_distance(p)).collect();
             let widen = ar1_widening(&residuals);
             UpdateRecord {
                 step: step.name.clone(),
