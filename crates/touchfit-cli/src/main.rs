@@ -7,7 +7,6 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod args;
-mod assembly;
 mod bench;
 mod cmd;
 mod plots;

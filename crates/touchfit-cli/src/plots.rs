@@ -53,25 +53,8 @@ const FIG_SIZE: (u32, u32) = (1000, 600);
 /// Size of the two-panel success figure in pixels.
 const SUCCESS_SIZE: (u32, u32) = (1200, 550);
 
-/// One sample of the estimated end-effector force.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ForceSample {
-    /// Time in seconds.
-    pub t: f64,
-    /// Force components Fx, Fy, Fz in newtons, world axes.
-    pub f: [f64; 3],
-}
-
-/// The time span of one step of the assembly sequence.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StepSpan {
-    /// Step name, written along the top of the force plot.
-    pub name: String,
-    /// Start time in seconds.
-    pub t0: f64,
-    /// End time in seconds (at least `t0`).
-    pub t1: f64,
-}
+pub use touchfit_lab::sweep::Bin;
+pub use touchfit_lab::{ForceSample, StepSpan};
 
 /// How an outline of part B is drawn in the top view.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -95,25 +78,6 @@ pub struct Outline {
     pub polygon: Vec<[f64; 2]>,
     /// Line style.
     pub style: OutlineStyle,
-}
-
-/// One error bin of a sweep: trials whose initial error lies in `[lo, hi)`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Bin {
-    /// Lower edge: metres for offset bins, degrees for angle bins.
-    pub lo: f64,
-    /// Upper edge, same unit as `lo`.
-    pub hi: f64,
-    /// Number of trials in the bin.
-    pub n: usize,
-    /// Trials seated with estimation.
-    pub success_with: usize,
-    /// Trials seated without estimation.
-    pub success_without: usize,
-    /// Confidence interval of the success rate with estimation (fractions in [0, 1]).
-    pub ci_with: (f64, f64),
-    /// Confidence interval of the success rate without estimation.
-    pub ci_without: (f64, f64),
 }
 
 /// A reference scenario marked on the success plot (the dissertation's three experiments).
@@ -144,37 +108,7 @@ pub fn dissertation_markers() -> Vec<Marker> {
     .collect()
 }
 
-/// The Wilson score interval of a binomial proportion `successes / n` at normal quantile `z`
-/// (1.959964 for 95 %). It stays inside [0, 1] and is sensible for 0 and n successes, unlike
-/// the normal (Wald) interval. `n = 0` gives (0, 1): no information. An impossible input
-/// (`successes > n`, `z` negative or not finite) gives (NaN, NaN), which `success_png` rejects.
-pub fn wilson_interval(successes: usize, n: usize, z: f64) -> (f64, f64) {
-    if successes > n || !z.is_finite() || z < 0.0 {
-        return (f64::NAN, f64::NAN);
-    }
-    if n == 0 {
-        return (0.0, 1.0);
-    }
-    let nf = n as f64;
-    let p = successes as f64 / nf;
-    let z2 = z * z;
-    let denom = 1.0 + z2 / nf;
-    let centre = (p + z2 / (2.0 * nf)) / denom;
-    let half = z / denom * (p * (1.0 - p) / nf + z2 / (4.0 * nf * nf)).sqrt();
-    // At p = 0 or 1 one bound is exactly 0 or 1 in exact arithmetic; rounding can leave it a
-    // hair off, so set those exactly and clamp the rest.
-    let lo = if successes == 0 {
-        0.0
-    } else {
-        (centre - half).max(0.0)
-    };
-    let hi = if successes == n {
-        1.0
-    } else {
-        (centre + half).min(1.0)
-    };
-    (lo, hi)
-}
+pub use touchfit_lab::stats::wilson_interval;
 
 /// 2-D cross product of (a - o) and (b - o): positive when o, a, b turn counter-clockwise.
 fn cross(o: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {

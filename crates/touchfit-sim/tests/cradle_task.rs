@@ -13,20 +13,19 @@ mod common;
 use common::*;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use std::path::Path;
-use touchfit::{JointController, Pose, TaskSpec};
+use touchfit::{JointController, Pose, Task};
 use touchfit_sim::{HeldPart, PartShape, Scene, SimRobot, StaticPart};
 
 /// World z of B's top face (its origin), as in the ball-in-groove check.
 const TOP: f64 = -0.24;
 
-fn task() -> TaskSpec {
-    TaskSpec::from_file(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tasks/cradle.toml"))
-        .unwrap()
+fn task() -> Task {
+    Task::from_file(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tasks/cradle.toml")).unwrap()
 }
 
 /// B at (x, 0, top) with the Eq. 65 orientation (x across = world x, y up = world z, the
 /// groove along world -y), as one compound of the task's pieces (the shape `scene_for` gives).
-fn cradle(task: &TaskSpec, x: f64, top: f64) -> StaticPart {
+fn cradle(task: &Task, x: f64, top: f64) -> StaticPart {
     let r = Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0);
     let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
     StaticPart {

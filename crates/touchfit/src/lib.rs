@@ -26,15 +26,15 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
-mod control;
-mod estimate;
-mod geometry;
-mod kinematics;
-mod math;
-mod model;
-mod path;
-mod robot;
-mod task;
+pub mod control;
+pub mod estimate;
+pub mod geometry;
+pub mod kinematics;
+pub mod math;
+pub mod model;
+pub mod path;
+pub mod robot;
+pub mod task;
 
 pub use control::*;
 pub use estimate::*;

@@ -6,11 +6,11 @@ use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use std::path::Path;
 use touchfit::{
     execute, preflight, ArmDynamics, ExecEvent, ExecOptions, Feature, ModelRobot, PenaltyWall,
-    PidGains, TaskSpec,
+    PidGains, Task,
 };
 
-fn task() -> TaskSpec {
-    TaskSpec::from_file(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/wall_task.toml"))
+fn task() -> Task {
+    Task::from_file(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/wall_task.toml"))
         .unwrap()
 }
 
@@ -54,7 +54,8 @@ fn guarded_move_and_slide_recover_the_face() {
     assert!(ex.failure.is_none(), "{:?}", ex.failure);
     assert_eq!(ex.steps.len(), 3);
     assert_eq!(
-        ex.steps[1].stop_reason, "position_error",
+        ex.steps[1].stop.name(),
+        "position_error",
         "{:?}",
         ex.steps[1]
     );
@@ -86,7 +87,11 @@ fn guarded_move_and_slide_recover_the_face() {
         ex.updates[1].contact_points.len()
     );
     // The reported yaw sigma is small and positive.
-    let (_, s_rz) = ex.updates[1].sigma.iter().find(|(n, _)| n == "rz").unwrap();
+    let (_, s_rz) = ex.updates[1]
+        .sigma
+        .iter()
+        .find(|(n, _)| n.as_str() == "rz")
+        .unwrap();
     assert!(*s_rz > 0.0 && *s_rz < 0.01, "{s_rz}");
 }
 
@@ -109,7 +114,7 @@ fn without_estimation_x_wb_stays_nominal() {
     assert!(ex.updates.is_empty());
     assert_eq!(ex.x_wb_final, t.x_wb_nominal);
     // With no wall the guarded move runs to its end: nothing stops it.
-    assert_eq!(ex.steps[1].stop_reason, "completed");
+    assert_eq!(ex.steps[1].stop.name(), "completed");
 }
 
 #[test]
@@ -122,7 +127,7 @@ fn an_unreachable_step_is_named_before_any_motion() {
         "translation = [-0.095, 0.055, -0.04]",
         "translation = [1.5, 0.055, -0.04]",
     );
-    let t = TaskSpec::from_toml_str(&far, "far.toml", Path::new(".")).unwrap();
+    let t = Task::from_toml_str(&far, "far.toml", Path::new(".")).unwrap();
     let e = preflight(&t).unwrap_err().to_string();
     assert!(e.contains("approach") && e.contains("unreachable"), "{e}");
 }

@@ -2,25 +2,27 @@
 //! the 500 Hz controller on the simulator, estimation, scoring), with and without estimation.
 
 use super::BenchRow;
-use crate::assembly::{run_once, RunOptions};
 use std::path::Path;
 use std::time::Instant;
-use touchfit::TaskSpec;
+use touchfit::task::{LoadedTask, Task, Truth};
+use touchfit_lab::sweep::{draw, run_trial};
+use touchfit_lab::RunOptions;
 
 /// The cradle task file: `tasks/cradle.toml` under the working directory, else the one of
 /// the source tree the binary was built from.
-fn cradle() -> Option<TaskSpec> {
+fn cradle() -> Option<(Task, Truth)> {
     let here = Path::new("tasks/cradle.toml");
     let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tasks/cradle.toml");
     [here.to_path_buf(), built]
         .iter()
         .find(|p| p.exists())
-        .and_then(|p| TaskSpec::from_file(p).ok())
+        .and_then(|p| LoadedTask::from_file(p).ok())
+        .and_then(|l| Some((l.task, l.truth?)))
 }
 
 /// Measures the rows (median of repeated runs; one with `quick`).
 pub fn run(quick: bool) -> Vec<BenchRow> {
-    let Some(task) = cradle() else {
+    let Some((task, truth)) = cradle() else {
         return Vec::new();
     };
     let reps = if quick { 1 } else { 5 };
@@ -30,15 +32,13 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
         let mut sim_s = 0.0;
         for _ in 0..reps {
             let t0 = Instant::now();
-            let Ok(o) = run_once(
-                &task,
-                &RunOptions {
-                    estimation,
-                    seed: 1,
-                    x_wb_true: None,
-                    out: None,
-                },
-            ) else {
+            let opts = RunOptions {
+                estimation,
+                seed: 1,
+                x_wb_true: None,
+                logs: None,
+            };
+            let Ok(o) = touchfit_lab::run(&task, &truth, &opts) else {
                 return rows;
             };
             walls.push(t0.elapsed().as_secs_f64());
@@ -71,8 +71,8 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
         (0..trials)
             .into_par_iter()
             .map(|i| {
-                let d = crate::cmd::sweep::draw(1, i, 0.07, 30f64.to_radians());
-                crate::cmd::sweep::run_trial(&task, &d).is_ok()
+                let d = draw(1, i, 0.07, 30f64.to_radians());
+                run_trial(&task, &truth, &d).is_ok()
             })
             .filter(|&ok| ok)
             .count()

@@ -125,8 +125,9 @@ pub fn run(a: &PlotsSelftestArgs) -> Result<()> {
         success_without: wo,
         ci_with: wilson_interval(w, n, z),
         ci_without: wilson_interval(wo, n, z),
+        ..Bin::default()
     };
-    let bins_offset: Vec<Bin> = (0..7)
+    let bins_offset: Vec<Bin> = (0..7u32)
         .map(|i| {
             let n = 30;
             bin(
@@ -138,7 +139,7 @@ pub fn run(a: &PlotsSelftestArgs) -> Result<()> {
             )
         })
         .collect();
-    let bins_angle: Vec<Bin> = (0..6)
+    let bins_angle: Vec<Bin> = (0..6u32)
         .map(|i| {
             let n = 35;
             bin(

@@ -1,10 +1,11 @@
-//! `touchfit run`: one simulated assembly of a task, with report, log and plots.
+//! `touchfit run`: one simulated assembly of a task, with report, logs and plots.
 
-use crate::assembly::{run_once, RunOptions};
-use anyhow::Result;
+use crate::plots::{self, Outline, OutlineStyle};
+use anyhow::{Context, Result};
 use clap::Args;
-use std::path::PathBuf;
-use touchfit::TaskSpec;
+use std::path::{Path, PathBuf};
+use touchfit::task::{LoadedTask, Task};
+use touchfit_lab::{LabError, RunOptions, RunOutcome};
 
 /// Arguments of `touchfit run`.
 #[derive(Debug, Args)]
@@ -17,7 +18,7 @@ pub struct RunArgs {
     /// Seed of the simulator's sensor noise (default: the task's truth.seed).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Output folder for report.json, log.csv, forces.png, topview.png.
+    /// Output folder for report.json, log.csv, truth.csv, forces.png, topview.png.
     #[arg(long, default_value = "out/run")]
     pub out: PathBuf,
     /// Put B at this scenario of the task's `[[truth.scenarios]]` instead of `[truth].x_wb`.
@@ -28,77 +29,124 @@ pub struct RunArgs {
     pub json: bool,
 }
 
+/// Writes a run's report.json, forces.png and topview.png into `dir` (its logs are there
+/// already, written as it ran).
+pub fn write_run_files(task: &Task, o: &RunOutcome, dir: &Path) -> Result<()> {
+    let path = dir.join("report.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&o.report)?)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    if !o.forces.is_empty() {
+        plots::forces_png(
+            &dir.join("forces.png"),
+            &o.forces,
+            &o.spans,
+            &format!("{}: estimated end-effector force (Eq. 22)", task.name),
+        )?;
+    }
+    let pieces: Vec<Vec<[f64; 3]>> = task
+        .fixed
+        .pieces
+        .iter()
+        .map(|p| p.vertices().iter().map(|v| [v.x, v.y, v.z]).collect())
+        .collect();
+    let outline = |label: &str, x_wb, style| Outline {
+        label: label.into(),
+        polygon: plots::footprint(&pieces, x_wb),
+        style,
+    };
+    let mut outlines = vec![
+        outline("nominal", &task.x_wb_nominal, OutlineStyle::Nominal),
+        outline("true", &o.x_wb_true, OutlineStyle::True),
+    ];
+    if o.report.estimation {
+        outlines.push(outline(
+            "estimated",
+            &o.execution.x_wb_final,
+            OutlineStyle::Estimated,
+        ));
+    }
+    let points: Vec<[f64; 2]> = o
+        .execution
+        .updates
+        .iter()
+        .flat_map(|u| u.contact_points.iter().map(|p| [p.x, p.y]))
+        .collect();
+    plots::topview_png(
+        &dir.join("topview.png"),
+        &outlines,
+        &points,
+        &format!("{}: B from above", task.name),
+    )
+}
+
 /// Runs the command.
 pub fn run(a: &RunArgs) -> Result<()> {
-    let task = TaskSpec::from_file(&a.task)?;
-    let seed = a
-        .seed
-        .unwrap_or_else(|| task.truth.as_ref().map_or(0, |t| t.seed));
+    let LoadedTask { task, truth } = LoadedTask::from_file(&a.task)?;
+    let truth = truth.ok_or_else(|| LabError::NoTruth {
+        task: task.name.clone(),
+    })?;
+    let seed = a.seed.unwrap_or(truth.seed);
     let x_wb_true = match &a.scenario {
         None => None,
-        Some(name) => {
-            let scenarios = task.truth.as_ref().map_or(&[][..], |t| &t.scenarios[..]);
-            match scenarios.iter().find(|s| &s.name == name) {
-                Some(s) => Some(s.x_wb),
-                None => anyhow::bail!(
-                    "--scenario: task {} has no scenario `{name}` (it has: {})",
-                    task.name,
-                    if scenarios.is_empty() {
-                        "none".to_string()
+        Some(name) => match truth.scenarios.iter().find(|s| &s.name == name) {
+            Some(s) => Some(s.x_wb),
+            None => {
+                let known: Vec<&str> = truth.scenarios.iter().map(|s| s.name.as_str()).collect();
+                return Err(LabError::UnknownScenario {
+                    task: task.name.clone(),
+                    name: name.clone(),
+                    known: if known.is_empty() {
+                        "none".into()
                     } else {
-                        scenarios
-                            .iter()
-                            .map(|s| s.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    }
-                ),
+                        known.join(", ")
+                    },
+                })
+                .context("--scenario");
             }
-        }
-    };
-    let o = run_once(
-        &task,
-        &RunOptions {
-            estimation: !a.no_estimation,
-            seed,
-            x_wb_true,
-            out: Some(a.out.clone()),
         },
-    )?;
+    };
+    let opts = RunOptions {
+        estimation: !a.no_estimation,
+        seed,
+        x_wb_true,
+        logs: Some(a.out.clone()),
+    };
+    let o = touchfit_lab::run(&task, &truth, &opts)?;
+    write_run_files(&task, &o, &a.out)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&o.report)?);
-    } else {
-        let r = &o.report;
+        return Ok(());
+    }
+    let r = &o.report;
+    println!(
+        "task {} (estimation {}): {}",
+        task.name,
+        !a.no_estimation,
+        if o.seated { "SEATED" } else { "not seated" }
+    );
+    if let Some(f) = &r.failure {
+        println!("  failure: {f}");
+    }
+    println!(
+        "  initial error {:.1} mm / {:.1} deg, final estimate error {:.2} mm / {:.2} deg, peak contact force {:.1} N",
+        r.initial_error_m * 1e3,
+        r.initial_error_deg,
+        r.final_error_m * 1e3,
+        r.final_error_deg,
+        r.peak_force_n
+    );
+    for s in &o.execution.steps {
         println!(
-            "task {} (estimation {}): {}",
-            task.name,
-            !a.no_estimation,
-            if o.success { "SEATED" } else { "not seated" }
-        );
-        if let Some(f) = r["failure"].as_str() {
-            println!("  failure: {f}");
-        }
-        println!(
-            "  initial error {:.1} mm / {:.1} deg, final estimate error {:.2} mm / {:.2} deg, peak contact force {:.1} N",
-            r["initial_error_m"].as_f64().unwrap_or(f64::NAN) * 1e3,
-            r["initial_error_deg"].as_f64().unwrap_or(f64::NAN),
-            r["final_error_m"].as_f64().unwrap_or(f64::NAN) * 1e3,
-            r["final_error_deg"].as_f64().unwrap_or(f64::NAN),
-            r["peak_force_n"].as_f64().unwrap_or(f64::NAN)
-        );
-        for s in o.execution.steps.iter() {
-            println!(
-                "  {:<16} {:>6.2} s {:>6} ticks  {}",
-                s.name,
-                s.t_end - s.t_start,
-                s.samples,
-                s.stop_reason
-            );
-        }
-        println!(
-            "  wrote {}/report.json, log.csv, truth.csv, forces.png, topview.png",
-            a.out.display()
+            "  {:<16} {:>6.2} s {:>6} ticks  {}",
+            s.name,
+            s.t_end - s.t_start,
+            s.samples,
+            s.stop.name()
         );
     }
+    println!(
+        "  wrote {}/report.json, log.csv, truth.csv, forces.png, topview.png",
+        a.out.display()
+    );
     Ok(())
 }

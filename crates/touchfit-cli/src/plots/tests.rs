@@ -466,6 +466,7 @@ fn bin(lo: f64, hi: f64, n: usize, w: usize, wo: usize) -> Bin {
         success_without: wo,
         ci_with: wilson_interval(w, n, Z95),
         ci_without: wilson_interval(wo, n, Z95),
+        ..Bin::default()
     }
 }
 
@@ -518,7 +519,7 @@ fn success_png_rejects_bad_input() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("no angle bins"), "{e}");
-    let mut too_many = good[0];
+    let mut too_many = good[0].clone();
     too_many.success_with = 11;
     let e = success_png(&path, &good, &[too_many], &[], "x")
         .unwrap_err()
@@ -527,7 +528,7 @@ fn success_png_rejects_bad_input() {
         e.contains("angle bin 0") && e.contains("out of 10 trials"),
         "{e}"
     );
-    let mut nan_ci = good[0];
+    let mut nan_ci = good[0].clone();
     nan_ci.ci_without = wilson_interval(12, 10, Z95);
     let e = success_png(&path, &[nan_ci], &good, &[], "x")
         .unwrap_err()
@@ -536,7 +537,7 @@ fn success_png_rejects_bad_input() {
         e.contains("offset bin 0") && e.contains("ci_without"),
         "{e}"
     );
-    let mut edges = good[0];
+    let mut edges = good[0].clone();
     edges.hi = edges.lo;
     let e = success_png(&path, &[edges], &good, &[], "x")
         .unwrap_err()

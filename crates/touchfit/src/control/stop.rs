@@ -35,6 +35,16 @@ impl StopReason {
     pub fn is_guard(&self) -> bool {
         !matches!(self, StopReason::Completed)
     }
+
+    /// The reason's short name, as in reports: `completed`, `position_error` or `force`.
+    #[must_use]
+    pub fn name(&self) -> &'static str {
+        match self {
+            StopReason::Completed => "completed",
+            StopReason::PositionError { .. } => "position_error",
+            StopReason::Force { .. } => "force",
+        }
+    }
 }
 
 impl std::fmt::Display for StopReason {

@@ -10,6 +10,7 @@ mod estimate;
 mod lm;
 mod mesh;
 mod plane;
+mod stats;
 mod surface;
 mod synthetic;
 mod update;
@@ -32,6 +33,7 @@ pub use mesh::{
 pub use plane::{
     contact_points, fit_line_plane, fit_plane, fit_plane_orthogonal, fit_plane_plane, PlaneFit,
 };
+pub use stats::{ar1_widening, std_dev};
 pub use surface::{
     fit_surface, rotation_derivative, CylinderSurface, EllipsoidSurface, ImplicitSurface,
     SphereSurface, SurfaceFit,

@@ -28,6 +28,14 @@ pub enum GeometryError {
         /// The value given.
         value: f64,
     },
+    /// A parametric shape (a cradle, a prism) whose dimensions do not make a solid.
+    #[error("shape {shape}: {reason}")]
+    BadShape {
+        /// The shape's name.
+        shape: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// A face polygon is not a planar convex polygon with at least three vertices.
     #[error("face polygon: {reason}")]
     BadPolygon {

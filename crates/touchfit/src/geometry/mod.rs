@@ -14,6 +14,7 @@ mod io;
 mod mesh;
 mod mtd_exact;
 mod mtd_fast;
+mod shapes;
 
 pub use error::GeometryError;
 pub use features::{
@@ -24,3 +25,4 @@ pub use io::{mesh_to_obj, mesh_to_stl_ascii, mesh_to_stl_binary, parse_obj, pars
 pub use mesh::{ConvexMesh, MESH_RELATIVE_TOLERANCE};
 pub use mtd_exact::{minkowski_difference_points, mtd_exact, Mtd, MtdFeature};
 pub use mtd_fast::{mtd, mtd_fast, FallbackReason, MtdFast, MtdFastReport, MtdMethod, MtdResult};
+pub use shapes::{cradle_pieces, cuboid, cylinder_prism, CradleSpec, CYLINDER_PRISM_SIDES};

@@ -1,17 +1,22 @@
-//! Tasks: the task file, the plan of each step in B's feature frames, and (with the
-//! executor) the outer loop of Fig. 10.
+//! Tasks: the task file (schema, validation, the truth kept apart), the plan of each step in
+//! B's feature frames, and the executor, the outer loop of Fig. 10.
 
+mod definition;
+mod error;
 mod executor;
 mod plan;
-mod spec;
+mod scenarios;
+mod schema;
+mod validate;
 
+pub use definition::{AssemblyGoal, Feature, LoadedTask, Part, Step, Task};
+pub use error::TaskError;
 pub use executor::{
-    ar1_widening, execute, preflight, step_feature_distance, task_controller, ExecEvent,
-    ExecFailure, ExecOptions, Execution, StepRecord, UpdateRecord,
+    execute, preflight, step_feature_distance, task_controller, EstimatedDof, EstimationFailure,
+    ExecEvent, ExecFailure, ExecOptions, Execution, StepRecord, UpdateRecord,
 };
 pub use plan::{feature_plane_distance, plan_step, PlanError, PlannedContact, PlannedStep};
-pub use spec::{
-    cradle_pieces, CradleSpec, EstimatorKind, Feature, FeatureSpec, Goal as TaskGoal, MotionSpec,
-    Part, PoseSpec, Reported, Scenario, ShapeSpec, Step, StepKind, TableSpec, TaskError, TaskSpec,
-    Truth,
+pub use scenarios::{Reported, Scenario, Truth};
+pub use schema::{
+    EstimatorKind, FeatureSpec, MotionSpec, PoseSpec, ShapeSpec, StepKind, TableSpec,
 };

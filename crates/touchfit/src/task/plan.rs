@@ -8,7 +8,7 @@
 //! the features would overlap by the step's overshoot (Fig. 21, Fig. 25); slides first move to
 //! the planned penetration depth and then slide along the feature (Fig. 22).
 
-use super::spec::{Feature, Step, StepKind, TaskSpec};
+use super::{Feature, Step, StepKind, Task};
 use crate::geometry::Plane;
 use crate::math::Pose;
 use crate::path::{interpolate_pose, segment_count, CartesianPath, StepLimits};
@@ -49,6 +49,18 @@ pub enum PlanError {
     },
 }
 
+impl PlanError {
+    /// The step that could not be planned.
+    #[must_use]
+    pub fn step(&self) -> &str {
+        match self {
+            PlanError::FeaturePair { step, .. }
+            | PlanError::Incomplete { step, .. }
+            | PlanError::Path { step, .. } => step,
+        }
+    }
+}
+
 /// A planned step: the path of A in B's frame and of the tool plate in the world.
 #[derive(Debug, Clone)]
 pub struct PlannedStep {
@@ -86,7 +98,7 @@ pub fn feature_plane_distance(fa: &Feature, plane: &Plane) -> Option<f64> {
 
 /// The step's feature pair resolved for a distance measurement: A's feature expressed in B's
 /// frame (A at `x_ba`) and B's plane.
-fn pair(task: &TaskSpec, step: &Step, x_ba: &Pose) -> Result<(Feature, Plane), PlanError> {
+fn pair(task: &Task, step: &Step, x_ba: &Pose) -> Result<(Feature, Plane), PlanError> {
     let incomplete = |m: &str| PlanError::Incomplete {
         step: step.name.clone(),
         message: m.into(),
@@ -139,7 +151,7 @@ fn translated(x: &Pose, d: &Vector3<f64>) -> Pose {
 /// `x_wb` is the current estimate of B's pose, `x_we_now` the tool-plate pose from the
 /// sensed joints. The knots are spaced by the task's `knot_spacing` / `knot_angle`.
 pub fn plan_step(
-    task: &TaskSpec,
+    task: &Task,
     step: &Step,
     x_wb: &Pose,
     x_we_now: &Pose,
@@ -214,8 +226,8 @@ mod tests {
     use super::*;
     use std::path::Path;
 
-    fn cradle() -> TaskSpec {
-        TaskSpec::from_file(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tasks/cradle.toml"))
+    fn cradle() -> Task {
+        Task::from_file(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tasks/cradle.toml"))
             .unwrap()
     }
 

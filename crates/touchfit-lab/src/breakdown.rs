@@ -1,0 +1,121 @@
+//! Why an estimation run did not seat, classified from the typed failure: where the
+//! assumption "the initial estimate brings the right features into contact" broke, and in
+//! which step. The sweep counts these per bin.
+
+use crate::run::RunFailure;
+use touchfit::task::{EstimationFailure, ExecFailure, Execution, StepKind};
+
+/// Final estimate errors below these count as a good estimate.
+pub const GOOD_ESTIMATE_M: f64 = 0.002;
+/// See [`GOOD_ESTIMATE_M`] (deg).
+pub const GOOD_ESTIMATE_DEG: f64 = 0.5;
+
+/// The cause of a failed estimation run.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Breakdown {
+    /// A guarded move ended without touching (the face was not where the estimate put it).
+    GuardedMissedFace {
+        /// Step name.
+        step: String,
+    },
+    /// Another contact-seeking move ended without touching.
+    NoContact {
+        /// Step name.
+        step: String,
+    },
+    /// The step's data gave no estimate.
+    NoUsableData {
+        /// Step name.
+        step: String,
+    },
+    /// The singularity check cut a path.
+    Singular {
+        /// Step name.
+        step: String,
+    },
+    /// A pose was out of the arm's reach.
+    OutOfReach {
+        /// Step name.
+        step: String,
+    },
+    /// Planning or the robot failed.
+    PlanOrRobot {
+        /// Step name (empty before any step).
+        step: String,
+    },
+    /// Every step ran, the estimate was good, the insertion jammed.
+    EstimateGoodJammed,
+    /// Every step ran, the estimate was off: another feature was touched than assumed.
+    EstimateOffJammed,
+}
+
+impl std::fmt::Display for Breakdown {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Breakdown::GuardedMissedFace { step } => {
+                write!(f, "guarded move `{step}` missed the face")
+            }
+            Breakdown::NoContact { step } => write!(f, "`{step}` ended without reaching contact"),
+            Breakdown::NoUsableData { step } => write!(f, "no usable contact data from `{step}`"),
+            Breakdown::Singular { step } => write!(f, "path of `{step}` went singular"),
+            Breakdown::OutOfReach { step } => write!(f, "a pose of `{step}` was out of reach"),
+            Breakdown::PlanOrRobot { step } => {
+                write!(f, "planning or the robot failed in `{step}`")
+            }
+            Breakdown::EstimateGoodJammed => f.write_str("estimate good, insertion jammed"),
+            Breakdown::EstimateOffJammed => {
+                f.write_str("estimate off (another feature touched), insertion jammed")
+            }
+        }
+    }
+}
+
+/// Classifies a run: `None` when it seated. `final_error` is the final estimate's error
+/// (m, deg) against the truth.
+#[must_use]
+pub fn classify(
+    seated: bool,
+    failure: Option<&RunFailure>,
+    execution: &Execution,
+    final_error: (f64, f64),
+) -> Option<Breakdown> {
+    if seated {
+        return None;
+    }
+    let exec = match failure {
+        Some(RunFailure::Exec(e)) => e,
+        _ => {
+            let (m, deg) = final_error;
+            return Some(if m < GOOD_ESTIMATE_M && deg < GOOD_ESTIMATE_DEG {
+                Breakdown::EstimateGoodJammed
+            } else {
+                Breakdown::EstimateOffJammed
+            });
+        }
+    };
+    let step = exec.step().unwrap_or("").to_string();
+    Some(match exec {
+        ExecFailure::Estimation {
+            cause: EstimationFailure::NoContact,
+            ..
+        } => {
+            let kind = execution
+                .steps
+                .iter()
+                .find(|s| s.name == step)
+                .map(|s| s.kind);
+            if kind == Some(StepKind::Guarded) {
+                Breakdown::GuardedMissedFace { step }
+            } else {
+                Breakdown::NoContact { step }
+            }
+        }
+        ExecFailure::Estimation { .. } => Breakdown::NoUsableData { step },
+        ExecFailure::Singular { .. } => Breakdown::Singular { step },
+        ExecFailure::Unreachable { .. } => Breakdown::OutOfReach { step },
+        ExecFailure::Ik(_)
+        | ExecFailure::Plan(_)
+        | ExecFailure::Path { .. }
+        | ExecFailure::Robot { .. } => Breakdown::PlanOrRobot { step },
+    })
+}

@@ -1,0 +1,276 @@
+//! The demo: each of a task's scenarios (for the cradle, the dissertation's three
+//! experiments, Eqs. 68, 71 and 74, as the true pose of B) run with and without estimation,
+//! scored from the truth, beside what the dissertation reported (the Chapter 5 table).
+
+use crate::report::sigmas_by_step;
+use crate::run::{run, RunOptions, RunOutcome};
+use crate::seat::Seat;
+use crate::LabError;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+use touchfit::math::Pose;
+use touchfit::task::{Reported, Task, Truth};
+
+/// The version of demo.json's layout.
+pub const DEMO_SCHEMA_VERSION: u32 = 1;
+
+/// A row of the table: one scenario with and without estimation.
+#[derive(Debug)]
+pub struct DemoRow {
+    /// Scenario name.
+    pub name: String,
+    /// Where the scenario comes from.
+    pub source: String,
+    /// What the source reported.
+    pub reported: Option<Reported>,
+    /// Without estimation.
+    pub nominal: RunOutcome,
+    /// With estimation.
+    pub estimation: RunOutcome,
+}
+
+/// The run directory of a cell under the demo's output folder.
+#[must_use]
+pub fn cell_dir(out: &Path, scenario: &str, estimation: bool) -> std::path::PathBuf {
+    out.join(format!(
+        "{scenario}-{}",
+        if estimation { "estimation" } else { "nominal" }
+    ))
+}
+
+/// Runs every scenario of the task with and without estimation on the current rayon pool
+/// (a task without scenarios gives one row for its `[truth]` pose). With `out`, each run's
+/// logs go to [`cell_dir`].
+pub fn run_scenarios(
+    task: &Task,
+    truth: &Truth,
+    seed: u64,
+    out: Option<&Path>,
+) -> Result<Vec<DemoRow>, LabError> {
+    let scenarios: Vec<(String, String, Option<Reported>, Pose)> = if truth.scenarios.is_empty() {
+        vec![("truth".into(), "[truth].x_wb".into(), None, truth.x_wb)]
+    } else {
+        truth
+            .scenarios
+            .iter()
+            .map(|s| (s.name.clone(), s.source.clone(), s.reported, s.x_wb))
+            .collect()
+    };
+    let cells: Vec<(usize, bool)> = (0..scenarios.len())
+        .flat_map(|i| [(i, true), (i, false)])
+        .collect();
+    let runs: Vec<Result<RunOutcome, LabError>> = cells
+        .par_iter()
+        .map(|&(i, estimation)| {
+            let (name, _, _, x_wb) = &scenarios[i];
+            let opts = RunOptions {
+                estimation,
+                seed,
+                x_wb_true: Some(*x_wb),
+                logs: out.map(|o| cell_dir(o, name, estimation)),
+            };
+            run(task, truth, &opts).map_err(|e| LabError::Scenario {
+                scenario: name.clone(),
+                estimation,
+                source: Box::new(e),
+            })
+        })
+        .collect();
+    let mut runs = runs.into_iter();
+    let mut rows = Vec::with_capacity(scenarios.len());
+    for (name, source, reported, _) in scenarios {
+        // Cells run in the order (scenario, with), (scenario, without).
+        let estimation = runs.next().expect("a cell per scenario and mode")?;
+        let nominal = runs.next().expect("a cell per scenario and mode")?;
+        rows.push(DemoRow {
+            name,
+            source,
+            reported,
+            nominal,
+            estimation,
+        });
+    }
+    Ok(rows)
+}
+
+/// demo.json.
+#[derive(Debug, Clone, Serialize)]
+pub struct DemoRecord {
+    /// [`DEMO_SCHEMA_VERSION`].
+    pub schema_version: u32,
+    /// Task name.
+    pub task: String,
+    /// Seed of the simulator's sensor noise.
+    pub seed: u64,
+    /// Wall time of the whole demo (s).
+    pub wall_time_s: f64,
+    /// The rows.
+    pub scenarios: Vec<DemoScenario>,
+}
+
+/// One row of demo.json.
+#[derive(Debug, Clone, Serialize)]
+pub struct DemoScenario {
+    /// Scenario name.
+    pub name: String,
+    /// Where it comes from.
+    pub source: String,
+    /// What the source reported.
+    pub reported: Option<ReportedRecord>,
+    /// Without estimation.
+    pub nominal: DemoCell,
+    /// With estimation.
+    pub estimation: DemoCell,
+}
+
+/// What a source reported, in demo.json.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ReportedRecord {
+    /// Seated without estimation.
+    pub nominal: bool,
+    /// Seated with estimation.
+    pub estimation: bool,
+}
+
+/// One run of demo.json.
+#[derive(Debug, Clone, Serialize)]
+pub struct DemoCell {
+    /// Seated, by the truth.
+    pub seated: bool,
+    /// Why not.
+    pub failure: Option<String>,
+    /// Nominal against true B (m, in the table plane).
+    pub initial_error_m: f64,
+    /// Nominal against true B (deg, about the table normal).
+    pub initial_error_deg: f64,
+    /// Final estimate against true B (m).
+    pub final_error_m: f64,
+    /// Final estimate against true B (deg).
+    pub final_error_deg: f64,
+    /// The sigma of every estimate, keyed `dof (step)`.
+    pub sigma: BTreeMap<String, f64>,
+    /// The seat.
+    pub seat: Option<Seat>,
+    /// Largest contact force between the parts (N).
+    pub peak_force_n: f64,
+    /// Simulated time (s).
+    pub sim_time_s: f64,
+    /// Wall time (s).
+    pub wall_time_s: f64,
+}
+
+impl DemoCell {
+    fn of(o: &RunOutcome) -> DemoCell {
+        let r = &o.report;
+        DemoCell {
+            seated: o.seated,
+            failure: r.failure.clone(),
+            initial_error_m: r.initial_error_m,
+            initial_error_deg: r.initial_error_deg,
+            final_error_m: r.final_error_m,
+            final_error_deg: r.final_error_deg,
+            sigma: sigmas_by_step(&o.execution),
+            seat: r.seat,
+            peak_force_n: r.peak_force_n,
+            sim_time_s: r.sim_time_s,
+            wall_time_s: r.wall_time_s,
+        }
+    }
+}
+
+/// demo.json's content.
+#[must_use]
+pub fn demo_record(task: &Task, seed: u64, rows: &[DemoRow], wall_s: f64) -> DemoRecord {
+    DemoRecord {
+        schema_version: DEMO_SCHEMA_VERSION,
+        task: task.name.clone(),
+        seed,
+        wall_time_s: wall_s,
+        scenarios: rows
+            .iter()
+            .map(|r| DemoScenario {
+                name: r.name.clone(),
+                source: r.source.clone(),
+                reported: r.reported.map(|x| ReportedRecord {
+                    nominal: x.nominal,
+                    estimation: x.estimation,
+                }),
+                nominal: DemoCell::of(&r.nominal),
+                estimation: DemoCell::of(&r.estimation),
+            })
+            .collect(),
+    }
+}
+
+fn yes(b: bool) -> &'static str {
+    if b {
+        "seated"
+    } else {
+        "not seated"
+    }
+}
+
+/// How many outcomes agree with the reported ones, of how many reported.
+#[must_use]
+pub fn agreement(rows: &[DemoRow]) -> (usize, usize) {
+    let agree = rows
+        .iter()
+        .filter_map(|r| {
+            r.reported.map(|x| {
+                usize::from(x.nominal == r.nominal.seated)
+                    + usize::from(x.estimation == r.estimation.seated)
+            })
+        })
+        .sum();
+    (
+        agree,
+        rows.iter().filter(|r| r.reported.is_some()).count() * 2,
+    )
+}
+
+/// The table as Markdown.
+#[must_use]
+pub fn table_markdown(task: &Task, rows: &[DemoRow]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "| scenario | initial error of B | without estimation | reported | with estimation | reported | final estimate error | peak force (with) |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    for r in rows {
+        let e = &r.estimation.report;
+        let reason = |run: &RunOutcome| match (&run.report.failure, run.seated) {
+            (Some(f), false) => format!(" ({f})"),
+            _ => String::new(),
+        };
+        let _ = writeln!(
+            s,
+            "| {} ({}) | {:.1} mm / {:.1} deg | {}{} | {} | {}{} | {} | {:.2} mm / {:.3} deg | {:.0} N |",
+            r.name,
+            r.source,
+            e.initial_error_m * 1e3,
+            e.initial_error_deg,
+            yes(r.nominal.seated),
+            reason(&r.nominal),
+            r.reported.map_or("-", |x| yes(x.nominal)),
+            yes(r.estimation.seated),
+            reason(&r.estimation),
+            r.reported.map_or("-", |x| yes(x.estimation)),
+            e.final_error_m * 1e3,
+            e.final_error_deg,
+            e.peak_force_n,
+        );
+    }
+    let (agree, total) = agreement(rows);
+    if total > 0 {
+        let _ = writeln!(
+            s,
+            "\n{agree} of {total} outcomes agree with the reported ones (task `{}`).",
+            task.name
+        );
+    }
+    s
+}

@@ -1,0 +1,95 @@
+//! Errors of the experiments.
+
+use std::path::PathBuf;
+use touchfit::task::{ExecFailure, TaskError};
+
+/// What can stop an experiment before it has a result.
+#[derive(Debug, thiserror::Error)]
+pub enum LabError {
+    /// The task file is malformed.
+    #[error(transparent)]
+    Task(#[from] TaskError),
+    /// The task has no `[truth]` section, so there is nothing to simulate.
+    #[error("task {task}: the task has no [truth] section: nothing to simulate")]
+    NoTruth {
+        /// Task name.
+        task: String,
+    },
+    /// The task has no `[goal]`, so runs cannot be scored.
+    #[error("task {task}: the task has no [goal] section: runs cannot be scored")]
+    NoGoal {
+        /// Task name.
+        task: String,
+    },
+    /// A step cannot be planned or reached from the nominal pose (checked before any motion).
+    #[error("task {task}: {failure} (checked before any motion)")]
+    Preflight {
+        /// Task name.
+        task: String,
+        /// Why.
+        failure: ExecFailure,
+    },
+    /// The simulator refused the scene.
+    #[error("simulator: {0}")]
+    Sim(#[from] touchfit_sim::SimError),
+    /// The simulator lost the held part.
+    #[error("the simulator holds no part")]
+    NoHeldPart,
+    /// A scenario name the task does not define.
+    #[error("task {task} has no scenario `{name}` (it has: {known})")]
+    UnknownScenario {
+        /// Task name.
+        task: String,
+        /// The name asked for.
+        name: String,
+        /// The names it has.
+        known: String,
+    },
+    /// A sweep or demo argument out of range.
+    #[error("{argument}: {message}")]
+    Argument {
+        /// The argument, e.g. `--trials`.
+        argument: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+    /// A file could not be read or written.
+    #[error("{}: {message}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// A resumed sweep's earlier output does not match this one.
+    #[error("--resume: {0}")]
+    Resume(String),
+    /// A trial failed to run (not: failed to seat).
+    #[error("trial {trial}: {source}")]
+    Trial {
+        /// Trial index.
+        trial: usize,
+        /// Why.
+        source: Box<LabError>,
+    },
+    /// A demo scenario failed to run.
+    #[error("scenario `{scenario}` {} estimation: {source}", if *.estimation { "with" } else { "without" })]
+    Scenario {
+        /// Scenario name.
+        scenario: String,
+        /// With estimation?
+        estimation: bool,
+        /// Why.
+        source: Box<LabError>,
+    },
+}
+
+impl LabError {
+    /// An I/O error naming its file.
+    pub fn io(path: impl Into<PathBuf>, e: impl std::fmt::Display) -> LabError {
+        LabError::Io {
+            path: path.into(),
+            message: e.to_string(),
+        }
+    }
+}

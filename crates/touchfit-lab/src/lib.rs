@@ -1,0 +1,29 @@
+//! touchfit-lab: what an experiment with touchfit needs that is neither the method nor the
+//! terminal. The simulated scene of a task ([`scene_for`]), one scored run ([`run()`]) with
+//! its logs and its typed report, seat scoring from the simulator's truth ([`seat()`]), the
+//! failure classification of a run ([`classify`]), the demo table ([`demo`]), sweeps with
+//! resume, bins and Wilson intervals ([`sweep`]), and the statistics ([`stats`]).
+//!
+//! Only this crate and the simulator see the truth: the executor in `touchfit` receives a
+//! [`Task`](touchfit::task::Task) and a robot, never a [`Truth`](touchfit::task::Truth).
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+mod breakdown;
+pub mod demo;
+mod error;
+pub mod logs;
+pub mod report;
+mod run;
+mod scene;
+mod scored;
+pub mod seat;
+pub mod stats;
+pub mod sweep;
+
+pub use breakdown::{classify, Breakdown};
+pub use error::LabError;
+pub use run::{run, ForceSample, RunFailure, RunOptions, RunOutcome, StepSpan};
+pub use scene::scene_for;
+pub use scored::{ContactKind, FirstContacts, Scored, TRUTH_EVERY};
+pub use seat::{pose_error, seat, NotSeated, Seat};

@@ -1,0 +1,156 @@
+//! report.json: one scored run, as a serde struct with a schema version.
+
+use crate::scored::FirstContacts;
+use crate::seat::Seat;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use touchfit::math::{pose_to_row_major, Pose};
+use touchfit::task::{Execution, StepRecord, UpdateRecord};
+
+/// The version of report.json's layout; raised whenever a field changes meaning or goes.
+pub const REPORT_SCHEMA_VERSION: u32 = 1;
+
+/// report.json.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunReport {
+    /// [`REPORT_SCHEMA_VERSION`].
+    pub schema_version: u32,
+    /// Task name.
+    pub task: String,
+    /// Seated, by the simulator's truth.
+    pub success: bool,
+    /// Why not, for people (`None` when seated).
+    pub failure: Option<String>,
+    /// The failure's class: unreachable, singular, plan, robot, estimation (the executor's),
+    /// jammed or short (the seat's).
+    pub failure_kind: Option<&'static str>,
+    /// Estimation on?
+    pub estimation: bool,
+    /// Seed of the simulator's sensor noise.
+    pub seed: u64,
+    /// B's nominal pose, row-major 4x4.
+    pub x_wb_nominal: Vec<f64>,
+    /// B's true pose.
+    pub x_wb_true: Vec<f64>,
+    /// The final estimate of B's pose.
+    pub x_wb_final: Vec<f64>,
+    /// Every update of x_wb, in order.
+    pub estimates: Vec<EstimateReport>,
+    /// Nominal against true: translation in the table plane (m).
+    pub initial_error_m: f64,
+    /// Nominal against true: rotation about the table normal (deg).
+    pub initial_error_deg: f64,
+    /// Final estimate against true (m).
+    pub final_error_m: f64,
+    /// Final estimate against true (deg).
+    pub final_error_deg: f64,
+    /// Where A ended against the goal, from the truth.
+    pub seat: Option<Seat>,
+    /// Largest contact force between the parts (N).
+    pub peak_force_n: f64,
+    /// First contact of each kind (s).
+    pub first_contact_s: FirstContacts,
+    /// Each step run.
+    pub steps: Vec<StepReport>,
+    /// Simulated time at the end (s).
+    pub sim_time_s: f64,
+    /// Wall time of the run (s); not part of the result's identity.
+    pub wall_time_s: f64,
+}
+
+/// One update in report.json.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EstimateReport {
+    /// The step whose data were used.
+    pub step: String,
+    /// The estimator, as named in task files.
+    pub estimator: String,
+    /// x_wb after the update, row-major.
+    pub x_wb: Vec<f64>,
+    /// Standard deviation per estimated DOF: `t_n` (m), `rz` (rad).
+    pub sigma: BTreeMap<String, f64>,
+    /// Contact points used.
+    pub points: usize,
+    /// RMS residual of the fit (m).
+    pub rms_m: f64,
+}
+
+/// One step in report.json.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StepReport {
+    /// Step name.
+    pub name: String,
+    /// Kind, as named in task files.
+    pub kind: String,
+    /// Duration (s).
+    pub duration_s: f64,
+    /// Control ticks.
+    pub samples: usize,
+    /// completed, position_error or force.
+    pub stop_reason: &'static str,
+    /// Knots of the Cartesian path.
+    pub knots: usize,
+    /// Largest Eq. 32 error while tracking (m).
+    pub max_position_error_m: f64,
+}
+
+/// A pose as 16 numbers, row-major.
+#[must_use]
+pub fn row_major(x: &Pose) -> Vec<f64> {
+    pose_to_row_major(x).to_vec()
+}
+
+/// A name as serde writes it (the task file's spelling of a kind).
+fn serde_name<T: Serialize>(v: &T) -> String {
+    serde_json::to_value(v)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
+impl EstimateReport {
+    /// From the executor's record.
+    #[must_use]
+    pub fn of(u: &UpdateRecord) -> EstimateReport {
+        EstimateReport {
+            step: u.step.clone(),
+            estimator: serde_name(&u.estimator),
+            x_wb: row_major(&u.x_wb),
+            sigma: u
+                .sigma
+                .iter()
+                .map(|(d, s)| (d.as_str().to_string(), *s))
+                .collect(),
+            points: u.contact_points.len(),
+            rms_m: u.rms_m,
+        }
+    }
+}
+
+impl StepReport {
+    /// From the executor's record.
+    #[must_use]
+    pub fn of(s: &StepRecord) -> StepReport {
+        StepReport {
+            name: s.name.clone(),
+            kind: serde_name(&s.kind),
+            duration_s: s.t_end - s.t_start,
+            samples: s.samples,
+            stop_reason: s.stop.name(),
+            knots: s.knots,
+            max_position_error_m: s.max_position_error,
+        }
+    }
+}
+
+/// The sigmas of every update, keyed `dof (step)` (demo.json's `sigma`).
+#[must_use]
+pub fn sigmas_by_step(execution: &Execution) -> BTreeMap<String, f64> {
+    let mut m = BTreeMap::new();
+    for u in &execution.updates {
+        for (d, s) in &u.sigma {
+            m.insert(format!("{} ({})", d.as_str(), u.step), *s);
+        }
+    }
+    m
+}

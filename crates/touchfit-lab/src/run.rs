@@ -1,0 +1,225 @@
+//! One scored run: the task's scene in the simulator, the executor on it, the logs written as
+//! the run goes, and the outcome scored from the simulator's truth.
+//!
+//! The executor receives the [`Task`] and a [`Robot`](touchfit::robot::Robot) only; the
+//! [`Truth`] goes to the scene and to scoring.
+
+use crate::logs::{LogWriter, TruthWriter};
+use crate::report::{row_major, EstimateReport, RunReport, StepReport, REPORT_SCHEMA_VERSION};
+use crate::scene::scene_for;
+use crate::scored::Scored;
+use crate::seat::{pose_error, seat, NotSeated, Seat};
+use crate::LabError;
+use std::path::PathBuf;
+use std::time::Instant;
+use touchfit::math::Pose;
+use touchfit::task::{
+    execute, preflight, ExecEvent, ExecFailure, ExecOptions, Execution, Task, Truth,
+};
+use touchfit_sim::SimRobot;
+
+/// Options of one run.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Estimation on or off.
+    pub estimation: bool,
+    /// Seed of the simulator's sensor noise.
+    pub seed: u64,
+    /// The true pose of B (default: the truth's `x_wb`).
+    pub x_wb_true: Option<Pose>,
+    /// Write log.csv and truth.csv here as the run goes.
+    pub logs: Option<PathBuf>,
+}
+
+/// Why a run did not seat, as data.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunFailure {
+    /// The executor ended early.
+    Exec(ExecFailure),
+    /// Every step ran but A is not at the goal.
+    NotSeated(NotSeated),
+    /// The task has no goal: the run cannot be scored.
+    Unscored,
+}
+
+impl RunFailure {
+    /// The class: the executor's reason, `jammed`, `short` or `unscored`.
+    #[must_use]
+    pub fn kind(&self) -> &'static str {
+        match self {
+            RunFailure::Exec(f) => f.reason(),
+            RunFailure::NotSeated(NotSeated::Jammed { .. }) => "jammed",
+            RunFailure::NotSeated(NotSeated::Short { .. }) => "short",
+            RunFailure::Unscored => "unscored",
+        }
+    }
+}
+
+impl std::fmt::Display for RunFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunFailure::Exec(e) => write!(f, "{}: {e}", e.reason()),
+            RunFailure::NotSeated(n) => write!(f, "{n}"),
+            RunFailure::Unscored => f.write_str("no goal in the task: cannot score"),
+        }
+    }
+}
+
+/// The estimated end-effector force (Eq. 22) at one tick, for the force plot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceSample {
+    /// Time (s).
+    pub t: f64,
+    /// Force in the world frame (N); NaN where the estimate was unavailable.
+    pub f: [f64; 3],
+}
+
+/// A step's time span, for the plots.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepSpan {
+    /// Step name.
+    pub name: String,
+    /// Start (s).
+    pub t0: f64,
+    /// End (s).
+    pub t1: f64,
+}
+
+/// What one run produced.
+#[derive(Debug)]
+pub struct RunOutcome {
+    /// report.json's content.
+    pub report: RunReport,
+    /// The execution.
+    pub execution: Execution,
+    /// Seated?
+    pub seated: bool,
+    /// Why not (`failure` may be set with `seated` when a step failed after A seated).
+    pub failure: Option<RunFailure>,
+    /// The seat, when the task has a goal.
+    pub seat: Option<Seat>,
+    /// The true pose of B the run used.
+    pub x_wb_true: Pose,
+    /// The force estimate at every tick.
+    pub forces: Vec<ForceSample>,
+    /// Each step's span (steps that ran no tick are left out).
+    pub spans: Vec<StepSpan>,
+}
+
+/// Runs `task` once in the simulator with B at the truth's pose (or `opts.x_wb_true`) and
+/// scores it from the truth.
+pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, LabError> {
+    preflight(task).map_err(|failure| LabError::Preflight {
+        task: task.name.clone(),
+        failure,
+    })?;
+    let x_wb_true = opts.x_wb_true.unwrap_or(truth.x_wb);
+    let (scene, x_aac) = scene_for(task, truth, &x_wb_true, opts.seed);
+    let sim = SimRobot::new(&scene)?;
+    let (mut truth_w, mut log) = match &opts.logs {
+        Some(dir) => {
+            std::fs::create_dir_all(dir).map_err(|e| LabError::io(dir, e))?;
+            (
+                Some(TruthWriter::create(&dir.join("truth.csv"))?),
+                Some(LogWriter::create(&dir.join("log.csv"))?),
+            )
+        }
+        None => (None, None),
+    };
+    let mut robot = Scored::new(sim, truth_w.as_mut().map(|w| (w, x_aac, x_wb_true)));
+    let mut forces: Vec<ForceSample> = Vec::new();
+    let mut spans: Vec<StepSpan> = Vec::new();
+    let wall = Instant::now();
+    let exec_opts = ExecOptions {
+        estimation: opts.estimation,
+        ..ExecOptions::default()
+    };
+    let execution = execute(task, &mut robot, &exec_opts, &mut |e| match e {
+        ExecEvent::StepStart { step, .. } => spans.push(StepSpan {
+            name: step.name.clone(),
+            t0: f64::NAN,
+            t1: f64::NAN,
+        }),
+        ExecEvent::Tick { index, record } => {
+            let f = record
+                .force
+                .as_ref()
+                .map_or([f64::NAN; 3], |f| [f.force.x, f.force.y, f.force.z]);
+            if let Some(s) = spans.last_mut() {
+                if s.t0.is_nan() {
+                    s.t0 = record.time;
+                }
+                s.t1 = record.time;
+            }
+            forces.push(ForceSample { t: record.time, f });
+            if let Some(w) = log.as_mut() {
+                w.tick(&task.steps[index].name, record);
+            }
+        }
+        // A step's rows reach the disk when it ends, so an interrupted run keeps them.
+        ExecEvent::StepEnd(_) => {
+            if let Some(w) = log.as_mut() {
+                w.flush();
+            }
+        }
+        ExecEvent::Update(_) => {}
+    });
+    let wall_s = wall.elapsed().as_secs_f64();
+    let peak_force = robot.peak_force;
+    let first_contacts = robot.first_contacts();
+    let t = robot.sim.truth();
+    drop(robot);
+    if let Some(w) = log {
+        w.finish()?;
+    }
+    if let Some(w) = truth_w {
+        w.finish()?;
+    }
+    let x_wa_true = t
+        .x_wa
+        .map(|x| x * x_aac.inverse())
+        .ok_or(LabError::NoHeldPart)?;
+    let seat = task.goal.as_ref().map(|g| seat(g, &x_wa_true, &x_wb_true));
+    let seated = seat.is_some_and(|s| s.seated);
+    let failure = match (&execution.failure, &task.goal, &seat) {
+        (Some(f), _, _) => Some(RunFailure::Exec(f.clone())),
+        (None, Some(g), Some(s)) => NotSeated::of(g, s).map(RunFailure::NotSeated),
+        _ => Some(RunFailure::Unscored),
+    };
+    let (e0_m, e0_deg) = pose_error(&task.x_wb_nominal, &x_wb_true);
+    let (e1_m, e1_deg) = pose_error(&execution.x_wb_final, &x_wb_true);
+    let report = RunReport {
+        schema_version: REPORT_SCHEMA_VERSION,
+        task: task.name.clone(),
+        success: seated,
+        failure: failure.as_ref().map(ToString::to_string),
+        failure_kind: failure.as_ref().map(RunFailure::kind),
+        estimation: opts.estimation,
+        seed: opts.seed,
+        x_wb_nominal: row_major(&task.x_wb_nominal),
+        x_wb_true: row_major(&x_wb_true),
+        x_wb_final: row_major(&execution.x_wb_final),
+        estimates: execution.updates.iter().map(EstimateReport::of).collect(),
+        initial_error_m: e0_m,
+        initial_error_deg: e0_deg,
+        final_error_m: e1_m,
+        final_error_deg: e1_deg,
+        seat,
+        peak_force_n: peak_force,
+        first_contact_s: first_contacts,
+        steps: execution.steps.iter().map(StepReport::of).collect(),
+        sim_time_s: execution.end_time,
+        wall_time_s: wall_s,
+    };
+    spans.retain(|s| s.t0.is_finite() && s.t1 > s.t0);
+    Ok(RunOutcome {
+        report,
+        execution,
+        seated,
+        failure,
+        seat,
+        x_wb_true,
+        forces,
+        spans,
+    })
+}

@@ -1,0 +1,227 @@
+//! Sweeps: success rate against the initial error of B, with and without estimation (beyond
+//! the dissertation's three trials, Fig. 41). Draws ([`draw`]), one trial ([`run_trial`]),
+//! bins with Wilson intervals ([`bins`]), the summary (sweep.json) and sweep.csv with resume
+//! ([`output`]).
+
+mod bins;
+mod draw;
+mod output;
+mod trial;
+
+pub use bins::{bins, in_bin, Bin};
+pub use draw::{draw, true_pose, Draw, DRAW_DESCRIPTION};
+pub use output::{read_rows, SweepMeta, SweepOutput};
+pub use trial::{run_trial, TrialRow};
+
+use crate::stats::{median, rate, wilson_interval, Z95};
+use crate::LabError;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use touchfit::task::{Task, Truth};
+
+/// The version of sweep.json's layout.
+pub const SWEEP_SCHEMA_VERSION: u32 = 1;
+
+/// What a sweep draws and how it is summarised.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepSpec {
+    /// Number of trials (each runs with and without estimation).
+    pub trials: usize,
+    /// Largest offset of B from its nominal position in the table plane (m).
+    pub max_offset_m: f64,
+    /// Largest rotation of B about the table normal (deg), drawn in [-A, A].
+    pub max_angle_deg: f64,
+    /// Seed of the draws.
+    pub seed: u64,
+    /// Number of bins over offset and over angle.
+    pub bins: usize,
+}
+
+impl SweepSpec {
+    /// Checks the ranges, naming the argument.
+    pub fn check(&self) -> Result<(), LabError> {
+        let bad =
+            |argument: &'static str, message: String| Err(LabError::Argument { argument, message });
+        if self.trials == 0 {
+            return bad("--trials", "must be at least 1".into());
+        }
+        if !(self.max_offset_m.is_finite() && self.max_offset_m > 0.0) {
+            return bad(
+                "--max-offset-m",
+                format!(
+                    "must be a positive number of metres, found {}",
+                    self.max_offset_m
+                ),
+            );
+        }
+        if !(self.max_angle_deg.is_finite()
+            && self.max_angle_deg > 0.0
+            && self.max_angle_deg <= 180.0)
+        {
+            return bad(
+                "--max-angle-deg",
+                format!("must be in (0, 180], found {}", self.max_angle_deg),
+            );
+        }
+        if self.bins == 0 {
+            return bad("--bins", "must be at least 1".into());
+        }
+        Ok(())
+    }
+
+    /// The draws of the trials not yet finished.
+    #[must_use]
+    pub fn draws_except(&self, finished: &std::collections::HashSet<usize>) -> Vec<Draw> {
+        (0..self.trials)
+            .filter(|i| !finished.contains(i))
+            .map(|i| {
+                draw(
+                    self.seed,
+                    i,
+                    self.max_offset_m,
+                    self.max_angle_deg.to_radians(),
+                )
+            })
+            .collect()
+    }
+}
+
+/// Runs `draws` on the current rayon pool, calling `done` with each row as it finishes
+/// (from the worker threads; write sweep.csv there). Returns the rows in trial order.
+pub fn run_trials(
+    task: &Task,
+    truth: &Truth,
+    draws: &[Draw],
+    done: &(dyn Fn(&TrialRow) -> Result<(), LabError> + Sync),
+) -> Result<Vec<TrialRow>, LabError> {
+    let rows: Vec<Result<TrialRow, LabError>> = draws
+        .par_iter()
+        .map(|d| {
+            let row = run_trial(task, truth, d)?;
+            done(&row)?;
+            Ok(row)
+        })
+        .collect();
+    let mut rows = rows.into_iter().collect::<Result<Vec<_>, _>>()?;
+    rows.sort_by_key(|r| r.trial);
+    Ok(rows)
+}
+
+/// sweep.json.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepRecord {
+    /// [`SWEEP_SCHEMA_VERSION`].
+    pub schema_version: u32,
+    /// Task name.
+    pub task: String,
+    /// Trials asked for.
+    pub trials: usize,
+    /// Trials finished.
+    pub finished: usize,
+    /// Seed of the draws.
+    pub seed: u64,
+    /// Largest offset (m).
+    pub max_offset_m: f64,
+    /// Largest rotation (deg).
+    pub max_angle_deg: f64,
+    /// How the poses are drawn.
+    pub draw: &'static str,
+    /// Rates, intervals, causes, bins.
+    pub summary: SweepSummary,
+    /// Wall time (s); not part of the results' identity.
+    pub wall_time_s: f64,
+    /// Every trial, in trial order.
+    pub trials_data: Vec<TrialRow>,
+}
+
+/// The summary in sweep.json.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepSummary {
+    /// Seated with estimation (fraction; `None` with no trials).
+    pub success_estimation: Option<f64>,
+    /// Its 95 % Wilson interval.
+    pub ci95_estimation: (f64, f64),
+    /// Seated without estimation.
+    pub success_nominal: Option<f64>,
+    /// Its 95 % Wilson interval.
+    pub ci95_nominal: (f64, f64),
+    /// Estimation runs that did not seat, by cause.
+    pub estimation_failures: BTreeMap<String, usize>,
+    /// The first offset bin (from small errors up) where estimation seats under 90 %.
+    pub estimation_below_90_percent_from_offset_m: Option<f64>,
+    /// The first angle bin where estimation seats under 90 %.
+    pub estimation_below_90_percent_from_angle_deg: Option<f64>,
+    /// Estimation seats at least as often as the nominal plan in every bin.
+    pub estimation_at_least_nominal_in_every_bin: bool,
+    /// Median over seated estimation runs of |rotation error| / its sigma.
+    pub median_rotation_error_over_sigma: f64,
+    /// Bins over the offset (m).
+    pub by_offset: Vec<Bin>,
+    /// Bins over |angle| (deg).
+    pub by_angle: Vec<Bin>,
+}
+
+/// The offset bins and the |angle| bins of `rows`.
+#[must_use]
+pub fn sweep_bins(spec: &SweepSpec, rows: &[TrialRow]) -> (Vec<Bin>, Vec<Bin>) {
+    (
+        bins(rows, spec.bins, spec.max_offset_m, "m", |r| r.offset_m),
+        bins(rows, spec.bins, spec.max_angle_deg, "deg", |r| {
+            r.angle_deg.abs()
+        }),
+    )
+}
+
+/// sweep.json's content from the finished rows (in trial order).
+#[must_use]
+pub fn summarise(task: &Task, spec: &SweepSpec, rows: Vec<TrialRow>, wall_s: f64) -> SweepRecord {
+    let n = rows.len();
+    let with = rows.iter().filter(|r| r.seated_estimation).count();
+    let without = rows.iter().filter(|r| r.seated_nominal).count();
+    let mut reasons: BTreeMap<String, usize> = BTreeMap::new();
+    for r in rows.iter().filter(|r| !r.breakdown.is_empty()) {
+        *reasons.entry(r.breakdown.clone()).or_default() += 1;
+    }
+    let (bo, ba) = sweep_bins(spec, &rows);
+    // Where estimation stops helping: the first bin (from small errors up) whose success rate
+    // with estimation falls below 90 %.
+    let first_below = |bs: &[Bin]| {
+        bs.iter()
+            .find(|b| b.n > 0 && (b.success_with as f64) < 0.9 * b.n as f64)
+            .map(|b| b.lo)
+    };
+    let consistent: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.seated_estimation && r.sigma_rz_deg > 0.0)
+        .map(|r| (r.estimate_error_deg / r.sigma_rz_deg).abs())
+        .collect();
+    SweepRecord {
+        schema_version: SWEEP_SCHEMA_VERSION,
+        task: task.name.clone(),
+        trials: spec.trials,
+        finished: n,
+        seed: spec.seed,
+        max_offset_m: spec.max_offset_m,
+        max_angle_deg: spec.max_angle_deg,
+        draw: DRAW_DESCRIPTION,
+        summary: SweepSummary {
+            success_estimation: rate(with, n),
+            ci95_estimation: wilson_interval(with, n, Z95),
+            success_nominal: rate(without, n),
+            ci95_nominal: wilson_interval(without, n, Z95),
+            estimation_failures: reasons,
+            estimation_below_90_percent_from_offset_m: first_below(&bo),
+            estimation_below_90_percent_from_angle_deg: first_below(&ba),
+            estimation_at_least_nominal_in_every_bin: bo
+                .iter()
+                .chain(ba.iter())
+                .all(|b| b.success_with >= b.success_without),
+            median_rotation_error_over_sigma: median(consistent),
+            by_offset: bo,
+            by_angle: ba,
+        },
+        wall_time_s: wall_s,
+        trials_data: rows,
+    }
+}

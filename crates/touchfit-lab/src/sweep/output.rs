@@ -1,0 +1,210 @@
+//! sweep.csv, written a row at a time as trials finish, and the resume of an interrupted
+//! sweep from it (with sweep-args.json saying what the sweep was).
+
+use super::{SweepSpec, TrialRow};
+use crate::LabError;
+use serde::{Deserialize, Serialize};
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// sweep-args.json: what a sweep in a folder was run with, checked by `--resume`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepMeta {
+    /// Task name.
+    pub task: String,
+    /// Trials asked for.
+    pub trials: usize,
+    /// Seed of the draws.
+    pub seed: u64,
+    /// Largest offset (m).
+    pub max_offset_m: f64,
+    /// Largest rotation (deg).
+    pub max_angle_deg: f64,
+}
+
+impl SweepMeta {
+    /// The meta data of a sweep of `task` by `spec`.
+    #[must_use]
+    pub fn of(task: &str, spec: &SweepSpec) -> SweepMeta {
+        SweepMeta {
+            task: task.to_string(),
+            trials: spec.trials,
+            seed: spec.seed,
+            max_offset_m: spec.max_offset_m,
+            max_angle_deg: spec.max_angle_deg,
+        }
+    }
+
+    /// The first field (other than the trial count, which a resume may raise) in which
+    /// `self` differs from `other`, with both values.
+    fn mismatch(&self, other: &SweepMeta) -> Option<(&'static str, String, String)> {
+        if self.task != other.task {
+            return Some(("task", self.task.clone(), other.task.clone()));
+        }
+        if self.seed != other.seed {
+            return Some(("seed", self.seed.to_string(), other.seed.to_string()));
+        }
+        if self.max_offset_m != other.max_offset_m {
+            let (a, b) = (self.max_offset_m, other.max_offset_m);
+            return Some(("max_offset_m", a.to_string(), b.to_string()));
+        }
+        if self.max_angle_deg != other.max_angle_deg {
+            let (a, b) = (self.max_angle_deg, other.max_angle_deg);
+            return Some(("max_angle_deg", a.to_string(), b.to_string()));
+        }
+        None
+    }
+}
+
+/// Reads the finished trials of a sweep.csv (a partly written last line, from a kill in
+/// mid-write, is dropped).
+pub fn read_rows(path: &Path) -> Result<Vec<TrialRow>, LabError> {
+    let text = std::fs::read_to_string(path).map_err(|e| LabError::io(path, e))?;
+    // Only complete lines count: a row is written with its newline in one call.
+    let complete = match text.rfind('\n') {
+        Some(k) => &text[..=k],
+        None => "",
+    };
+    let mut rd = csv::Reader::from_reader(complete.as_bytes());
+    let mut rows = Vec::new();
+    for (k, r) in rd.deserialize().enumerate() {
+        let row: TrialRow = r.map_err(|e| LabError::io(path, format!("row {}: {e}", k + 2)))?;
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+fn csv_line(row: &TrialRow, header: bool) -> Result<String, LabError> {
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(header)
+        .from_writer(Vec::new());
+    let to_err = |e: String| LabError::io("sweep.csv", e);
+    w.serialize(row).map_err(|e| to_err(e.to_string()))?;
+    let bytes = w.into_inner().map_err(|e| to_err(e.to_string()))?;
+    String::from_utf8(bytes).map_err(|e| to_err(e.to_string()))
+}
+
+/// sweep.csv open for appending, shared by the workers.
+#[derive(Debug)]
+pub struct SweepOutput {
+    path: PathBuf,
+    file: Mutex<(File, bool)>,
+}
+
+impl SweepOutput {
+    /// Opens `dir/sweep.csv` for the sweep `meta`. A sweep.csv there already is an error
+    /// unless `resume`, and then its sweep-args.json must match `meta`; its finished rows are
+    /// returned (and the file rewritten with only them, so appends follow a clean line).
+    pub fn open(
+        dir: &Path,
+        meta: &SweepMeta,
+        resume: bool,
+    ) -> Result<(SweepOutput, Vec<TrialRow>), LabError> {
+        std::fs::create_dir_all(dir).map_err(|e| LabError::io(dir, e))?;
+        let path = dir.join("sweep.csv");
+        let meta_path = dir.join("sweep-args.json");
+        let mut done = Vec::new();
+        if path.exists() {
+            if !resume {
+                return Err(LabError::Argument {
+                    argument: "--out",
+                    message: format!(
+                        "{} exists: pass --resume to continue that sweep, or choose another --out",
+                        path.display()
+                    ),
+                });
+            }
+            let text =
+                std::fs::read_to_string(&meta_path).map_err(|e| LabError::io(&meta_path, e))?;
+            let old: SweepMeta = serde_json::from_str(&text)
+                .map_err(|e| LabError::io(&meta_path, format!("not a sweep's arguments: {e}")))?;
+            if let Some((field, was, now)) = old.mismatch(meta) {
+                return Err(LabError::Resume(format!(
+                    "{} was made with {field} = {was}, not {now}",
+                    dir.display()
+                )));
+            }
+            done = read_rows(&path)?;
+            let mut text = String::new();
+            for (k, r) in done.iter().enumerate() {
+                text.push_str(&csv_line(r, k == 0)?);
+            }
+            std::fs::write(&path, text).map_err(|e| LabError::io(&path, e))?;
+        } else {
+            let text = serde_json::to_string_pretty(meta).expect("plain data serialises");
+            std::fs::write(&meta_path, text).map_err(|e| LabError::io(&meta_path, e))?;
+        }
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&path)
+            .map_err(|e| LabError::io(&path, e))?;
+        let header_needed = done.is_empty();
+        Ok((
+            SweepOutput {
+                path,
+                file: Mutex::new((file, header_needed)),
+            },
+            done,
+        ))
+    }
+
+    /// Appends one row: one write per row, newline included, then flushed, so a kill loses
+    /// at most the row being written, which a resume drops and reruns.
+    pub fn append(&self, row: &TrialRow) -> Result<(), LabError> {
+        let mut g = self.file.lock().expect("no worker panics while writing");
+        let line = csv_line(row, g.1)?;
+        g.1 = false;
+        g.0.write_all(line.as_bytes())
+            .and_then(|()| g.0.flush())
+            .map_err(|e| LabError::io(&self.path, e))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_round_trip_and_a_torn_last_line_is_dropped() {
+        let dir = std::env::temp_dir().join(format!("touchfit-lab-out-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let spec = SweepSpec {
+            trials: 3,
+            max_offset_m: 0.07,
+            max_angle_deg: 30.0,
+            seed: 1,
+            bins: 7,
+        };
+        let meta = SweepMeta::of("t", &spec);
+        let (out, done) = SweepOutput::open(&dir, &meta, false).unwrap();
+        assert!(done.is_empty());
+        let row = |trial| TrialRow {
+            trial,
+            failure_estimation: "step `a, b`: \"quoted\"".into(),
+            ..TrialRow::default()
+        };
+        out.append(&row(0)).unwrap();
+        out.append(&row(2)).unwrap();
+        drop(out);
+        // A kill in mid-write leaves part of a row.
+        let csv = dir.join("sweep.csv");
+        let mut f = std::fs::OpenOptions::new().append(true).open(&csv).unwrap();
+        f.write_all(b"1,5,0.1").unwrap();
+        drop(f);
+        assert!(SweepOutput::open(&dir, &meta, false).is_err());
+        let other = SweepMeta {
+            seed: 2,
+            ..meta.clone()
+        };
+        let e = SweepOutput::open(&dir, &other, true)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("seed = 1, not 2"), "{e}");
+        let (_, done) = SweepOutput::open(&dir, &meta, true).unwrap();
+        assert_eq!(done, vec![row(0), row(2)]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,204 @@
+//! The validated task: parts with their features and convex pieces, the steps, the goal.
+
+use super::error::TaskError;
+use super::scenarios::Truth;
+use super::schema::{EstimatorKind, MotionSpec, ShapeSpec, StepKind, TableSpec, TaskFile};
+use super::validate::validate;
+use crate::geometry::{CircleEdge, ConvexMesh, Plane, Segment};
+use crate::math::{Joints, Pose};
+use crate::model::ArmModel;
+use nalgebra::{Point3, Vector3};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// A feature after validation, in its part's frame.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Feature {
+    /// A plane (face).
+    Plane(Plane),
+    /// A circle edge.
+    Circle(CircleEdge),
+    /// A segment (edge or axis).
+    Segment(Segment),
+    /// A vertex.
+    Point(Point3<f64>),
+}
+
+impl Feature {
+    /// The feature expressed in another frame: `x` maps the part frame into it.
+    #[must_use]
+    pub fn transformed(&self, x: &Pose) -> Feature {
+        match self {
+            Feature::Plane(p) => Feature::Plane(p.transformed(x)),
+            Feature::Circle(c) => Feature::Circle(c.transformed(x)),
+            Feature::Segment(s) => Feature::Segment(s.transformed(x)),
+            Feature::Point(p) => Feature::Point(x * p),
+        }
+    }
+
+    /// Kind name as written in files.
+    #[must_use]
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Feature::Plane(_) => "plane",
+            Feature::Circle(_) => "circle",
+            Feature::Segment(_) => "segment",
+            Feature::Point(_) => "point",
+        }
+    }
+}
+
+/// When the assembly counts as done: A's pose in B's frame, compared by the position of A's
+/// origin and the direction of A's z axis (rotation about A's own z is free: the cradle's
+/// cylinder is symmetric about it). Scoring compares the true poses with it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AssemblyGoal {
+    /// A's pose in B's frame when assembled.
+    pub x_ba: Pose,
+    /// Largest distance of A's origin from the goal (m).
+    pub position_tolerance: f64,
+    /// Largest angle between A's z axis and the goal's (rad).
+    pub axis_tolerance: f64,
+}
+
+/// A part after validation.
+#[derive(Debug, Clone)]
+pub struct Part {
+    /// Name.
+    pub name: String,
+    /// Shape, as written (mesh paths resolved against the task file's folder).
+    pub shape: ShapeSpec,
+    /// The shape as convex pieces in the part frame (one piece for convex shapes).
+    pub pieces: Vec<ConvexMesh>,
+    /// Mass (kg) for the held part (0 when not given).
+    pub mass: f64,
+    /// Named features in the part frame.
+    pub features: BTreeMap<String, Feature>,
+}
+
+/// One step after validation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Step {
+    /// Name, unique in the task.
+    pub name: String,
+    /// Kind.
+    pub kind: StepKind,
+    /// Pose of A in B's frame at the end of the step (`x_ba`), for target moves.
+    pub target: Option<Pose>,
+    /// Direction of the move in B's frame (unit), for guarded, slide and slide-to-stop.
+    pub direction: Option<Vector3<f64>>,
+    /// Length of a slide (m).
+    pub length: Option<f64>,
+    /// Feature of A in contact (name).
+    pub feature_a: Option<String>,
+    /// Feature of B in contact (name).
+    pub feature_b: Option<String>,
+    /// How far past the model's contact a contact-seeking move is planned (m).
+    pub overshoot: f64,
+    /// How deep into `feature_b` a slide is planned (m).
+    pub penetration: f64,
+    /// Recompute the wrist joints each tick to hold the orientation (3.3).
+    pub orientation_hold: bool,
+    /// Factor on the task's speed limits for this step (0, 1].
+    pub speed_scale: f64,
+    /// This step's Eq. 32 threshold (m) in place of the task's `position_error_max_m`: a
+    /// contact move that must stop soon after touching (a part put down into a groove, whose
+    /// rim would lever it up if the arm kept pushing) sets a smaller one.
+    pub stop_error: Option<f64>,
+    /// Stop when the estimated end-effector force of Eq. 22 exceeds this (N).
+    pub stop_force: Option<f64>,
+    /// The estimator run after the step, if it is exploratory.
+    pub estimator: Option<EstimatorKind>,
+}
+
+/// A validated task: everything the planner, the executor and the estimators may know.
+/// The simulator's truth is not in here; it loads separately ([`LoadedTask`]).
+#[derive(Debug, Clone)]
+pub struct Task {
+    /// Name.
+    pub name: String,
+    /// Free text.
+    pub description: String,
+    /// The arm model.
+    pub arm: ArmModel,
+    /// Where the arm starts.
+    pub start_joints: Joints,
+    /// Torque saturation of the joint PID (N m).
+    pub torque_limits: Joints,
+    /// Speeds and discretisation.
+    pub motion: MotionSpec,
+    /// The table.
+    pub table: TableSpec,
+    /// Part A, held.
+    pub held: Part,
+    /// The grasp: A's pose in the end-effector frame.
+    pub x_ea: Pose,
+    /// Part B, static.
+    pub fixed: Part,
+    /// B's nominal pose, the planner's starting estimate (Eq. 65).
+    pub x_wb_nominal: Pose,
+    /// When the assembly counts as done (for scoring).
+    pub goal: Option<AssemblyGoal>,
+    /// The steps, in order.
+    pub steps: Vec<Step>,
+}
+
+impl Task {
+    /// Reads and validates a task file, keeping only what the executor may see (a `[truth]`
+    /// section is validated and dropped; use [`LoadedTask::from_file`] to keep it).
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Task, TaskError> {
+        LoadedTask::from_file(path).map(|l| l.task)
+    }
+
+    /// Parses and validates task text, keeping only what the executor may see; `origin`
+    /// names it in errors, `dir` resolves paths.
+    pub fn from_toml_str(text: &str, origin: &str, dir: &Path) -> Result<Task, TaskError> {
+        LoadedTask::from_toml_str(text, origin, dir).map(|l| l.task)
+    }
+
+    /// A feature of A by name.
+    #[must_use]
+    pub fn feature_a(&self, name: &str) -> Option<&Feature> {
+        self.held.features.get(name)
+    }
+
+    /// A feature of B by name.
+    #[must_use]
+    pub fn feature_b(&self, name: &str) -> Option<&Feature> {
+        self.fixed.features.get(name)
+    }
+}
+
+/// A task file as loaded: the task, and apart from it the simulator's truth. The two are
+/// separate values so that the truth can be handed to the simulator and to scoring without
+/// the executor ever receiving it: [`execute`](super::execute) takes a [`Task`] only.
+#[derive(Debug, Clone)]
+pub struct LoadedTask {
+    /// What the executor may see.
+    pub task: Task,
+    /// The `[truth]` section, for the simulator and scoring; `None` for a task meant for a
+    /// real robot.
+    pub truth: Option<Truth>,
+}
+
+impl LoadedTask {
+    /// Reads and validates a task file; relative paths inside are resolved against its folder.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<LoadedTask, TaskError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| TaskError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Self::from_toml_str(&text, &path.display().to_string(), &dir)
+    }
+
+    /// Parses and validates task text; `origin` names it in errors, `dir` resolves paths.
+    pub fn from_toml_str(text: &str, origin: &str, dir: &Path) -> Result<LoadedTask, TaskError> {
+        let f: TaskFile = toml::from_str(text).map_err(|e| TaskError::Parse {
+            origin: origin.to_string(),
+            message: e.to_string().trim().replace('\n', " "),
+        })?;
+        validate(f, origin, dir)
+    }
+}

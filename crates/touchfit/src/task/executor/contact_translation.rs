@@ -1,0 +1,55 @@
+//! The contact-translation estimate (Eq. 66): one translational DOF of B along the contacted
+//! plane's normal, from where a contact-seeking move stopped.
+
+use super::contact::{contact_point_a, face_of};
+use super::stages::StepData;
+use super::{EstimatedDof, EstimationFailure, UpdateRecord};
+use crate::control::StopReason;
+use crate::estimate::{std_dev, translate_along_to_contact};
+use crate::kinematics::fk;
+use crate::math::Joints;
+use crate::task::EstimatorKind;
+
+/// Ticks before the stop whose spread gives the reading's sigma (50 ms at 500 Hz).
+const TAIL_TICKS: usize = 25;
+
+/// Moves B along the face normal so that the model touches where the move stopped.
+pub(super) fn estimate(d: &StepData<'_>) -> Result<UpdateRecord, EstimationFailure> {
+    let (task, step) = (d.task, d.step);
+    let model = &task.arm;
+    let p_a = contact_point_a(task, step, d.x_ba_start).ok_or(EstimationFailure::NoContactPoint)?;
+    let (plane_b, face) = face_of(task, step).ok_or(EstimationFailure::NotAPlane)?;
+    if !matches!(
+        d.report.stop,
+        StopReason::PositionError { .. } | StopReason::Force { .. }
+    ) {
+        return Err(EstimationFailure::NoContact);
+    }
+    let q_stop = d.report.final_state.q;
+    // Where the features touch at the stop: the extreme point of A's feature for the sensed
+    // orientation at the stop (Eqs. 58-61), not the one fixed at the start. A disk pushed
+    // face-on against a wall tilts a little under the push, and its nearest rim point then
+    // moves by up to r sin(tilt).
+    let x_ba_stop = d.x_wb.inverse() * fk(model, &q_stop) * task.x_ea;
+    let p_a_stop = contact_point_a(task, step, &x_ba_stop).unwrap_or(p_a);
+    let contact_stop_w = |q: &Joints| (fk(model, q) * task.x_ea).transform_point(&p_a_stop).coords;
+    let p = contact_stop_w(&q_stop);
+    let n_w = d.x_wb.rotation * plane_b.normal.into_inner();
+    let x_new =
+        translate_along_to_contact(d.x_wb, &n_w, &p, &face).map_err(EstimationFailure::Fit)?;
+    // Spread of the contact along the normal over the last 50 ms before the stop: the
+    // repeatability of the reading (encoder noise and settling).
+    let tail = d.sensed.len().saturating_sub(TAIL_TICKS);
+    let along: Vec<f64> = d.sensed[tail..]
+        .iter()
+        .map(|(q, _)| n_w.dot(&contact_stop_w(q)))
+        .collect();
+    Ok(UpdateRecord {
+        step: step.name.clone(),
+        estimator: EstimatorKind::ContactTranslation,
+        x_wb: x_new,
+        sigma: vec![(EstimatedDof::NormalOffset, std_dev(&along))],
+        contact_points: vec![p],
+        rms_m: 0.0,
+    })
+}

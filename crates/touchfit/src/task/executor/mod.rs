@@ -1,0 +1,266 @@
+//! The executor: the outer loop of the dissertation's Fig. 10.
+//!
+//! For each step, in named stages ([`stages`]): plan the Cartesian path of A in B's frame
+//! from the current estimate of x_wb, convert it backwards from its goal with the
+//! singularity check (3.2.1-3.2.2), time it (Eqs. 30-31), patch it onto the joints where the
+//! arm is now and spline it (4.4), follow it on the [`Robot`] with the torque-limited joint
+//! controller and the stop criteria (2.3.2, Eq. 32); after an exploratory step, estimate from
+//! the contact data (one file per estimator) and update x_wb so that the model stays in
+//! contact where contact was observed (4.4). Every later step is planned from the update.
+//! Without estimation the same sequence runs on the nominal x_wb throughout.
+//!
+//! The executor sees only what a real robot gives: the sensed joints through [`Robot`], and
+//! the [`Task`]. The simulator's truth is a separate type that [`execute`] cannot receive.
+
+mod contact;
+mod contact_translation;
+mod failure;
+mod plane_yaw;
+mod preflight;
+mod records;
+mod stages;
+
+pub use failure::{EstimationFailure, ExecFailure};
+pub use preflight::{preflight, step_feature_distance};
+pub use records::{EstimatedDof, StepRecord, UpdateRecord};
+
+use crate::control::{
+    ArmDynamics, JointController, JointPid, Payload, PidGains, TickRecord, TrajectoryFollower,
+};
+use crate::kinematics::WamIk;
+use crate::math::Pose;
+use crate::path::PatchMode;
+use crate::robot::Robot;
+use crate::task::{EstimatorKind, Step, Task};
+use nalgebra::{Point3, Vector3};
+
+/// How to execute.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExecOptions {
+    /// Run the exploratory steps' estimators and update x_wb (false: nominal x_wb
+    /// throughout, the dissertation's comparison runs).
+    pub estimation: bool,
+    /// How a new plan joins the joints where the last move ended (4.4).
+    pub patch: PatchMode,
+    /// Samples at the start of a slide (m of planned travel along the slide) left out of
+    /// the fit while the arm presses into the face.
+    pub slide_settle_m: f64,
+    /// A slide sample counts as in contact when the part is held back from its plan along
+    /// the face normal by more than this fraction of the planned penetration.
+    pub contact_fraction: f64,
+}
+
+impl Default for ExecOptions {
+    fn default() -> Self {
+        ExecOptions {
+            estimation: true,
+            patch: PatchMode::Straight,
+            slide_settle_m: 0.005,
+            contact_fraction: 0.3,
+        }
+    }
+}
+
+/// The outcome of [`execute`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Execution {
+    /// Steps run, in order (the failing one included when it got as far as moving).
+    pub steps: Vec<StepRecord>,
+    /// Updates of x_wb, in order.
+    pub updates: Vec<UpdateRecord>,
+    /// The estimate at the end.
+    pub x_wb_final: Pose,
+    /// Why it ended early; `None` when every step ran.
+    pub failure: Option<ExecFailure>,
+    /// Robot time at the end (s).
+    pub end_time: f64,
+}
+
+/// What the executor reports as it goes, for logs that are written during the run.
+#[derive(Debug)]
+pub enum ExecEvent<'a> {
+    /// A step starts.
+    StepStart {
+        /// Index in the task.
+        index: usize,
+        /// The step.
+        step: &'a Step,
+    },
+    /// One control tick of the current step.
+    Tick {
+        /// Step index.
+        index: usize,
+        /// The record.
+        record: &'a TickRecord,
+    },
+    /// A step ended.
+    StepEnd(&'a StepRecord),
+    /// x_wb was updated.
+    Update(&'a UpdateRecord),
+}
+
+/// The joint controller of the experiments with the task's torque limits and a gravity model
+/// that includes the held part (its mass at the centroid of its pieces).
+#[must_use]
+pub fn task_controller(task: &Task) -> JointController {
+    let model = &task.arm;
+    let pid = JointPid::new(
+        PidGains::from_model(model),
+        task.torque_limits,
+        task.torque_limits,
+    );
+    let mut dynamics = ArmDynamics::new(model);
+    if task.held.mass > 0.0 {
+        let c_a = held_centroid(task);
+        dynamics = dynamics.with_payload(&Payload::point_mass(
+            task.held.mass,
+            (task.x_ea * c_a).coords,
+        ));
+    }
+    JointController {
+        pid,
+        gravity_model: Some(dynamics),
+    }
+}
+
+fn held_centroid(task: &Task) -> Point3<f64> {
+    let mut sum = Vector3::zeros();
+    let mut n = 0usize;
+    for p in &task.held.pieces {
+        for v in p.vertices() {
+            sum += v.coords;
+            n += 1;
+        }
+    }
+    Point3::from(sum / n.max(1) as f64)
+}
+
+/// What one step needs besides the step itself: the task, the IK, the follower (whose
+/// controller state carries over between steps), the robot and the options.
+struct StepContext<'t, 'r> {
+    task: &'t Task,
+    ik: &'t WamIk,
+    follower: TrajectoryFollower<'t>,
+    robot: &'r mut dyn Robot,
+    opts: &'t ExecOptions,
+}
+
+/// Runs the task on `robot`, starting from the robot's current joints. `sink` receives every
+/// event as it happens (write logs there). Never panics on a failing step: the failure is
+/// reported in [`Execution::failure`] with what ran before it.
+pub fn execute(
+    task: &Task,
+    robot: &mut dyn Robot,
+    opts: &ExecOptions,
+    sink: &mut dyn FnMut(ExecEvent<'_>),
+) -> Execution {
+    let mut out = Execution {
+        steps: Vec::new(),
+        updates: Vec::new(),
+        x_wb_final: task.x_wb_nominal,
+        failure: None,
+        end_time: robot.state().time,
+    };
+    let ik = match WamIk::new(&task.arm) {
+        Ok(ik) => ik,
+        Err(e) => {
+            out.failure = Some(ExecFailure::Ik(e));
+            return out;
+        }
+    };
+    let mut ctx = StepContext {
+        task,
+        ik: &ik,
+        follower: TrajectoryFollower::new(&task.arm, task_controller(task)),
+        robot,
+        opts,
+    };
+    let mut x_wb = task.x_wb_nominal;
+    for (index, step) in task.steps.iter().enumerate() {
+        sink(ExecEvent::StepStart { index, step });
+        match run_step(&mut ctx, index, step, &x_wb, sink) {
+            Ok((record, update)) => {
+                sink(ExecEvent::StepEnd(&record));
+                out.steps.push(record);
+                if let Some(u) = update {
+                    // Stage: update. Every later step is planned from the new x_wb.
+                    x_wb = u.x_wb;
+                    sink(ExecEvent::Update(&u));
+                    out.updates.push(u);
+                }
+            }
+            Err(failed) => {
+                let (record, failure) = *failed;
+                if let Some(r) = record {
+                    sink(ExecEvent::StepEnd(&r));
+                    out.steps.push(r);
+                }
+                out.failure = Some(failure);
+                break;
+            }
+        }
+    }
+    out.x_wb_final = x_wb;
+    out.end_time = ctx.robot.state().time;
+    out
+}
+
+/// A failed step: what ran of it (if it moved) and why it failed.
+type StepFailure = Box<(Option<StepRecord>, ExecFailure)>;
+type StepResult = Result<(StepRecord, Option<UpdateRecord>), StepFailure>;
+
+/// One step through the stages: plan, convert, time, follow, and (for an exploratory step
+/// with estimation on) estimate.
+fn run_step(
+    ctx: &mut StepContext<'_, '_>,
+    index: usize,
+    step: &Step,
+    x_wb: &Pose,
+    sink: &mut dyn FnMut(ExecEvent<'_>),
+) -> StepResult {
+    let before = |f: ExecFailure| -> StepFailure { Box::new((None, f)) };
+    let start = ctx.robot.state();
+    let planned = stages::plan(ctx.task, step, x_wb, &start.q).map_err(before)?;
+    let conv = stages::convert(ctx.task, ctx.ik, step, &planned, &start.q).map_err(before)?;
+    let spline =
+        stages::time(ctx.task, step, &planned, &conv, &start.q, ctx.opts.patch).map_err(before)?;
+    let collect = ctx.opts.estimation && step.estimator.is_some();
+    let followed =
+        stages::follow(ctx, index, step, &planned, &spline, collect, sink).map_err(before)?;
+    let record = StepRecord {
+        name: step.name.clone(),
+        kind: step.kind,
+        t_start: start.time,
+        t_end: followed.report.stop_time,
+        samples: followed.report.ticks,
+        stop: followed.report.stop,
+        max_position_error: followed.report.max_position_error,
+        knots: planned.path.len(),
+    };
+    let Some(estimator) = step.estimator.filter(|_| collect) else {
+        return Ok((record, None));
+    };
+    let x_ba_start = *planned.x_ba.first().expect("a plan has knots");
+    let data = stages::StepData {
+        task: ctx.task,
+        step,
+        x_wb,
+        x_ba_start: &x_ba_start,
+        report: &followed.report,
+        sensed: &followed.sensed,
+    };
+    let estimated = match estimator {
+        EstimatorKind::ContactTranslation => contact_translation::estimate(&data),
+        EstimatorKind::PlaneYaw => plane_yaw::estimate(&data, ctx.opts),
+    };
+    match estimated {
+        Ok(update) => Ok((record, Some(update))),
+        Err(cause) => {
+            let failure = ExecFailure::Estimation {
+                step: step.name.clone(),
+                cause,
+            };
+            Err(Box::new((Some(record), failure)))
+        }
+    }
+}

@@ -1,0 +1,104 @@
+//! The plane-yaw estimate (Eqs. 64, 67): a point-to-plane fit of a slide's contact points
+//! with the table normal as an orthogonality constraint, then B turned about the table
+//! normal with the contact-preserving translation.
+
+use super::contact::{contact_point_a, face_of};
+use super::stages::StepData;
+use super::{EstimatedDof, EstimationFailure, ExecOptions, UpdateRecord};
+use crate::estimate::{ar1_widening, fit_plane_orthogonal, update_from_plane_fit};
+use crate::kinematics::fk;
+use crate::math::{Joints, Pose};
+use crate::task::EstimatorKind;
+use nalgebra::{Point3, Vector3};
+
+/// Fits the face and turns B to it.
+pub(super) fn estimate(
+    d: &StepData<'_>,
+    opts: &ExecOptions,
+) -> Result<UpdateRecord, EstimationFailure> {
+    let (task, step) = (d.task, d.step);
+    let p_a = contact_point_a(task, step, d.x_ba_start).ok_or(EstimationFailure::NoContactPoint)?;
+    let (plane_b, face) = face_of(task, step).ok_or(EstimationFailure::NotAPlane)?;
+    let d_b = step.direction.ok_or(EstimationFailure::NoDirection)?;
+    let n_w = d.x_wb.rotation * plane_b.normal.into_inner();
+    let in_contact = samples_in_contact(d, opts, &p_a, &d_b, &n_w);
+    // Each sample's contact point is the extreme point of A's feature towards the face for
+    // that sample's sensed orientation (Eqs. 58-61): the part tilts and yaws a little under
+    // the torque-limited wrist as it slides, and a point fixed in A's frame would drift
+    // along the rim. The face's direction comes from the estimate, so the fit runs twice:
+    // on the prior's normal, then on the fitted one.
+    let table_normal = Vector3::z();
+    let points_for = |x_wb_n: &Pose| -> Vec<Vector3<f64>> {
+        in_contact
+            .iter()
+            .map(|q| {
+                let x_wa = fk(&task.arm, q) * task.x_ea;
+                let p = contact_point_a(task, step, &(x_wb_n.inverse() * x_wa)).unwrap_or(p_a);
+                x_wa.transform_point(&p).coords
+            })
+            .collect()
+    };
+    let mut x_prior = *d.x_wb;
+    let mut solved = None;
+    for _pass in 0..2 {
+        let points = points_for(&x_prior);
+        let fit =
+            fit_plane_orthogonal(&points, &[table_normal], None).map_err(EstimationFailure::Fit)?;
+        let last = *points.last().expect("the fit needs points");
+        let (x_new, _angle, sigma_angle) =
+            update_from_plane_fit(d.x_wb, &face, &fit, &table_normal, &last)
+                .map_err(EstimationFailure::Fit)?;
+        x_prior = x_new;
+        solved = Some((points, fit, last, x_new, sigma_angle));
+    }
+    let (points, fit, last, x_new, sigma_angle) = solved.expect("the loop runs at least once");
+    let residuals: Vec<f64> = points.iter().map(|p| fit.signed_distance(p)).collect();
+    let rms = (residuals.iter().map(|r| r * r).sum::<f64>() / residuals.len() as f64).sqrt();
+    // The least-squares covariance assumes independent residuals; along a slide they are not
+    // (the part's small tracking wobble, friction), so the sigmas are widened by the AR(1)
+    // effective sample size of the residuals in time order.
+    let widen = ar1_widening(&residuals);
+    Ok(UpdateRecord {
+        step: step.name.clone(),
+        estimator: EstimatorKind::PlaneYaw,
+        x_wb: x_new,
+        sigma: vec![
+            (EstimatedDof::TableYaw, sigma_angle * widen),
+            (
+                EstimatedDof::NormalOffset,
+                fit.offset_sigma_at(&last) * widen,
+            ),
+        ],
+        contact_points: points,
+        rms_m: rms,
+    })
+}
+
+/// The sensed samples in contact with the face. Without a force sensor contact shows as the
+/// part being held back from its plan: the planned path runs `penetration` inside the face,
+/// and while the face blocks the part the sensed contact point stays outside the planned one
+/// along the face normal (back-drivability, 3.3). Samples of the press-in (by planned
+/// progress along the slide) and samples where the part tracks its plan (contact lost) are
+/// left out.
+fn samples_in_contact<'a>(
+    d: &StepData<'a>,
+    opts: &ExecOptions,
+    p_a: &Point3<f64>,
+    d_b: &Vector3<f64>,
+    n_w: &Vector3<f64>,
+) -> Vec<&'a Joints> {
+    let task = d.task;
+    let contact_w = |q: &Joints| (fk(&task.arm, q) * task.x_ea).transform_point(p_a).coords;
+    let start_b = d.x_ba_start.translation.vector;
+    let held_back = opts.contact_fraction * d.step.penetration;
+    d.sensed
+        .iter()
+        .filter(|(q, q_plan)| {
+            let x_ba_plan = d.x_wb.inverse() * fk(&task.arm, q_plan) * task.x_ea;
+            let progress = (x_ba_plan.translation.vector - start_b).dot(d_b);
+            progress > opts.slide_settle_m
+                && (contact_w(q) - contact_w(q_plan)).dot(n_w) > held_back
+        })
+        .map(|(q, _)| q)
+        .collect()
+}

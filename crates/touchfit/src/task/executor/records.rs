@@ -1,0 +1,78 @@
+//! What an execution records: each step's outcome and each update of x_wb.
+
+use crate::control::StopReason;
+use crate::math::Pose;
+use crate::task::{EstimatorKind, StepKind};
+use nalgebra::Vector3;
+
+/// A degree of freedom of B's pose that an update estimated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum EstimatedDof {
+    /// Translation along the contacted face's normal (m).
+    NormalOffset,
+    /// Rotation about the table normal (rad).
+    TableYaw,
+}
+
+impl EstimatedDof {
+    /// The short name used in reports: `t_n` or `rz`.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EstimatedDof::NormalOffset => "t_n",
+            EstimatedDof::TableYaw => "rz",
+        }
+    }
+}
+
+impl std::fmt::Display for EstimatedDof {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// One update of x_wb after an exploratory step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UpdateRecord {
+    /// The step whose data were used.
+    pub step: String,
+    /// The estimator.
+    pub estimator: EstimatorKind,
+    /// x_wb after the update.
+    pub x_wb: Pose,
+    /// Standard deviation per updated DOF (m for translations, rad for rotations).
+    pub sigma: Vec<(EstimatedDof, f64)>,
+    /// Contact points used (world, m).
+    pub contact_points: Vec<Vector3<f64>>,
+    /// RMS residual of the fit (m), 0 for single-contact updates.
+    pub rms_m: f64,
+}
+
+impl UpdateRecord {
+    /// The sigma of one DOF, if this update estimated it.
+    #[must_use]
+    pub fn sigma_of(&self, dof: EstimatedDof) -> Option<f64> {
+        self.sigma.iter().find(|(d, _)| *d == dof).map(|(_, s)| *s)
+    }
+}
+
+/// What happened in one step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepRecord {
+    /// Step name.
+    pub name: String,
+    /// Kind.
+    pub kind: StepKind,
+    /// Robot time at the start (s).
+    pub t_start: f64,
+    /// Robot time at the end (s).
+    pub t_end: f64,
+    /// Control ticks run.
+    pub samples: usize,
+    /// Why the move ended.
+    pub stop: StopReason,
+    /// Largest Eq. 32 error while tracking (m).
+    pub max_position_error: f64,
+    /// Knots of the Cartesian path.
+    pub knots: usize,
+}

@@ -1,0 +1,92 @@
+//! The simulator's truth: the true pose of B, friction, sensor noise, and the named
+//! scenarios a demo runs, with what a reference reported for them. Only the simulator and
+//! scoring receive it (see [`LoadedTask`](super::LoadedTask)).
+
+use super::error::TaskError;
+use super::schema::TruthSpecFile;
+use super::validate::Bad;
+use crate::math::Pose;
+
+/// The simulator's truth.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Truth {
+    /// The true pose of the static part.
+    pub x_wb: Pose,
+    /// Coulomb friction coefficient between the parts.
+    pub friction: f64,
+    /// Standard deviation of the encoder noise (rad).
+    pub encoder_noise_rad: f64,
+    /// Encoder quantum (rad); 0 for none.
+    pub encoder_resolution_rad: f64,
+    /// Seed of the simulator's random draws.
+    pub seed: u64,
+    /// Named alternative true poses of B (`touchfit demo` runs each with and without
+    /// estimation); empty when the task defines none.
+    pub scenarios: Vec<Scenario>,
+}
+
+/// A named true pose of B for the simulator, with what a reference reported for it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Name, unique in the task.
+    pub name: String,
+    /// The true pose of B.
+    pub x_wb: Pose,
+    /// Where it comes from (free text, e.g. "Eq. 71").
+    pub source: String,
+    /// Seated without and with estimation, as the source reported it.
+    pub reported: Option<Reported>,
+}
+
+/// Outcomes a reference reported for a scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Reported {
+    /// Seated on the nominal pose, without estimation.
+    pub nominal: bool,
+    /// Seated with estimation.
+    pub estimation: bool,
+}
+
+/// Validates the `[truth]` section.
+pub(super) fn truth(t: &TruthSpecFile, bad: Bad<'_>) -> Result<Truth, TaskError> {
+    let non_negative = |v: f64, field: &str| {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(bad(field.into(), "must be a non-negative number".into()))
+        }
+    };
+    non_negative(t.friction, "truth.friction")?;
+    non_negative(t.encoder_noise_rad, "truth.encoder_noise_rad")?;
+    non_negative(t.encoder_resolution_rad, "truth.encoder_resolution_rad")?;
+    let mut scenarios: Vec<Scenario> = Vec::with_capacity(t.scenarios.len());
+    for (k, sc) in t.scenarios.iter().enumerate() {
+        let at = |what: &str| format!("truth.scenarios[{k}] (`{}`).{what}", sc.name);
+        if sc.name.trim().is_empty() {
+            return Err(bad(
+                format!("truth.scenarios[{k}].name"),
+                "must not be empty".into(),
+            ));
+        }
+        if scenarios.iter().any(|o| o.name == sc.name) {
+            return Err(bad(at("name"), "is used by an earlier scenario".into()));
+        }
+        scenarios.push(Scenario {
+            name: sc.name.clone(),
+            x_wb: sc.x_wb.to_pose(&at("x_wb"), bad)?,
+            source: sc.source.clone(),
+            reported: sc.reported.map(|r| Reported {
+                nominal: r.nominal,
+                estimation: r.estimation,
+            }),
+        });
+    }
+    Ok(Truth {
+        x_wb: t.x_wb.to_pose("truth.x_wb", bad)?,
+        friction: t.friction,
+        encoder_noise_rad: t.encoder_noise_rad,
+        encoder_resolution_rad: t.encoder_resolution_rad,
+        seed: t.seed,
+        scenarios,
+    })
+}

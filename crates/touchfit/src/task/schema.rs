@@ -1,0 +1,326 @@
+//! The task file's schema: the TOML as written, before validation (see `docs/task-format.md`).
+//!
+//! Every table rejects unknown keys, so a misspelt field is an error rather than a silent
+//! default. The public types here are also part of the validated task (kinds of step,
+//! speeds, the table); the file-only types are private to the task module.
+
+use super::error::TaskError;
+use crate::geometry::CradleSpec;
+use crate::math::{pose_from_row_major, pose_from_translation_axis_angle, Pose, DOF};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// A pose as written in a task file: `{ translation = [x, y, z], rotation = [rx, ry, rz] }`
+/// (rotation as an axis-angle vector in radians) or `{ matrix = [16 numbers, row-major] }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseSpec {
+    /// Translation (m).
+    #[serde(default)]
+    pub translation: Option<[f64; 3]>,
+    /// Axis-angle rotation vector (rad).
+    #[serde(default)]
+    pub rotation: Option<[f64; 3]>,
+    /// A full 4x4 homogeneous matrix, row-major.
+    #[serde(default)]
+    pub matrix: Option<Vec<f64>>,
+}
+
+impl PoseSpec {
+    pub(super) fn to_pose(
+        &self,
+        field: &str,
+        bad: &dyn Fn(String, String) -> TaskError,
+    ) -> Result<Pose, TaskError> {
+        match (&self.matrix, &self.translation, &self.rotation) {
+            (Some(m), None, None) => pose_from_row_major(m, 1e-3)
+                .map_err(|e| bad(format!("{field}.matrix"), e.to_string())),
+            (None, t, r) => {
+                let t = t.unwrap_or([0.0; 3]);
+                let r = r.unwrap_or([0.0; 3]);
+                if t.iter().chain(r.iter()).any(|v| !v.is_finite()) {
+                    return Err(bad(field.to_string(), "not a finite number".into()));
+                }
+                Ok(pose_from_translation_axis_angle(
+                    &Vector3::from(t),
+                    &Vector3::from(r),
+                ))
+            }
+            _ => Err(bad(
+                field.to_string(),
+                "give either `matrix` or `translation`/`rotation`, not both".into(),
+            )),
+        }
+    }
+}
+
+/// A named feature of a part, in the part's own frame (as written in the file).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum FeatureSpec {
+    /// A face's plane: a point on it and its outward normal.
+    Plane {
+        /// A point on the plane (m).
+        point: [f64; 3],
+        /// Outward normal (normalised on load).
+        normal: [f64; 3],
+    },
+    /// A circular edge: centre, disk normal, radius.
+    Circle {
+        /// Centre (m).
+        centre: [f64; 3],
+        /// Disk normal.
+        normal: [f64; 3],
+        /// Radius (m).
+        radius: f64,
+    },
+    /// A straight edge or an axis, from `a` to `b`.
+    Segment {
+        /// First end (m).
+        a: [f64; 3],
+        /// Second end (m).
+        b: [f64; 3],
+    },
+    /// A vertex (a single contact point).
+    Point {
+        /// The point (m).
+        point: [f64; 3],
+    },
+}
+
+/// The shape of a part, in its own frame.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum ShapeSpec {
+    /// A solid cylinder along the part's +z axis from z = 0 to z = `length`.
+    Cylinder {
+        /// Radius (m).
+        radius: f64,
+        /// Length (m).
+        length: f64,
+    },
+    /// A box centred at `centre` with the given half extents.
+    Cuboid {
+        /// Half extents (m).
+        half_extents: [f64; 3],
+        /// Centre (m), default the origin.
+        #[serde(default)]
+        centre: [f64; 3],
+    },
+    /// A convex mesh from an OBJ or STL file (path relative to the task file).
+    Mesh {
+        /// The file.
+        file: PathBuf,
+    },
+    /// A compound of convex meshes (a non-convex part as convex pieces).
+    Compound {
+        /// The files (relative to the task file).
+        files: Vec<PathBuf>,
+    },
+    /// The cradle of dissertation 4.5: a block on the table with a blind half-cylinder
+    /// groove along +z in its top, closed by a back wall at the +z end. Frame: origin at the
+    /// centre of the top face, y up (the table normal), z along the groove towards the
+    /// back wall, x across; the block reaches down to y = -height, where it stands. Built as convex pieces (tangent slabs around the groove).
+    Cradle(CradleSpec),
+}
+
+/// The arm section.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ArmSpecFile {
+    pub(super) model: String,
+    pub(super) start_joints: [f64; DOF],
+    pub(super) torque_limits: Option<[f64; DOF]>,
+}
+
+/// Speeds and the path discretisation.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionSpec {
+    /// Cartesian speed limit of the tool plate (m/s).
+    pub max_linear_speed: f64,
+    /// Angular speed limit of the tool plate (rad/s).
+    pub max_angular_speed: f64,
+    /// Joint speed limit (rad/s).
+    pub max_joint_speed: f64,
+    /// Largest translation between two Cartesian knots (m).
+    pub knot_spacing: f64,
+    /// Largest rotation between two Cartesian knots (rad).
+    pub knot_angle: f64,
+    /// Eq. 32 threshold on the tool-plate position error that ends a guarded move (m).
+    pub position_error_max_m: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct PartSpecFile {
+    pub(super) name: String,
+    pub(super) shape: ShapeSpec,
+    #[serde(default)]
+    pub(super) mass: Option<f64>,
+    #[serde(default)]
+    pub(super) x_ea: Option<PoseSpec>,
+    #[serde(default)]
+    pub(super) x_wb_nominal: Option<PoseSpec>,
+    #[serde(default)]
+    pub(super) features: BTreeMap<String, FeatureSpec>,
+}
+
+/// The surface the static part stands on.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TableSpec {
+    /// World z of the table surface (m).
+    pub height: f64,
+}
+
+/// What only the simulator and the scoring may read: the true pose, friction, sensor noise.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct TruthSpecFile {
+    pub(super) x_wb: PoseSpec,
+    #[serde(default = "default_friction")]
+    pub(super) friction: f64,
+    #[serde(default)]
+    pub(super) encoder_noise_rad: f64,
+    #[serde(default)]
+    pub(super) encoder_resolution_rad: f64,
+    #[serde(default)]
+    pub(super) seed: u64,
+    #[serde(default)]
+    pub(super) scenarios: Vec<ScenarioSpecFile>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ScenarioSpecFile {
+    pub(super) name: String,
+    pub(super) x_wb: PoseSpec,
+    #[serde(default)]
+    pub(super) source: String,
+    #[serde(default)]
+    pub(super) reported: Option<ReportedSpecFile>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ReportedSpecFile {
+    pub(super) nominal: bool,
+    pub(super) estimation: bool,
+}
+
+pub(super) fn default_friction() -> f64 {
+    0.3
+}
+
+/// The kinds of step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepKind {
+    /// Free-space move to a pose of A in B's frame.
+    Approach,
+    /// Move along a direction until contact, nominally overshooting (Fig. 21); ends on the
+    /// Eq. 32 error threshold.
+    Guarded,
+    /// Compliant (exploratory) slide along a feature, nominally penetrating it (Fig. 22).
+    Slide,
+    /// Reorientation of A to a pose in B's frame.
+    Rotate,
+    /// Move away from B (clearance) to a pose in B's frame.
+    Lift,
+    /// Move to a pose above a feature, ready to be put down.
+    Place,
+    /// Move into contact with a feature (put down, insert), nominally overshooting.
+    Insert,
+    /// Slide along a direction until a feature stops A, nominally penetrating it (Fig. 25).
+    SlideToStop,
+}
+
+impl StepKind {
+    /// Whether the step moves towards a contact it must reach (an overshoot along a feature
+    /// normal, ended by the Eq. 32 threshold).
+    #[must_use]
+    pub fn seeks_contact(self) -> bool {
+        matches!(
+            self,
+            StepKind::Guarded | StepKind::Insert | StepKind::SlideToStop
+        )
+    }
+}
+
+/// Which estimator an exploratory step runs on its data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EstimatorKind {
+    /// One translational DOF along the contacted plane's normal from the contact at the end
+    /// of the move (Eq. 66).
+    ContactTranslation,
+    /// Point-to-plane fit of the contact points with the table normal as an orthogonality
+    /// constraint (Eq. 64), then a rotation about the table normal with the
+    /// contact-preserving translation (Eq. 67).
+    PlaneYaw,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct EstimateSpecFile {
+    pub(super) estimator: EstimatorKind,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct StepSpecFile {
+    pub(super) name: String,
+    pub(super) kind: StepKind,
+    #[serde(default)]
+    pub(super) target: Option<PoseSpec>,
+    #[serde(default)]
+    pub(super) direction: Option<[f64; 3]>,
+    #[serde(default)]
+    pub(super) length: Option<f64>,
+    #[serde(default)]
+    pub(super) feature_a: Option<String>,
+    #[serde(default)]
+    pub(super) feature_b: Option<String>,
+    #[serde(default)]
+    pub(super) overshoot: Option<f64>,
+    #[serde(default)]
+    pub(super) penetration: Option<f64>,
+    #[serde(default)]
+    pub(super) orientation_hold: Option<bool>,
+    #[serde(default)]
+    pub(super) speed_scale: Option<f64>,
+    #[serde(default)]
+    pub(super) stop_error: Option<f64>,
+    #[serde(default)]
+    pub(super) stop_force: Option<f64>,
+    #[serde(default)]
+    pub(super) estimate: Option<EstimateSpecFile>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct TaskFile {
+    pub(super) name: String,
+    #[serde(default)]
+    pub(super) description: String,
+    pub(super) arm: ArmSpecFile,
+    pub(super) motion: MotionSpec,
+    pub(super) table: TableSpec,
+    pub(super) held: PartSpecFile,
+    #[serde(rename = "static")]
+    pub(super) fixed: PartSpecFile,
+    pub(super) truth: Option<TruthSpecFile>,
+    pub(super) goal: Option<GoalSpecFile>,
+    pub(super) steps: Vec<StepSpecFile>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct GoalSpecFile {
+    pub(super) x_ba: PoseSpec,
+    pub(super) position_tolerance: f64,
+    pub(super) axis_tolerance_deg: f64,
+}

@@ -1,0 +1,581 @@
+//! Validation of a parsed task file into a [`LoadedTask`]: every number finite and in range,
+//! every feature name known, every step with what its kind needs, each error naming its
+//! place (`steps[3].feature_b`).
+
+use super::definition::{AssemblyGoal, Feature, LoadedTask, Part, Step, Task};
+use super::error::TaskError;
+use super::scenarios;
+use super::schema::{
+    ArmSpecFile, EstimatorKind, FeatureSpec, GoalSpecFile, MotionSpec, PartSpecFile, ShapeSpec,
+    StepKind, StepSpecFile, TaskFile,
+};
+use crate::geometry::{
+    cradle_pieces, cuboid, cylinder_prism, read_mesh, CircleEdge, ConvexMesh, GeometryError, Plane,
+    Segment,
+};
+use crate::math::{Joints, Pose};
+use crate::model::ArmModel;
+use nalgebra::{Point3, Vector3};
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+/// Makes the error for a field: `bad(field, message)`.
+pub(super) type Bad<'a> = &'a dyn Fn(String, String) -> TaskError;
+
+fn positive(v: f64, field: &str, bad: Bad<'_>) -> Result<f64, TaskError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(bad(
+            field.to_string(),
+            format!("must be a positive number, found {v}"),
+        ))
+    }
+}
+
+/// Validates a parsed file; `origin` names it in errors and `dir` resolves its paths.
+pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTask, TaskError> {
+    let bad = |field: String, message: String| TaskError::Invalid {
+        origin: origin.to_string(),
+        field,
+        message,
+    };
+    let bad: Bad<'_> = &bad;
+    let (arm, start_joints, torque_limits) = arm(&f.arm, origin, dir, bad)?;
+    motion(&f.motion, bad)?;
+    if !f.table.height.is_finite() {
+        return Err(bad("table.height".into(), "not a finite number".into()));
+    }
+    let (held, x_ea) = held_part(&f.held, dir, bad)?;
+    let (fixed, x_wb_nominal) = fixed_part(&f.fixed, dir, bad)?;
+    let truth = f
+        .truth
+        .as_ref()
+        .map(|t| scenarios::truth(t, bad))
+        .transpose()?;
+    let goal = f.goal.as_ref().map(|g| goal(g, bad)).transpose()?;
+    let steps = steps(&f.steps, &held, &fixed, bad)?;
+    Ok(LoadedTask {
+        task: Task {
+            name: f.name,
+            description: f.description,
+            arm,
+            start_joints,
+            torque_limits,
+            motion: f.motion,
+            table: f.table,
+            held,
+            x_ea,
+            fixed,
+            x_wb_nominal,
+            goal,
+            steps,
+        },
+        truth,
+    })
+}
+
+fn arm(
+    a: &ArmSpecFile,
+    origin: &str,
+    dir: &Path,
+    bad: Bad<'_>,
+) -> Result<(ArmModel, Joints, Joints), TaskError> {
+    let arm = if a.model == "wam7" {
+        ArmModel::wam()
+    } else {
+        ArmModel::from_toml_file(dir.join(&a.model)).map_err(|source| TaskError::Model {
+            origin: origin.to_string(),
+            source,
+        })?
+    };
+    let start_joints = Joints::from_row_slice(&a.start_joints);
+    if let Some(i) = start_joints.iter().position(|v| !v.is_finite()) {
+        return Err(bad(
+            format!("arm.start_joints[{i}]"),
+            "not a finite number".into(),
+        ));
+    }
+    arm.check_limits(&start_joints)
+        .map_err(|e| bad("arm.start_joints".into(), e.to_string()))?;
+    let torque_limits = match a.torque_limits {
+        Some(t) => {
+            if let Some(i) = t.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(bad(
+                    format!("arm.torque_limits[{i}]"),
+                    "must be a positive number".into(),
+                ));
+            }
+            Joints::from_row_slice(&t)
+        }
+        None => arm.control.torque_limit_experiments,
+    };
+    Ok((arm, start_joints, torque_limits))
+}
+
+fn motion(m: &MotionSpec, bad: Bad<'_>) -> Result<(), TaskError> {
+    positive(m.max_linear_speed, "motion.max_linear_speed", bad)?;
+    positive(m.max_angular_speed, "motion.max_angular_speed", bad)?;
+    positive(m.max_joint_speed, "motion.max_joint_speed", bad)?;
+    positive(m.knot_spacing, "motion.knot_spacing", bad)?;
+    positive(m.knot_angle, "motion.knot_angle", bad)?;
+    positive(m.position_error_max_m, "motion.position_error_max_m", bad)?;
+    Ok(())
+}
+
+/// The held part and its grasp `x_ea`.
+fn held_part(p: &PartSpecFile, dir: &Path, bad: Bad<'_>) -> Result<(Part, Pose), TaskError> {
+    let held = part(p, "held", dir, bad)?;
+    let x_ea = match &p.x_ea {
+        Some(x) => x.to_pose("held.x_ea", bad)?,
+        None => {
+            return Err(bad(
+                "held.x_ea".into(),
+                "the grasp x_ea of the held part is required".into(),
+            ))
+        }
+    };
+    if p.x_wb_nominal.is_some() {
+        return Err(bad(
+            "held.x_wb_nominal".into(),
+            "only the static part has a nominal world pose".into(),
+        ));
+    }
+    Ok((held, x_ea))
+}
+
+/// The fixed part and its nominal pose `x_wb_nominal` (Eq. 65).
+fn fixed_part(p: &PartSpecFile, dir: &Path, bad: Bad<'_>) -> Result<(Part, Pose), TaskError> {
+    let fixed = part(p, "static", dir, bad)?;
+    if p.x_ea.is_some() {
+        return Err(bad(
+            "static.x_ea".into(),
+            "only the held part has a grasp".into(),
+        ));
+    }
+    let x_wb_nominal = match &p.x_wb_nominal {
+        Some(x) => x.to_pose("static.x_wb_nominal", bad)?,
+        None => {
+            return Err(bad(
+                "static.x_wb_nominal".into(),
+                "the nominal pose of the static part is required".into(),
+            ))
+        }
+    };
+    Ok((fixed, x_wb_nominal))
+}
+
+fn goal(g: &GoalSpecFile, bad: Bad<'_>) -> Result<AssemblyGoal, TaskError> {
+    Ok(AssemblyGoal {
+        x_ba: g.x_ba.to_pose("goal.x_ba", bad)?,
+        position_tolerance: positive(g.position_tolerance, "goal.position_tolerance", bad)?,
+        axis_tolerance: positive(g.axis_tolerance_deg, "goal.axis_tolerance_deg", bad)?
+            .to_radians(),
+    })
+}
+
+fn part(p: &PartSpecFile, section: &str, dir: &Path, bad: Bad<'_>) -> Result<Part, TaskError> {
+    let mut features = BTreeMap::new();
+    for (name, spec) in &p.features {
+        let field = format!("{section}.features.{name}");
+        features.insert(name.clone(), feature(spec, &field, bad)?);
+    }
+    let mass = match p.mass {
+        Some(m) => positive(m, &format!("{section}.mass"), bad)?,
+        None => 0.0,
+    };
+    let (shape, pieces) = shape_pieces(&p.shape, &p.name, &format!("{section}.shape"), dir, bad)?;
+    Ok(Part {
+        name: p.name.clone(),
+        shape,
+        pieces,
+        mass,
+        features,
+    })
+}
+
+fn feature(spec: &FeatureSpec, field: &str, bad: Bad<'_>) -> Result<Feature, TaskError> {
+    let geo = |e: GeometryError| bad(field.to_string(), e.to_string());
+    Ok(match spec {
+        FeatureSpec::Plane { point, normal } => {
+            Feature::Plane(Plane::new(Point3::from(*point), Vector3::from(*normal)).map_err(geo)?)
+        }
+        FeatureSpec::Circle {
+            centre,
+            normal,
+            radius,
+        } => Feature::Circle(
+            CircleEdge::new(Point3::from(*centre), Vector3::from(*normal), *radius).map_err(geo)?,
+        ),
+        FeatureSpec::Segment { a, b } => {
+            Feature::Segment(Segment::new(Point3::from(*a), Point3::from(*b)).map_err(geo)?)
+        }
+        FeatureSpec::Point { point } => {
+            if point.iter().any(|v| !v.is_finite()) {
+                return Err(bad(field.to_string(), "not a finite number".into()));
+            }
+            Feature::Point(Point3::from(*point))
+        }
+    })
+}
+
+/// The shape as convex pieces (mesh paths resolved against `dir`).
+fn shape_pieces(
+    s: &ShapeSpec,
+    part_name: &str,
+    field: &str,
+    dir: &Path,
+    bad: Bad<'_>,
+) -> Result<(ShapeSpec, Vec<ConvexMesh>), TaskError> {
+    let geo = |e: GeometryError| bad(field.to_string(), e.to_string());
+    match s {
+        ShapeSpec::Cylinder { radius, length } => {
+            positive(*radius, &format!("{field}.radius"), bad)?;
+            positive(*length, &format!("{field}.length"), bad)?;
+            let prism = cylinder_prism(part_name, *radius, *length).map_err(geo)?;
+            Ok((s.clone(), vec![prism]))
+        }
+        ShapeSpec::Cuboid {
+            half_extents,
+            centre,
+        } => {
+            for (i, h) in half_extents.iter().enumerate() {
+                positive(*h, &format!("{field}.half_extents[{i}]"), bad)?;
+            }
+            let block = cuboid(part_name, half_extents, centre).map_err(geo)?;
+            Ok((s.clone(), vec![block]))
+        }
+        ShapeSpec::Mesh { file } => {
+            let path = dir.join(file);
+            let mesh = read_mesh(&path).map_err(geo)?;
+            Ok((ShapeSpec::Mesh { file: path }, vec![mesh]))
+        }
+        ShapeSpec::Compound { files } => {
+            if files.is_empty() {
+                return Err(bad(
+                    format!("{field}.files"),
+                    "a compound needs at least one convex piece".into(),
+                ));
+            }
+            let mut pieces = Vec::with_capacity(files.len());
+            let mut paths = Vec::with_capacity(files.len());
+            for f in files {
+                let path = dir.join(f);
+                pieces.push(read_mesh(&path).map_err(geo)?);
+                paths.push(path);
+            }
+            Ok((ShapeSpec::Compound { files: paths }, pieces))
+        }
+        ShapeSpec::Cradle(c) => Ok((s.clone(), cradle_pieces(c, part_name).map_err(geo)?)),
+    }
+}
+
+fn known(features: &BTreeMap<String, Feature>) -> String {
+    features.keys().cloned().collect::<Vec<_>>().join(", ")
+}
+
+fn steps(
+    specs: &[StepSpecFile],
+    held: &Part,
+    fixed: &Part,
+    bad: Bad<'_>,
+) -> Result<Vec<Step>, TaskError> {
+    if specs.is_empty() {
+        return Err(bad("steps".into(), "a task needs at least one step".into()));
+    }
+    let mut steps = Vec::with_capacity(specs.len());
+    let mut names = BTreeSet::new();
+    for (i, s) in specs.iter().enumerate() {
+        if !names.insert(s.name.clone()) {
+            return Err(bad(
+                format!("steps[{i}].name"),
+                format!("step name `{}` is used twice", s.name),
+            ));
+        }
+        steps.push(step(i, s, held, fixed, bad)?);
+    }
+    Ok(steps)
+}
+
+/// A feature name of a part, checked against the part's features.
+fn feature_name(
+    name: &Option<String>,
+    part: &Part,
+    which: &str,
+    field: String,
+    bad: Bad<'_>,
+) -> Result<Option<String>, TaskError> {
+    match name {
+        Some(n) if !part.features.contains_key(n) => Err(bad(
+            field,
+            format!(
+                "unknown feature `{n}` of the {which} part (known: {})",
+                known(&part.features)
+            ),
+        )),
+        other => Ok(other.clone()),
+    }
+}
+
+fn step(
+    i: usize,
+    s: &StepSpecFile,
+    held: &Part,
+    fixed: &Part,
+    bad: Bad<'_>,
+) -> Result<Step, TaskError> {
+    let at = |what: &str| format!("steps[{i}].{what}");
+    let feature_a = feature_name(&s.feature_a, held, "held", at("feature_a"), bad)?;
+    let feature_b = feature_name(&s.feature_b, fixed, "static", at("feature_b"), bad)?;
+    let target = s
+        .target
+        .as_ref()
+        .map(|p| p.to_pose(&at("target"), bad))
+        .transpose()?;
+    let direction = match s.direction {
+        Some(d) => {
+            let v = Vector3::from(d);
+            if !(v.iter().all(|x| x.is_finite()) && v.norm() > 1e-12) {
+                return Err(bad(
+                    at("direction"),
+                    "must be a finite non-zero vector".into(),
+                ));
+            }
+            Some(v.normalize())
+        }
+        None => None,
+    };
+    let optional_positive =
+        |v: Option<f64>, what: &str| v.map(|v| positive(v, &at(what), bad)).transpose();
+    let length = optional_positive(s.length, "length")?;
+    let overshoot = optional_positive(s.overshoot, "overshoot")?.unwrap_or(0.0);
+    let penetration = optional_positive(s.penetration, "penetration")?.unwrap_or(0.0);
+    let speed_scale = match s.speed_scale {
+        Some(v) if !(v.is_finite() && v > 0.0 && v <= 1.0) => {
+            return Err(bad(
+                at("speed_scale"),
+                format!("must be in (0, 1], found {v}"),
+            ));
+        }
+        Some(v) => v,
+        None => 1.0,
+    };
+    let stop_error = optional_positive(s.stop_error, "stop_error")?;
+    let stop_force = optional_positive(s.stop_force, "stop_force")?;
+    let step = Step {
+        name: s.name.clone(),
+        kind: s.kind,
+        target,
+        direction,
+        length,
+        feature_a,
+        feature_b,
+        overshoot,
+        penetration,
+        orientation_hold: s.orientation_hold.unwrap_or(s.kind == StepKind::Slide),
+        speed_scale,
+        stop_error,
+        stop_force,
+        estimator: s.estimate.as_ref().map(|e| e.estimator),
+    };
+    step_needs(&step, s, &at, bad)?;
+    step_geometry(&step, fixed, &at, bad)?;
+    step_estimator(&step, &at, bad)?;
+    Ok(step)
+}
+
+/// What each kind of step needs.
+fn step_needs(
+    step: &Step,
+    s: &StepSpecFile,
+    at: &dyn Fn(&str) -> String,
+    bad: Bad<'_>,
+) -> Result<(), TaskError> {
+    let need = |cond: bool, what: &str| -> Result<(), TaskError> {
+        if cond {
+            Ok(())
+        } else {
+            Err(bad(
+                at(what),
+                format!("a `{:?}` step needs `{what}`", step.kind).to_lowercase(),
+            ))
+        }
+    };
+    match step.kind {
+        StepKind::Approach | StepKind::Rotate | StepKind::Lift | StepKind::Place => {
+            need(step.target.is_some(), "target")?;
+        }
+        StepKind::Guarded | StepKind::Insert | StepKind::SlideToStop => {
+            need(step.direction.is_some(), "direction")?;
+            need(step.feature_a.is_some(), "feature_a")?;
+            need(step.feature_b.is_some(), "feature_b")?;
+            need(s.overshoot.is_some(), "overshoot")?;
+        }
+        StepKind::Slide => {
+            need(step.direction.is_some(), "direction")?;
+            need(step.length.is_some(), "length")?;
+            need(step.feature_a.is_some(), "feature_a")?;
+            need(step.feature_b.is_some(), "feature_b")?;
+            need(s.penetration.is_some(), "penetration")?;
+        }
+    }
+    Ok(())
+}
+
+/// A contact-seeking step must approach a plane of B; a slide must run in one.
+fn step_geometry(
+    step: &Step,
+    fixed: &Part,
+    at: &dyn Fn(&str) -> String,
+    bad: Bad<'_>,
+) -> Result<(), TaskError> {
+    let (Some(name_b), Some(d)) = (step.feature_b.as_ref(), step.direction) else {
+        return Ok(());
+    };
+    let fb = &fixed.features[name_b];
+    if step.kind.seeks_contact() {
+        // The model's contact distance along the direction must be computable: a plane of
+        // B that the direction approaches.
+        let Feature::Plane(plane) = fb else {
+            return Err(bad(at("feature_b"), format!("a contact-seeking step needs a plane feature of the static part, `{name_b}` is a {}", fb.kind())));
+        };
+        if d.dot(&plane.normal) > -1e-6 {
+            return Err(bad(at("direction"), "the direction does not approach the plane of feature_b (it must point against its outward normal)".into()));
+        }
+    }
+    if step.kind == StepKind::Slide {
+        let Feature::Plane(plane) = fb else {
+            return Err(bad(
+                at("feature_b"),
+                format!(
+                    "a slide needs a plane feature of the static part, found a {}",
+                    fb.kind()
+                ),
+            ));
+        };
+        if d.dot(&plane.normal).abs() > 1e-6 {
+            return Err(bad(
+                at("direction"),
+                "a slide's direction must lie in the plane of feature_b".into(),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn step_estimator(step: &Step, at: &dyn Fn(&str) -> String, bad: Bad<'_>) -> Result<(), TaskError> {
+    match step.estimator {
+        Some(EstimatorKind::ContactTranslation) if !step.kind.seeks_contact() => Err(bad(
+            at("estimate"),
+            "contact-translation needs a contact-seeking step (guarded, insert, slide_to_stop)"
+                .into(),
+        )),
+        Some(EstimatorKind::PlaneYaw) if step.kind != StepKind::Slide => {
+            Err(bad(at("estimate"), "plane-yaw needs a slide".into()))
+        }
+        _ => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::task::Reported;
+
+    const CRADLE: &str = include_str!("../../../../tasks/cradle.toml");
+
+    fn load_all(text: &str) -> Result<LoadedTask, TaskError> {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tasks");
+        LoadedTask::from_toml_str(text, "cradle.toml", &dir)
+    }
+
+    fn load(text: &str) -> Result<Task, TaskError> {
+        load_all(text).map(|l| l.task)
+    }
+
+    #[test]
+    fn cradle_task_loads() {
+        let loaded = load_all(CRADLE).unwrap();
+        assert!(loaded.truth.is_some());
+        let t = loaded.task;
+        assert_eq!(t.name, "cradle");
+        assert!(t.steps.len() >= 6);
+        assert!(t.feature_b("side_face").is_some());
+        // Eq. 65: B at (0.4, 0, -0.01), B's y axis is the table normal.
+        let y_b = t.x_wb_nominal.rotation * Vector3::y();
+        assert!((y_b - Vector3::z()).norm() < 1e-12);
+        assert!((t.x_wb_nominal.translation.vector - Vector3::new(0.4, 0.0, -0.01)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn errors_name_the_place() {
+        let e = load(&CRADLE.replacen("feature_b = \"side_face\"", "feature_b = \"side_fase\"", 1))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("steps[") && e.contains("feature_b") && e.contains("side_fase"),
+            "{e}"
+        );
+        let e = load(&CRADLE.replacen("max_linear_speed = ", "max_linear_speed = -", 1))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("motion.max_linear_speed"), "{e}");
+        let e = load(&CRADLE.replacen("kind = \"guarded\"", "kind = \"guardd\"", 1))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("guardd"), "{e}");
+        let e = load(&CRADLE.replacen("[truth]", "[truth]\nbogus = 1", 1))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("bogus"), "{e}");
+        let e = load(
+            &CRADLE
+                .replacen("start_joints = [", "start_joints = [9.0, ", 1)
+                .replacen(", 0.0]\ntorque", "]\ntorque", 1),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("arm.start_joints"), "{e}");
+    }
+
+    #[test]
+    fn scenarios_and_step_stop_thresholds_load_and_are_checked() {
+        let loaded = load_all(CRADLE).unwrap();
+        let (t, truth) = (&loaded.task, loaded.truth.as_ref().unwrap());
+        let sc = &truth.scenarios;
+        let names: Vec<&str> = sc.iter().map(|s| s.name.as_str()).collect();
+        assert_eq!(names, ["small", "large", "opposite"]);
+        // Eq. 71's matrix, as the task's default truth.
+        assert!((sc[1].x_wb.translation.vector - truth.x_wb.translation.vector).norm() < 1e-12);
+        assert_eq!(
+            sc[0].reported,
+            Some(Reported {
+                nominal: true,
+                estimation: true
+            })
+        );
+        let put_down = t.steps.iter().find(|s| s.name == "put_down").unwrap();
+        assert_eq!(put_down.stop_error, Some(0.005));
+        assert_eq!(put_down.stop_force, None);
+        // A repeated scenario name, a bad threshold: the error names the place.
+        let e = load(&CRADLE.replacen("name = \"large\"", "name = \"small\"", 1))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("truth.scenarios[1]") && e.contains("small"),
+            "{e}"
+        );
+        let e = load(&CRADLE.replacen("stop_error = 0.005", "stop_error = -0.005", 1))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("stop_error") && e.contains("steps["), "{e}");
+        let e = load(&CRADLE.replacen(
+            "speed_scale = 0.5\n",
+            "speed_scale = 0.5\nstop_force = nan\n",
+            1,
+        ))
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("stop_force"), "{e}");
+    }
+}
