@@ -119,3 +119,127 @@ pub fn classify(
         | ExecFailure::Robot { .. } => Breakdown::PlanOrRobot { step },
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::seat::NotSeated;
+    use touchfit::control::{ControlError, StopReason};
+    use touchfit::estimate::EstimateError;
+    use touchfit::kinematics::IkStructureError;
+    use touchfit::math::Pose;
+    use touchfit::path::{PathError, SingularityReason};
+    use touchfit::task::{PlanError, StepRecord};
+
+    fn execution(kind: StepKind) -> Execution {
+        Execution {
+            steps: vec![StepRecord {
+                name: "touch".into(),
+                kind,
+                t_start: 0.0,
+                t_end: 1.0,
+                samples: 500,
+                stop: StopReason::Completed,
+                max_position_error: 0.0,
+                knots: 10,
+            }],
+            updates: Vec::new(),
+            x_wb_final: Pose::identity(),
+            failure: None,
+            end_time: 1.0,
+        }
+    }
+
+    fn cause(f: ExecFailure, kind: StepKind) -> String {
+        classify(
+            false,
+            Some(&RunFailure::Exec(f)),
+            &execution(kind),
+            (0.0, 0.0),
+        )
+        .unwrap()
+        .to_string()
+    }
+
+    fn step() -> String {
+        "touch".to_string()
+    }
+
+    #[test]
+    fn every_exec_failure_maps_to_a_named_cause() {
+        let estimation = |cause| ExecFailure::Estimation {
+            step: step(),
+            cause,
+        };
+        let g = StepKind::Guarded;
+        assert_eq!(
+            cause(estimation(EstimationFailure::NoContact), g),
+            "guarded move `touch` missed the face"
+        );
+        assert_eq!(
+            cause(estimation(EstimationFailure::NoContact), StepKind::Insert),
+            "`touch` ended without reaching contact"
+        );
+        for c in [
+            EstimationFailure::NoContactPoint,
+            EstimationFailure::NotAPlane,
+            EstimationFailure::NoDirection,
+            EstimationFailure::Fit(EstimateError::Invalid("collinear points".into())),
+        ] {
+            assert_eq!(
+                cause(estimation(c), g),
+                "no usable contact data from `touch`"
+            );
+        }
+        let singular = ExecFailure::Singular {
+            step: step(),
+            between: (3, 4),
+            reason: SingularityReason::Orientation,
+        };
+        assert_eq!(cause(singular, g), "path of `touch` went singular");
+        let unreachable = ExecFailure::Unreachable {
+            step: step(),
+            knot: 7,
+        };
+        assert_eq!(cause(unreachable, g), "a pose of `touch` was out of reach");
+        let plan_or_robot = [
+            ExecFailure::Plan(PlanError::Incomplete {
+                step: step(),
+                message: "no direction".into(),
+            }),
+            ExecFailure::Path {
+                step: step(),
+                source: PathError::TooFewKnots { found: 1, min: 2 },
+            },
+            ExecFailure::Robot {
+                step: step(),
+                source: ControlError::SingularJacobian {
+                    pivot_ratio: 1e-12,
+                    tolerance: 1e-9,
+                },
+            },
+        ];
+        for f in plan_or_robot {
+            assert_eq!(cause(f, g), "planning or the robot failed in `touch`");
+        }
+        let ik = ExecFailure::Ik(IkStructureError {
+            model: "other".into(),
+            reason: "not a WAM".into(),
+        });
+        assert_eq!(cause(ik, g), "planning or the robot failed in ``");
+    }
+
+    #[test]
+    fn completed_runs_are_classified_by_the_final_estimate() {
+        let ex = execution(StepKind::Guarded);
+        let jam = RunFailure::NotSeated(NotSeated::Jammed {
+            axis_error_deg: 5.0,
+            height_m: 0.02,
+        });
+        let good = classify(false, Some(&jam), &ex, (0.001, 0.1)).unwrap();
+        assert_eq!(good, Breakdown::EstimateGoodJammed);
+        let off = classify(false, Some(&jam), &ex, (0.01, 0.1)).unwrap();
+        assert_eq!(off, Breakdown::EstimateOffJammed);
+        assert_eq!(classify(true, Some(&jam), &ex, (0.01, 0.1)), None);
+    }
+}

@@ -1,0 +1,64 @@
+//! Same seed, same result: the demo run through the library reproduces
+//! tests/reference/demo.json (made before the architecture change; refreshed only by
+//! scripts/refresh-reference.sh) in every field but the wall times and the schema version.
+
+use serde_json::Value;
+use std::path::Path;
+use touchfit::task::LoadedTask;
+use touchfit_lab::demo::{demo_record, run_scenarios};
+
+fn strip(v: Value) -> Value {
+    match v {
+        Value::Object(m) => Value::Object(
+            m.into_iter()
+                .filter(|(k, _)| !matches!(k.as_str(), "wall_time_s" | "wall_s" | "schema_version"))
+                .map(|(k, v)| (k, strip(v)))
+                .collect(),
+        ),
+        Value::Array(a) => Value::Array(a.into_iter().map(strip).collect()),
+        v => v,
+    }
+}
+
+/// The first path at which two JSON values differ.
+fn first_difference(a: &Value, b: &Value, at: &str) -> Option<String> {
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            for k in x.keys().chain(y.keys()) {
+                let d = first_difference(
+                    x.get(k).unwrap_or(&Value::Null),
+                    y.get(k).unwrap_or(&Value::Null),
+                    &format!("{at}.{k}"),
+                );
+                if d.is_some() {
+                    return d;
+                }
+            }
+            None
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => x
+            .iter()
+            .zip(y)
+            .enumerate()
+            .find_map(|(i, (p, q))| first_difference(p, q, &format!("{at}[{i}]"))),
+        _ if a == b => None,
+        _ => Some(format!("{at}: {a} against {b}")),
+    }
+}
+
+#[test]
+fn the_demo_reproduces_the_reference_record() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let loaded = LoadedTask::from_file(root.join("tasks/cradle.toml")).unwrap();
+    let (task, truth) = (loaded.task, loaded.truth.unwrap());
+    let rows = run_scenarios(&task, &truth, truth.seed, None).unwrap();
+    let got = serde_json::to_value(demo_record(&task, truth.seed, &rows, 0.0)).unwrap();
+    let want: Value = serde_json::from_str(
+        &std::fs::read_to_string(root.join("tests/reference/demo.json")).unwrap(),
+    )
+    .unwrap();
+    let (got, want) = (strip(got), strip(want));
+    if let Some(d) = first_difference(&got, &want, "demo") {
+        panic!("the demo differs from tests/reference/demo.json at {d}");
+    }
+}
