@@ -1,6 +1,7 @@
 //! Same seed, same result: the demo run through the library reproduces
 //! tests/reference/demo.json (made before the architecture change; refreshed only by
-//! scripts/refresh-reference.sh) in every field but the wall times and the schema version.
+//! scripts/refresh-reference.sh) in every field but the wall times and the schema version:
+//! bit for bit in an optimised build (see [`EXACT`]).
 
 use serde_json::Value;
 use std::path::Path;
@@ -19,6 +20,12 @@ fn strip(v: Value) -> Value {
         v => v,
     }
 }
+
+/// Optimised builds must reproduce the reference exactly. An unoptimised build may differ in
+/// the last bit of a number (LLVM lowers `powi` differently at different optimisation
+/// levels), so there numbers are compared to 1e-9 relative and everything else exactly; CI
+/// runs this test with `--release` too.
+const EXACT: bool = !cfg!(debug_assertions);
 
 /// The first path at which two JSON values differ.
 fn first_difference(a: &Value, b: &Value, at: &str) -> Option<String> {
@@ -41,6 +48,11 @@ fn first_difference(a: &Value, b: &Value, at: &str) -> Option<String> {
             .zip(y)
             .enumerate()
             .find_map(|(i, (p, q))| first_difference(p, q, &format!("{at}[{i}]"))),
+        (Value::Number(x), Value::Number(y)) if !EXACT => {
+            let (x, y) = (x.as_f64().unwrap_or(f64::NAN), y.as_f64().unwrap_or(f64::NAN));
+            ((x - y).abs() > 1e-9 * x.abs().max(y.abs()))
+                .then(|| format!("{at}: {x} against {y} (relative 1e-9)"))
+        }
         _ if a == b => None,
         _ => Some(format!("{at}: {a} against {b}")),
     }
