@@ -142,20 +142,8 @@ impl ArmDynamics {
     /// Link frames 1..7 in the world frame at `q`.
     #[must_use]
     pub fn frames(&self, q: &Joints) -> [Frame; DOF] {
-        // The same composition as kinematics::link_frames, on this struct's own DH rows.
-        let mut acc = Frame::IDENTITY;
-        let mut out = [Frame::IDENTITY; DOF];
-        for i in 0..DOF {
-            let r = &self.dh[i];
-            acc = acc.compose(&crate::kinematics::dh_transform(
-                r.a,
-                r.alpha,
-                r.d,
-                q[i] + r.theta_offset,
-            ));
-            out[i] = acc;
-        }
-        out
+        // The one DH loop of the kinematics, on this struct's own DH rows.
+        crate::kinematics::dh_chain_frames(&self.dh, q)
     }
 
     /// Inverse dynamics by recursive Newton-Euler: the joint torques

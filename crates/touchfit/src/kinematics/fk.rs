@@ -1,91 +1,20 @@
-//! Forward kinematics of every link frame (Eq. 14, Eqs. 75-81), the geometric Jacobian and
-//! Yoshikawa's manipulability measure.
+//! Forward kinematics of every link frame (Eq. 14, Eqs. 75-81, composed by
+//! [`super::dh::compose_dh_chain`]), the geometric Jacobian and Yoshikawa's manipulability
+//! measure.
 
+use super::dh::{compose_dh_chain, dh_chain_frames, Frame};
 use crate::math::{Joints, Pose, DOF};
 use crate::model::ArmModel;
-use nalgebra::{Isometry3, Matrix3, Matrix6, SMatrix, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix6, SMatrix, Vector3};
 
 /// The 6x7 geometric Jacobian. Rows 0-2: linear velocity of the chosen point; rows 3-5:
 /// angular velocity; both in the world frame.
 pub type Jacobian = SMatrix<f64, 6, DOF>;
 
-/// A rigid frame as a rotation matrix and an origin; the representation FK composes in
-/// (cheaper than quaternions for the products and the columns the Jacobian needs).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Frame {
-    /// Rotation: the frame's axes as columns, in world coordinates.
-    pub r: Matrix3<f64>,
-    /// Origin in world coordinates (m).
-    pub p: Vector3<f64>,
-}
-
-impl Frame {
-    /// The world frame itself.
-    pub const IDENTITY: Frame = Frame {
-        r: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
-        p: Vector3::new(0.0, 0.0, 0.0),
-    };
-
-    /// Composition `self * other`.
-    #[inline]
-    #[must_use]
-    pub fn compose(&self, other: &Frame) -> Frame {
-        Frame {
-            r: self.r * other.r,
-            p: self.r * other.p + self.p,
-        }
-    }
-
-    /// As a pose. The rotation matrix is orthonormal to rounding, so the quaternion
-    /// conversion is exact to rounding.
-    #[must_use]
-    pub fn to_pose(&self) -> Pose {
-        let rot = nalgebra::Rotation3::from_matrix_unchecked(self.r);
-        Isometry3::from_parts(
-            Translation3::from(self.p),
-            UnitQuaternion::from_rotation_matrix(&rot),
-        )
-    }
-
-    /// From a pose.
-    #[must_use]
-    pub fn from_pose(x: &Pose) -> Frame {
-        Frame {
-            r: *x.rotation.to_rotation_matrix().matrix(),
-            p: x.translation.vector,
-        }
-    }
-}
-
-/// The transform of one DH row for joint angle `theta` (Eq. 14):
-/// `Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha)`.
-#[inline]
-#[must_use]
-pub fn dh_transform(a: f64, alpha: f64, d: f64, theta: f64) -> Frame {
-    let (st, ct) = theta.sin_cos();
-    let (sa, ca) = alpha.sin_cos();
-    Frame {
-        r: Matrix3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca),
-        p: Vector3::new(a * ct, a * st, d),
-    }
-}
-
 /// Frames 1..7 of the links in the world frame, `x_w1 .. x_w7` (frame 7 is the tool plate).
 #[must_use]
 pub fn link_frames(model: &ArmModel, q: &Joints) -> [Frame; DOF] {
-    let mut out = [Frame::IDENTITY; DOF];
-    let mut acc = Frame::IDENTITY;
-    for i in 0..DOF {
-        let row = &model.dh[i];
-        acc = acc.compose(&dh_transform(
-            row.a,
-            row.alpha,
-            row.d,
-            q[i] + row.theta_offset,
-        ));
-        out[i] = acc;
-    }
-    out
+    dh_chain_frames(&model.dh, q)
 }
 
 /// Poses of link frames 1..7 in the world frame (forward kinematics of every link).
@@ -114,17 +43,7 @@ pub fn fk(model: &ArmModel, q: &Joints) -> Pose {
 #[inline]
 #[must_use]
 pub fn fk_frame(model: &ArmModel, q: &Joints) -> Frame {
-    let mut acc = Frame::IDENTITY;
-    for i in 0..DOF {
-        let row = &model.dh[i];
-        acc = acc.compose(&dh_transform(
-            row.a,
-            row.alpha,
-            row.d,
-            q[i] + row.theta_offset,
-        ));
-    }
-    acc
+    compose_dh_chain(&model.dh, q, |_, _| {})
 }
 
 /// The geometric Jacobian of the tool-plate origin, in the world frame: `[v; w] = J qdot`.
@@ -195,23 +114,6 @@ mod tests {
         assert!((x.translation.vector - Vector3::new(0.0, 0.0, 0.91)).norm() < 1e-12);
         // Eqs. 75-81 at zero: product of the fixed twists is the identity rotation.
         assert!(x.rotation.angle() < 1e-12);
-    }
-
-    #[test]
-    fn dh_matches_printed_matrices() {
-        // Eq. 77 (2T3) and Eq. 78 (3T4) at an arbitrary angle.
-        let m = ArmModel::wam();
-        let t = 0.7f64;
-        let (s, c) = t.sin_cos();
-        let k = 0.045;
-        let f = dh_transform(m.dh[2].a, m.dh[2].alpha, m.dh[2].d, t);
-        let expect = Matrix3::new(c, 0.0, -s, s, 0.0, c, 0.0, -1.0, 0.0);
-        assert!((f.r - expect).norm() < 1e-15);
-        assert!((f.p - Vector3::new(k * c, k * s, 0.55)).norm() < 1e-15);
-        let f = dh_transform(m.dh[3].a, m.dh[3].alpha, m.dh[3].d, t);
-        let expect = Matrix3::new(c, 0.0, s, s, 0.0, -c, 0.0, 1.0, 0.0);
-        assert!((f.r - expect).norm() < 1e-15);
-        assert!((f.p - Vector3::new(-k * c, -k * s, 0.0)).norm() < 1e-15);
     }
 
     #[test]

@@ -5,7 +5,7 @@
 //! 2 (theta6) = 8 candidates; those inside the joint limits (after trying 2*pi shifts, which
 //! joint 5's range of [-4.8, 1.3] needs) are returned.
 
-use super::fk::Frame;
+use super::dh::Frame;
 use crate::math::{wrap_angle, Joints, Pose, DOF};
 use crate::model::ArmModel;
 use nalgebra::{Matrix3, Vector3};

@@ -1,13 +1,15 @@
 //! Kinematics of the arm: forward kinematics of every link, the geometric Jacobian,
 //! manipulability, the WAM's analytic IK with theta3 free, and closest-IK search.
 
+mod dh;
 mod fk;
 mod ik;
 mod search;
 
+pub use dh::{compose_dh_chain, dh_chain_frames, dh_transform, Frame};
 pub use fk::{
-    dh_transform, fk, fk_all, fk_frame, jacobian_from_frames, jacobian_world, jacobian_world_at,
-    link_frames, manipulability, manipulability_of, Frame, Jacobian,
+    fk, fk_all, fk_frame, jacobian_from_frames, jacobian_world, jacobian_world_at, link_frames,
+    manipulability, manipulability_of, Jacobian,
 };
 pub use ik::{IkSolutions, IkStructureError, WamIk};
 pub use search::{

@@ -1,7 +1,7 @@
 //! Closest-IK search over the free shoulder angle theta3 (dissertation 2.3.1, 3.2.1):
 //! the solution nearest (Manhattan distance) to a reference configuration.
 
-use super::fk::Frame;
+use super::dh::Frame;
 use super::ik::WamIk;
 use crate::math::{Joints, Pose, DOF};
 
@@ -608,7 +608,7 @@ fn best_over_theta3(
     if !(step.is_finite() && step > 0.0) {
         return None;
     }
-    let frame = super::fk::Frame::from_pose(x_we);
+    let frame = super::dh::Frame::from_pose(x_we);
     let n = ((hi - lo) / step).floor() as usize + 1;
     let mut best: Option<(Joints, f64, f64)> = None;
     for i in 0..n {

@@ -1,0 +1,140 @@
+//! The one DH loop: a link's transform from its DH row (Eq. 14) and the chain of them
+//! composed from the shoulder out (Eqs. 75-81). Forward kinematics, the per-link frames, the
+//! Jacobian and the dynamics' recursive Newton-Euler all compose the chain here, so they
+//! agree to the last bit (the simulator is chaotic: a reordered product would change runs).
+
+use crate::math::{Joints, Pose, DOF};
+use crate::model::DhRow;
+use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
+
+/// A rigid frame as a rotation matrix and an origin; the representation FK composes in
+/// (cheaper than quaternions for the products and the columns the Jacobian needs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frame {
+    /// Rotation: the frame's axes as columns, in world coordinates.
+    pub r: Matrix3<f64>,
+    /// Origin in world coordinates (m).
+    pub p: Vector3<f64>,
+}
+
+impl Frame {
+    /// The world frame itself.
+    pub const IDENTITY: Frame = Frame {
+        r: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+        p: Vector3::new(0.0, 0.0, 0.0),
+    };
+
+    /// Composition `self * other`.
+    #[inline]
+    #[must_use]
+    pub fn compose(&self, other: &Frame) -> Frame {
+        Frame {
+            r: self.r * other.r,
+            p: self.r * other.p + self.p,
+        }
+    }
+
+    /// As a pose. The rotation matrix is orthonormal to rounding, so the quaternion
+    /// conversion is exact to rounding.
+    #[must_use]
+    pub fn to_pose(&self) -> Pose {
+        let rot = nalgebra::Rotation3::from_matrix_unchecked(self.r);
+        Isometry3::from_parts(
+            Translation3::from(self.p),
+            UnitQuaternion::from_rotation_matrix(&rot),
+        )
+    }
+
+    /// From a pose.
+    #[must_use]
+    pub fn from_pose(x: &Pose) -> Frame {
+        Frame {
+            r: *x.rotation.to_rotation_matrix().matrix(),
+            p: x.translation.vector,
+        }
+    }
+}
+
+/// The transform of one DH row for joint angle `theta` (Eq. 14):
+/// `Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha)`.
+#[inline]
+#[must_use]
+pub fn dh_transform(a: f64, alpha: f64, d: f64, theta: f64) -> Frame {
+    let (st, ct) = theta.sin_cos();
+    let (sa, ca) = alpha.sin_cos();
+    Frame {
+        r: Matrix3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca),
+        p: Vector3::new(a * ct, a * st, d),
+    }
+}
+
+/// Composes the DH chain `x_w1 = T_1`, `x_wi = x_w(i-1) T_i` (Eq. 14 for each `T_i`), calling
+/// `visit(i, &x_w(i+1))` after each link (0-based `i`), and returns the last frame (the tool
+/// plate, `x_we`).
+///
+/// The product is always taken in this order, left to right, with `q_i + theta_offset_i` as
+/// the angle: every caller gets bitwise the same frames.
+#[inline]
+pub fn compose_dh_chain(
+    dh: &[DhRow; DOF],
+    q: &Joints,
+    mut visit: impl FnMut(usize, &Frame),
+) -> Frame {
+    let mut acc = Frame::IDENTITY;
+    for i in 0..DOF {
+        let row = &dh[i];
+        acc = acc.compose(&dh_transform(
+            row.a,
+            row.alpha,
+            row.d,
+            q[i] + row.theta_offset,
+        ));
+        visit(i, &acc);
+    }
+    acc
+}
+
+/// Frames 1..7 of the links of the DH table `dh` in the world frame, `x_w1 .. x_w7`.
+#[must_use]
+pub fn dh_chain_frames(dh: &[DhRow; DOF], q: &Joints) -> [Frame; DOF] {
+    let mut out = [Frame::IDENTITY; DOF];
+    compose_dh_chain(dh, q, |i, x_wi| out[i] = *x_wi);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::ArmModel;
+
+    #[test]
+    fn dh_matches_printed_matrices() {
+        // Eq. 77 (2T3) and Eq. 78 (3T4) at an arbitrary angle.
+        let m = ArmModel::wam();
+        let t = 0.7f64;
+        let (s, c) = t.sin_cos();
+        let k = 0.045;
+        let f = dh_transform(m.dh[2].a, m.dh[2].alpha, m.dh[2].d, t);
+        let expect = Matrix3::new(c, 0.0, -s, s, 0.0, c, 0.0, -1.0, 0.0);
+        assert!((f.r - expect).norm() < 1e-15);
+        assert!((f.p - Vector3::new(k * c, k * s, 0.55)).norm() < 1e-15);
+        let f = dh_transform(m.dh[3].a, m.dh[3].alpha, m.dh[3].d, t);
+        let expect = Matrix3::new(c, 0.0, s, s, 0.0, -c, 0.0, 1.0, 0.0);
+        assert!((f.r - expect).norm() < 1e-15);
+        assert!((f.p - Vector3::new(-k * c, -k * s, 0.0)).norm() < 1e-15);
+    }
+
+    #[test]
+    fn the_chain_visits_every_frame_and_ends_in_the_last() {
+        let m = ArmModel::wam();
+        let q = Joints::from([0.2, 0.5, -0.3, 1.5, 0.4, 0.8, -0.2]);
+        let all = dh_chain_frames(&m.dh, &q);
+        let mut seen = 0;
+        let last = compose_dh_chain(&m.dh, &q, |i, x_wi| {
+            assert_eq!(*x_wi, all[i]);
+            seen += 1;
+        });
+        assert_eq!(seen, DOF);
+        assert_eq!(last, all[DOF - 1]);
+    }
+}
