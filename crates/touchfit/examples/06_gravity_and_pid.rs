@@ -9,8 +9,8 @@
 
 use nalgebra::Vector3;
 use touchfit::{
-    fk_frame, jacobian_world, ArmDynamics, ArmModel, JointController, Joints, ModelRobot,
-    PenaltyWall, PidGains, Robot, SampledTrajectory, TrajectoryFollower,
+    fk_frame, gravity_torques, jacobian_world, ArmDynamics, ArmModel, JointController, Joints,
+    ModelRobot, PenaltyWall, PidGains, Robot, SampledTrajectory, TrajectoryFollower,
 };
 
 fn main() {
@@ -26,7 +26,7 @@ fn main() {
             Joints::from([0.0, 0.9, 0.0, 1.2, 0.0, 0.6, 0.0]),
         ),
     ] {
-        let g = dynamics.gravity_torques(&q);
+        let g = gravity_torques(&dynamics, &q);
         let row: Vec<String> = g.iter().map(|t| format!("{t:7.3}")).collect();
         println!("  {name:20} [{}]", row.join(" "));
     }

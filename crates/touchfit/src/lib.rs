@@ -27,6 +27,7 @@
 #![warn(missing_docs)]
 
 mod control;
+mod dynamics;
 mod estimate;
 mod geometry;
 mod kinematics;
@@ -37,6 +38,11 @@ mod robot;
 mod task;
 
 pub use control::*;
+pub use dynamics::{
+    com_positions, coriolis_torques, forward_dynamics, gravity_torques, inverse_dynamics,
+    kinetic_energy, mass_matrix, potential_energy, rnea, ArmDynamics, JointMatrix, Payload,
+    STANDARD_GRAVITY,
+};
 pub use estimate::*;
 pub use geometry::*;
 pub use kinematics::*;

@@ -3,8 +3,9 @@
 
 use super::{median_ns, BenchRow};
 use touchfit::{
-    estimate_force, ArmDynamics, ArmModel, JointController, Joints, ModelRobot, PidGains, Robot,
-    RobotError, RobotState, SampledTrajectory, TrajectoryFollower,
+    estimate_force, forward_dynamics, gravity_torques, inverse_dynamics, mass_matrix, ArmDynamics,
+    ArmModel, JointController, Joints, ModelRobot, PidGains, Robot, RobotError, RobotState,
+    SampledTrajectory, TrajectoryFollower,
 };
 
 /// Measures the control figures.
@@ -15,10 +16,10 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
     let q = Joints::from([0.3, 0.6, -0.4, 1.6, 0.2, 0.7, -0.1]);
     let qd = Joints::from([0.1, -0.2, 0.3, 0.1, -0.5, 0.2, 0.4]);
     let tau = Joints::from([1.0, 5.0, -0.5, 2.0, 0.1, -0.2, 0.05]);
-    let gravity_ns = median_ns(reps, || d.gravity_torques(&q));
-    let id_ns = median_ns(reps, || d.inverse_dynamics(&q, &qd, &tau));
-    let mass_ns = median_ns(reps, || d.mass_matrix(&q));
-    let fd_ns = median_ns(reps, || d.forward_dynamics(&q, &qd, &tau));
+    let gravity_ns = median_ns(reps, || gravity_torques(&d, &q));
+    let id_ns = median_ns(reps, || inverse_dynamics(&d, &q, &qd, &tau));
+    let mass_ns = median_ns(reps, || mass_matrix(&d, &q));
+    let fd_ns = median_ns(reps, || forward_dynamics(&d, &q, &qd, &tau));
     let force_ns = median_ns(reps, || estimate_force(&m, &q, &tau));
     let mut ctl = JointController::experiments(&m);
     let tick_ns = median_ns(reps, || ctl.update(0.002, &q, &qd, &q, &Joints::zeros()));

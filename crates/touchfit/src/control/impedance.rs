@@ -11,8 +11,8 @@
 //! angle"), `v`, `w` the tool plate's linear and angular velocity `J qd`. Eq. 21 damps the
 //! measured velocity; a desired twist may be given (zero reproduces Eq. 21).
 
-use crate::control::dynamics::ArmDynamics;
 use crate::control::pid::{saturate, TorqueCommand};
+use crate::dynamics::{gravity_torques, ArmDynamics};
 use crate::kinematics::{jacobian_from_frames, link_frames};
 use crate::math::{Joints, Pose, DOF};
 use crate::model::ArmModel;
@@ -120,7 +120,7 @@ impl CartesianImpedance {
         let gravity = self
             .gravity_model
             .as_ref()
-            .map_or_else(Joints::zeros, |d| d.gravity_torques(q));
+            .map_or_else(Joints::zeros, |d| gravity_torques(d, q));
         TorqueCommand {
             total: gravity + pid,
             pid,
@@ -226,6 +226,6 @@ mod tests {
         c.gravity_model = Some(ArmDynamics::new(&m));
         let cmd = c.torques(&m, &q, &Joints::zeros(), &x_d, &z3, &z3);
         assert!(cmd.pid.iter().all(|t| t.abs() <= 0.05));
-        assert!((cmd.total - cmd.pid - ArmDynamics::new(&m).gravity_torques(&q)).norm() < 1e-12);
+        assert!((cmd.total - cmd.pid - gravity_torques(&ArmDynamics::new(&m), &q)).norm() < 1e-12);
     }
 }

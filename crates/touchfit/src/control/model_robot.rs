@@ -8,8 +8,8 @@
 //! the controller and the follower without the physics engine; the simulator crate is the
 //! stand-in for the WAM.
 
-use crate::control::dynamics::ArmDynamics;
-use crate::kinematics::{jacobian_from_frames, Frame};
+use crate::dynamics::{forward_dynamics, ArmDynamics};
+use crate::kinematics::{dh_chain_frames, jacobian_from_frames, Frame};
 use crate::math::{Joints, DOF};
 use crate::robot::{check_torques, Robot, RobotError, RobotState};
 use nalgebra::Vector3;
@@ -113,16 +113,16 @@ impl Robot for ModelRobot {
         let h = self.period / self.substeps as f64;
         let mut f_sum = Vector3::zeros();
         for _ in 0..self.substeps {
-            let frames = self.plant.frames(&self.q);
+            let frames = dh_chain_frames(&self.plant.dh, &self.q);
             let (f, tau_wall) = self.wall_torques(&frames, &self.qd);
             f_sum += f;
             let total = tau + tau_wall - self.joint_damping.component_mul(&self.qd);
-            let qdd = self
-                .plant
-                .forward_dynamics(&self.q, &self.qd, &total)
-                .ok_or_else(|| RobotError::Failure {
-                    time: self.time(),
-                    message: "mass matrix not positive definite".into(),
+            let qdd =
+                forward_dynamics(&self.plant, &self.q, &self.qd, &total).ok_or_else(|| {
+                    RobotError::Failure {
+                        time: self.time(),
+                        message: "mass matrix not positive definite".into(),
+                    }
                 })?;
             // Semi-implicit (symplectic) Euler: velocity first, then position with it.
             self.qd += qdd * h;

@@ -26,7 +26,7 @@
 //! behaves the same until the error changes sign, after which the literal form would stay
 //! saturated for as long as it had wound up; libbarrett clamps the accumulator as here.)
 
-use crate::control::dynamics::ArmDynamics;
+use crate::dynamics::{gravity_torques, ArmDynamics};
 use crate::math::Joints;
 use crate::model::ArmModel;
 
@@ -262,7 +262,7 @@ impl JointController {
     pub fn gravity(&self, q: &Joints) -> Joints {
         self.gravity_model
             .as_ref()
-            .map_or_else(Joints::zeros, |d| d.gravity_torques(q))
+            .map_or_else(Joints::zeros, |d| gravity_torques(d, q))
     }
 
     /// One tick of Eq. 17: `tau = G_hat(q) + sat(Kp e + Kd e_dot + sat(I, v), w)`.
@@ -296,7 +296,7 @@ mod tests {
         let m = ArmModel::wam();
         let g = PidGains::from_model(&m);
         let t = 1.0 / m.control.control_rate_hz;
-        let bare = crate::control::ArmDynamics::new(&m).mass_matrix(&m.home)[(6, 6)];
+        let bare = crate::dynamics::mass_matrix(&ArmDynamics::new(&m), &m.home)[(6, 6)];
         assert!(zoh_pd_spectral_radius(g.kp[6], g.kd[6], bare, t) > 1.0);
         let a = g.stabilising_armature(t);
         for i in 0..DOF {
@@ -448,7 +448,7 @@ mod tests {
         let m = ArmModel::wam();
         let mut c = JointController::experiments(&m);
         let q = Joints::from([0.2, 1.0, 0.3, 1.4, 0.2, 0.5, 0.1]);
-        let g = ArmDynamics::new(&m).gravity_torques(&q);
+        let g = gravity_torques(&ArmDynamics::new(&m), &q);
         // Joint 2's gravity load here exceeds its 15 N m PID limit: compensation must not be
         // clipped with it.
         assert!(g[1].abs() > 15.0, "{}", g[1]);
