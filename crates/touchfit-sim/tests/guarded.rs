@@ -74,7 +74,7 @@ fn pressing_force_is_bounded_and_estimated() {
     let model = scene.arm.clone();
     let mut sim = SimRobot::new(&scene).unwrap();
     let mut ctl = JointController::experiments(&model);
-    let limit = ctl.pid.output_limit;
+    let torque_limits = ctl.pid.torque_limits;
     let log = run(&mut sim, &mut ctl, &knots, 0.6, 600, None);
     let mut worst_ratio: f64 = 0.0;
     let mut worst_bound_use: f64 = 0.0;
@@ -84,7 +84,7 @@ fn pressing_force_is_bounded_and_estimated() {
         if f_true.norm() < 1e-9 {
             continue;
         }
-        let bound = force_bound(&model, &t.q, &limit);
+        let bound = force_bound(&model, &t.q, &torque_limits);
         // In steady contact (arm at rest), the equilibrium bound must hold.
         if t.truth.qd.norm() < 1e-3 {
             worst_bound_use = worst_bound_use.max(f_true.norm() / bound);
@@ -108,7 +108,7 @@ fn pressing_force_is_bounded_and_estimated() {
          worst relative error {:.1} %, worst force/bound {:.2}",
         f_last.as_slice(),
         &w.as_slice()[..3],
-        force_bound(&model, &last.q, &limit),
+        force_bound(&model, &last.q, &torque_limits),
         worst_ratio * 100.0,
         worst_bound_use
     );

@@ -33,7 +33,7 @@ fn main() {
     println!(
         "  experiments' PID limits  [{}]",
         wam.control
-            .torque_limit_experiments
+            .torque_limits
             .iter()
             .map(|t| format!("{t:7.3}"))
             .collect::<Vec<_>>()

@@ -242,7 +242,7 @@ fn guarded_move_into_a_wall_stops_on_position_error_and_eq_22_reads_the_contact(
     // |tau_i| <= w_i, so f <= min_i w_i / |(J_p^T n)_i| (joint 4 binds here, ~25 N). While
     // the plan keeps pushing, the arm still moves (|qd| ~ 0.1 rad/s, sliding along the
     // frictionless wall) and its inertia adds a few per cent: allow 15 %.
-    let w = m.control.torque_limit_experiments;
+    let w = m.control.torque_limits;
     let static_bound = |q: &Joints| {
         let jp = touchfit::jacobian_world(&m, q);
         let lever = jp.fixed_rows::<3>(0).transpose() * Vector3::new(1.0, 0.0, 0.0);

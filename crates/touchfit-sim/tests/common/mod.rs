@@ -115,10 +115,11 @@ pub fn force_estimate(model: &ArmModel, q: &Joints, tau_pid: &Joints) -> Vector6
     jt.svd(true, true).solve(tau_pid, 1e-12).unwrap()
 }
 
-/// The largest force (not moment) at the tool plate that torques within +-`limit` can hold
-/// in equilibrium: every equilibrium wrench is F = (J^T)^+ tau with |tau_i| <= limit_i, and
+/// The largest force (not moment) at the tool plate that torques within +-`torque_limits`
+/// can hold in equilibrium: every equilibrium wrench is F = (J^T)^+ tau with
+/// |tau_i| <= torque_limits_i, and
 /// |F| is convex in tau, so its maximum over the box is at one of the 2^7 vertices.
-pub fn force_bound(model: &ArmModel, q: &Joints, limit: &Joints) -> f64 {
+pub fn force_bound(model: &ArmModel, q: &Joints, torque_limits: &Joints) -> f64 {
     let j = jacobian_world(model, q);
     let jt: SMatrix<f64, DOF, 6> = j.transpose();
     let pinv = jt.pseudo_inverse(1e-12).unwrap();
@@ -126,9 +127,9 @@ pub fn force_bound(model: &ArmModel, q: &Joints, limit: &Joints) -> f64 {
     for mask in 0..(1u32 << DOF) {
         let tau = Joints::from_fn(|i, _| {
             if mask & (1 << i) != 0 {
-                limit[i]
+                torque_limits[i]
             } else {
-                -limit[i]
+                -torque_limits[i]
             }
         });
         let w = pinv * tau;

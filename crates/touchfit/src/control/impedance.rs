@@ -65,7 +65,7 @@ pub struct CartesianImpedance {
     pub gains: ImpedanceGains,
     /// Optional per-joint saturation of the impedance torques (the gravity model is added
     /// outside it, as in Eq. 17).
-    pub torque_limit: Option<Joints>,
+    pub torque_limits: Option<Joints>,
     /// The gravity model; `None` switches compensation off.
     pub gravity_model: Option<ArmDynamics>,
 }
@@ -76,7 +76,7 @@ impl CartesianImpedance {
     pub fn new(model: &ArmModel) -> CartesianImpedance {
         CartesianImpedance {
             gains: ImpedanceGains::default(),
-            torque_limit: None,
+            torque_limits: None,
             gravity_model: Some(ArmDynamics::new(model)),
         }
     }
@@ -113,7 +113,7 @@ impl CartesianImpedance {
         let jp = j.fixed_rows::<3>(0);
         let jw = j.fixed_rows::<3>(3);
         let raw = -(jp.transpose() * f) - jw.transpose() * m;
-        let pid = match &self.torque_limit {
+        let pid = match &self.torque_limits {
             Some(l) => saturate(&raw, l),
             None => raw,
         };
@@ -222,7 +222,7 @@ mod tests {
         let cmd = c.torques(&m, &q, &qd, &x_here, &z3, &z3);
         assert!(qd.dot(&cmd.pid) < 0.0);
         // Saturation applies per joint, gravity outside it.
-        c.torque_limit = Some(Joints::repeat(0.05));
+        c.torque_limits = Some(Joints::repeat(0.05));
         c.gravity_model = Some(ArmDynamics::new(&m));
         let cmd = c.torques(&m, &q, &Joints::zeros(), &x_d, &z3, &z3);
         assert!(cmd.pid.iter().all(|t| t.abs() <= 0.05));

@@ -32,8 +32,8 @@ use crate::model::ArmModel;
 
 /// Saturation of Eqs. 18-19, joint by joint: each `x_i` clamped into `[-|k_i|, |k_i|]`.
 ///
-/// NaN stays NaN (so the robot's torque check catches it) and a limit of infinity leaves
-/// the value unchanged.
+/// NaN stays NaN (so the robot's torque check catches it) and a bound `k_i` of infinity
+/// leaves the value unchanged.
 ///
 /// # Example
 /// ```
@@ -44,9 +44,9 @@ use crate::model::ArmModel;
 /// assert_eq!(s, Joints::from([1.0, -1.0, 0.5, 0.0, 2.0, -2.0, 1.0]));
 /// ```
 #[must_use]
-pub fn saturate(x: &Joints, limit: &Joints) -> Joints {
+pub fn saturate(x: &Joints, k: &Joints) -> Joints {
     Joints::from_fn(|i, _| {
-        let k = limit[i].abs();
+        let k = k[i].abs();
         // Eq. 19 written out (clamp would panic on a NaN limit).
         if x[i] > k {
             k
@@ -139,10 +139,14 @@ pub fn zoh_pd_spectral_radius(kp: f64, kd: f64, inertia: f64, period: f64) -> f6
 pub struct JointPid {
     /// The gains.
     pub gains: PidGains,
-    /// Saturation `v` of the integral term (N m), Eq. 17.
-    pub integral_limit: Joints,
-    /// Saturation `w` of the PID output (N m), Eq. 17; the gravity model is added outside.
-    pub output_limit: Joints,
+    /// Saturation `v` of the integral term `I` (N m), Eq. 17: a bound of its own, on the
+    /// integral's share of the output, not on the joint torque (every constructor here sets
+    /// it to `torque_limits`, capped by it in [`JointPid::with_torque_limits`]).
+    pub integral_limits: Joints,
+    /// The joint torque limits: saturation `w` of the PID output (N m), Eq. 17; the gravity
+    /// model is added outside. The model file's `[control] torque_limits`, the task's
+    /// `[arm] torque_limits`.
+    pub torque_limits: Joints,
     /// The integral term `sat(Ki * integral of e, v)` (N m).
     integral: Joints,
 }
@@ -150,11 +154,11 @@ pub struct JointPid {
 impl JointPid {
     /// A PID with the given gains and limits, integral at zero.
     #[must_use]
-    pub fn new(gains: PidGains, integral_limit: Joints, output_limit: Joints) -> JointPid {
+    pub fn new(gains: PidGains, integral_limits: Joints, torque_limits: Joints) -> JointPid {
         JointPid {
             gains,
-            integral_limit,
-            output_limit,
+            integral_limits,
+            torque_limits,
             integral: Joints::zeros(),
         }
     }
@@ -164,22 +168,23 @@ impl JointPid {
     /// contribute more than the whole output anyway.
     #[must_use]
     pub fn experiments(model: &ArmModel) -> JointPid {
-        let w = model.control.torque_limit_experiments;
+        let w = model.control.torque_limits;
         JointPid::new(PidGains::from_model(model), w, w)
     }
 
     /// libbarrett's gains and its default torque limits (25, 20, 15, 15, 5, 5, 5 N m).
     #[must_use]
     pub fn libbarrett(model: &ArmModel) -> JointPid {
-        let w = model.control.torque_limit_default;
+        let w = model.control.torque_limits_libbarrett;
         JointPid::new(PidGains::from_model(model), w, w)
     }
 
-    /// The same PID with another output limit `w` (and the integral limit capped to it).
+    /// The same PID with other torque limits `w` (and the integral limits capped to them).
     #[must_use]
-    pub fn with_output_limit(mut self, w: Joints) -> JointPid {
-        self.output_limit = w;
-        self.integral_limit = Joints::from_fn(|i, _| self.integral_limit[i].abs().min(w[i].abs()));
+    pub fn with_torque_limits(mut self, w: Joints) -> JointPid {
+        self.torque_limits = w;
+        self.integral_limits =
+            Joints::from_fn(|i, _| self.integral_limits[i].abs().min(w[i].abs()));
         self
     }
 
@@ -209,10 +214,10 @@ impl JointPid {
         let e_dot = qd_d - qd;
         // Integrate first (backward Euler): the newest error counts this tick.
         let acc = self.integral + self.gains.ki.component_mul(&e) * dt;
-        self.integral = saturate(&acc, &self.integral_limit);
+        self.integral = saturate(&acc, &self.integral_limits);
         let raw =
             self.gains.kp.component_mul(&e) + self.gains.kd.component_mul(&e_dot) + self.integral;
-        saturate(&raw, &self.output_limit)
+        saturate(&raw, &self.torque_limits)
     }
 }
 
@@ -419,7 +424,7 @@ mod tests {
     fn total_output_saturates_at_w_per_joint() {
         let m = ArmModel::wam();
         let mut pid = JointPid::experiments(&m);
-        let w = m.control.torque_limit_experiments;
+        let w = m.control.torque_limits;
         let z = Joints::zeros();
         let big = Joints::repeat(1.0);
         let tau = pid.update(0.002, &big, &z, &z, &z);
@@ -436,11 +441,11 @@ mod tests {
         let mut lb = JointPid::libbarrett(&m);
         assert_eq!(
             lb.update(0.002, &big, &z, &z, &z),
-            m.control.torque_limit_default
+            m.control.torque_limits_libbarrett
         );
-        // with_output_limit caps the integral limit too.
-        let p = JointPid::libbarrett(&m).with_output_limit(Joints::repeat(2.0));
-        assert!(p.integral_limit.iter().all(|&v| v <= 2.0));
+        // with_torque_limits caps the integral limits too.
+        let p = JointPid::libbarrett(&m).with_torque_limits(Joints::repeat(2.0));
+        assert!(p.integral_limits.iter().all(|&v| v <= 2.0));
     }
 
     #[test]

@@ -4,8 +4,8 @@
 //! - `name` (optional string)
 //! - `[kinematics]`: `dh` = 7 rows `[a, alpha, d]` or `[a, alpha, d, theta_offset]`;
 //!   `joint_min`, `joint_max`, `home` (7 numbers each); `d7_libbarrett` (optional, unused).
-//! - `[control]`: `kp`, `ki`, `kd`, `control_signal_limit_experiments`,
-//!   `control_signal_limit_libbarrett` (7 numbers each), `control_rate_hz`,
+//! - `[control]`: `kp`, `ki`, `kd`, `torque_limits`,
+//!   `torque_limits_libbarrett` (7 numbers each), `control_rate_hz`,
 //!   `position_error_max_m`.
 //! - `[dynamics]` (optional): `joint_damping` (7 numbers, N m s / rad; default 0).
 //! - `[[links]]` x 7: `mass`, `com` (3), `inertia` (3x3 about the centre of mass), and
@@ -84,13 +84,13 @@ struct FileKinematics {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FileControl {
-    control_signal_limit_experiments: [f64; DOF],
+    torque_limits: [f64; DOF],
     control_rate_hz: f64,
     position_error_max_m: f64,
     kp: [f64; DOF],
     ki: [f64; DOF],
     kd: [f64; DOF],
-    control_signal_limit_libbarrett: [f64; DOF],
+    torque_limits_libbarrett: [f64; DOF],
 }
 
 #[derive(Deserialize)]
@@ -180,13 +180,10 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<ArmModel, ModelError> {
         ("control.kp", &c.kp),
         ("control.ki", &c.ki),
         ("control.kd", &c.kd),
+        ("control.torque_limits", &c.torque_limits),
         (
-            "control.control_signal_limit_experiments",
-            &c.control_signal_limit_experiments,
-        ),
-        (
-            "control.control_signal_limit_libbarrett",
-            &c.control_signal_limit_libbarrett,
+            "control.torque_limits_libbarrett",
+            &c.torque_limits_libbarrett,
         ),
     ] {
         finite(name.into(), vals)?;
@@ -288,8 +285,8 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<ArmModel, ModelError> {
             kp: Joints::from_row_slice(&c.kp),
             ki: Joints::from_row_slice(&c.ki),
             kd: Joints::from_row_slice(&c.kd),
-            torque_limit_experiments: Joints::from_row_slice(&c.control_signal_limit_experiments),
-            torque_limit_default: Joints::from_row_slice(&c.control_signal_limit_libbarrett),
+            torque_limits: Joints::from_row_slice(&c.torque_limits),
+            torque_limits_libbarrett: Joints::from_row_slice(&c.torque_limits_libbarrett),
             control_rate_hz: c.control_rate_hz,
             position_error_max_m: c.position_error_max_m,
         },

@@ -50,10 +50,12 @@ pub struct ControlDefaults {
     pub ki: Joints,
     /// Joint PID derivative gains (N m s / rad).
     pub kd: Joints,
-    /// Torque saturation used in the dissertation's experiments (N m): 10 15 5 5 1 2 1.
-    pub torque_limit_experiments: Joints,
-    /// libbarrett's default torque saturation (N m).
-    pub torque_limit_default: Joints,
+    /// The joint torque limits (PID output saturation `w` of Eq. 17) used in the
+    /// dissertation's experiments (N m): 10 15 5 5 1 2 1. A task's default
+    /// `torque_limits`.
+    pub torque_limits: Joints,
+    /// libbarrett's default joint torque limits (N m): 25 20 15 15 5 5 5.
+    pub torque_limits_libbarrett: Joints,
     /// Control loop rate (Hz); 500 Hz on the WAM.
     pub control_rate_hz: f64,
     /// End-effector position-error threshold that stops a move (Eq. 32), metres.
@@ -176,7 +178,7 @@ mod tests {
         assert_eq!(m.dh[3].a, -0.045);
         assert_eq!(m.joint_min[4], -4.8);
         assert_eq!(m.joint_max[3], 3.1);
-        assert_eq!(m.control.torque_limit_experiments[1], 15.0);
+        assert_eq!(m.control.torque_limits[1], 15.0);
         assert_eq!(m.control.control_rate_hz, 500.0);
         // libbarrett wam7w link masses sum to 19.4588 kg.
         assert!(

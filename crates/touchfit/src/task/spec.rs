@@ -649,7 +649,7 @@ fn validate(
             }
             Joints::from_row_slice(&t)
         }
-        None => arm.control.torque_limit_experiments,
+        None => arm.control.torque_limits,
     };
 
     let m = f.motion;
