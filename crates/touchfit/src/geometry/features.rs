@@ -8,8 +8,8 @@
 //! the signed distance of its deepest point, the one farthest along the negative normal
 //! (Fig. 17).
 
-use super::GeometryError;
-use crate::Pose;
+use super::error::GeometryError;
+use crate::math::Pose;
 use nalgebra::{Point3, Unit, Vector3};
 
 fn finite_point(p: &Point3<f64>, what: &'static str) -> Result<(), GeometryError> {

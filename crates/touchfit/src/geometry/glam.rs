@@ -4,7 +4,7 @@
 //! Everything here converts at the edge and exposes nalgebra types to the rest of the
 //! crate: a point cloud that parry's GJK and EPA can query, and one call that runs them.
 
-use crate::Pose;
+use crate::math::Pose;
 use nalgebra::{Point3, Vector3};
 use parry3d_f64::math::{Pose as GPose, Rot3 as GRot, Vector as GVec};
 use parry3d_f64::query::epa::EPA;

@@ -5,7 +5,8 @@
 //! stored normals are ignored; the vertices, repeated per facet in STL, are welded when
 //! bit-identical). The result is validated by [`ConvexMesh::from_polyhedron`].
 
-use super::{ConvexMesh, GeometryError};
+use super::error::GeometryError;
+use super::mesh::ConvexMesh;
 use nalgebra::Point3;
 use std::collections::HashMap;
 use std::path::Path;

@@ -2,9 +2,9 @@
 //! hull) or from a polyhedron read from a file (validated to be convex), and placed in the
 //! world by a [`Pose`].
 
+use super::error::GeometryError;
 use super::hull::{quickhull, HullFailure};
-use super::GeometryError;
-use crate::Pose;
+use crate::math::Pose;
 use nalgebra::{Point3, Unit, Vector3};
 
 /// Relative tolerance (times the mesh's size) below which two vertices coincide, a vertex
@@ -510,7 +510,7 @@ mod tests {
     #[test]
     fn placed_mesh_planes_follow_the_pose() {
         let m = ConvexMesh::cuboid("c", &Vector3::new(0.1, 0.2, 0.3)).unwrap();
-        let x = crate::pose_from_translation_axis_angle(
+        let x = crate::math::pose_from_translation_axis_angle(
             &Vector3::new(1.0, -2.0, 0.5),
             &Vector3::new(0.3, 0.2, -0.7),
         );

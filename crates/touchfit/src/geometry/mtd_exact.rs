@@ -6,10 +6,11 @@
 //! Cost: `O(nm log(nm))` expected for meshes of `n` and `m` vertices (2.5); this is the
 //! reference the fast GJK/EPA path is checked against.
 
+use super::error::GeometryError;
 use super::hull::{quickhull, HullFailure};
+use super::mesh::ConvexMesh;
 use super::mesh::HULL_RELATIVE_EPS;
-use super::{ConvexMesh, GeometryError};
-use crate::Pose;
+use crate::math::Pose;
 use nalgebra::Vector3;
 
 /// Which feature of the translational configuration space obstacle is closest to the
@@ -320,7 +321,7 @@ mod tests {
         // is in the interior of a big face whose corners are far from the origin.
         let a = cube(0.05);
         let b = ConvexMesh::cuboid("slab", &Vector3::new(2.0, 2.0, 0.1)).unwrap();
-        let rot = crate::pose_from_translation_axis_angle(
+        let rot = crate::math::pose_from_translation_axis_angle(
             &Vector3::new(0.0, 0.0, 0.5),
             &Vector3::new(0.6154797, -0.6154797, 0.0),
         );

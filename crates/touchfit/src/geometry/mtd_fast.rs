@@ -22,10 +22,11 @@
 //! often makes EPA return a meaningless normal: then A is pulled back a micrometre, GJK's
 //! separating direction there is certified at the original pose (see `touching`).
 
+use super::error::GeometryError;
 use super::glam::{gjk_epa, GjkEpa, GlamCloud};
+use super::mesh::ConvexMesh;
 use super::mtd_exact::{closest_on_segment, closest_on_triangle, mtd_exact, Mtd};
-use super::{ConvexMesh, GeometryError};
-use crate::Pose;
+use crate::math::Pose;
 use nalgebra::{Point3, Vector3};
 use std::sync::atomic::{AtomicUsize, Ordering};
 

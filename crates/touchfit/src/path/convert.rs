@@ -1,7 +1,8 @@
 //! Conversion of a Cartesian path into joint knots, backwards from the goal (3.2.1), with
 //! the singularity check of 3.2.2 (Eqs. 26-29).
 
-use super::{CartesianPath, PathError};
+use super::cartesian::CartesianPath;
+use super::PathError;
 use crate::kinematics::{
     closest_ik, fk, fk_frame, grasp_posture, SearchMethod, SearchOptions, WamIk,
 };

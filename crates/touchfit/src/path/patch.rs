@@ -5,7 +5,8 @@
 //! straight joint-space segment joins C_p to C_S, or the plan is entered at the knot
 //! closest to C_p in Manhattan distance, C_min, skipping the knots before it.
 
-use super::{PathError, TimedKnots};
+use super::timing::TimedKnots;
+use super::PathError;
 use crate::math::{manhattan, Joints, DOF};
 
 /// How to join the current joints to a new plan.

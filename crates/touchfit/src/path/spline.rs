@@ -8,7 +8,8 @@
 //! cubic is a quadratic whose maximum is computed exactly, and segments that would be too
 //! fast are stretched in time (see [`JointSpline::fit`]).
 
-use super::{positive, PathError, SpeedLimits, TimedKnots};
+use super::timing::{SpeedLimits, TimedKnots};
+use super::{positive, PathError};
 use crate::kinematics::jacobian_world;
 use crate::math::{Joints, DOF};
 use crate::model::ArmModel;
