@@ -24,6 +24,8 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+mod build;
+mod collider;
 mod convert;
 mod error;
 mod robot;

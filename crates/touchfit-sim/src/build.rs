@@ -1,0 +1,381 @@
+//! Building the simulated world from a [`Scene`], stage by stage: check the settings, make
+//! the physics world, build the arm multibody (links, joints, link colliders), add the held
+//! part, the static parts and the table, then set the multibody's contacts, initial
+//! configuration, damping and armature.
+//!
+//! The stages insert bodies and colliders in a fixed order (root, then per link its body,
+//! joint and collider, then the held part, the parts, the table): rapier's handles and its
+//! solver's iteration order follow insertion, so the order is part of the behaviour.
+
+use crate::collider::{collider_for, finite_pose};
+use crate::convert::{mat_to_g, pose_to_g, vec_to_g};
+use crate::error::SimError;
+use crate::scene::{PhysicsSettings, Scene};
+use crate::truth::{ArmBody, Obstacle};
+use ::nalgebra::Vector3;
+use rapier3d_f64::glamx::DVec3;
+use rapier3d_f64::math::Pose as GPose;
+use rapier3d_f64::prelude::*;
+use touchfit::{dh_transform, Pose, DOF};
+
+/// Which arm body a collider belongs to, and which obstacle a static collider is.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Owner {
+    Arm(ArmBody),
+    Obstacle(Obstacle),
+}
+
+/// The built world and the handles the running simulation needs.
+pub(crate) struct Built {
+    pub(crate) world: PhysicsWorld,
+    /// Rigid bodies of the multibody: 0 the fixed root, 1..=7 links 1..7.
+    pub(crate) bodies: [RigidBodyHandle; DOF + 1],
+    pub(crate) owners: Vec<(ColliderHandle, Owner)>,
+    pub(crate) held: Option<(ColliderHandle, Pose)>,
+    pub(crate) parts: Vec<(String, Pose)>,
+    /// The control period (s).
+    pub(crate) period: f64,
+}
+
+/// Builds the world of `scene`: the arm at `scene.q0` at rest, the held part, the static
+/// parts at their true poses and the table.
+pub(crate) fn build(scene: &Scene) -> Result<Built, SimError> {
+    check_settings(scene)?;
+    let period = 1.0 / scene.arm.control.control_rate_hz;
+    let mut world = physics_world(&scene.physics, period);
+    let mut owners = Vec::new();
+    let bodies = arm_multibody(&mut world, scene, &mut owners)?;
+    let held = add_held(&mut world, scene, bodies[DOF], &mut owners)?;
+    let parts = add_parts(&mut world, scene, &mut owners)?;
+    add_table(&mut world, scene, &mut owners)?;
+    set_up_multibody(&mut world, &bodies, scene);
+    Ok(Built {
+        world,
+        bodies,
+        owners,
+        held,
+        parts,
+        period,
+    })
+}
+
+fn setting(name: &str, value: f64, ok: bool, reason: &str) -> Result<(), SimError> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(SimError::BadSetting {
+            name: name.into(),
+            value,
+            reason: reason.into(),
+        })
+    }
+}
+
+/// The scene-wide numbers: rates, solver settings, friction, the encoder model.
+fn check_settings(scene: &Scene) -> Result<(), SimError> {
+    let m = &scene.arm;
+    let ph = &scene.physics;
+    let rate = m.control.control_rate_hz;
+    setting(
+        "arm.control.control_rate_hz",
+        rate,
+        rate > 0.0,
+        "must be positive",
+    )?;
+    setting(
+        "physics.substeps",
+        ph.substeps as f64,
+        ph.substeps >= 1,
+        "must be >= 1",
+    )?;
+    setting(
+        "physics.solver_iterations",
+        ph.solver_iterations as f64,
+        ph.solver_iterations >= 1,
+        "must be >= 1",
+    )?;
+    setting(
+        "physics.contact_natural_frequency",
+        ph.contact_natural_frequency,
+        ph.contact_natural_frequency > 0.0,
+        "must be positive",
+    )?;
+    setting("physics.gravity", ph.gravity, true, "must be finite")?;
+    setting(
+        "friction",
+        scene.friction,
+        scene.friction >= 0.0,
+        "must be >= 0",
+    )?;
+    check_sensor(scene)?;
+    check_per_joint(scene)
+}
+
+fn check_sensor(scene: &Scene) -> Result<(), SimError> {
+    let s = &scene.sensor;
+    setting(
+        "sensor.quantum",
+        s.quantum,
+        s.quantum >= 0.0,
+        "must be >= 0",
+    )?;
+    setting(
+        "sensor.position_noise",
+        s.position_noise,
+        s.position_noise >= 0.0,
+        "must be >= 0",
+    )?;
+    setting(
+        "sensor.velocity_noise",
+        s.velocity_noise,
+        s.velocity_noise >= 0.0,
+        "must be >= 0",
+    )
+}
+
+fn check_per_joint(scene: &Scene) -> Result<(), SimError> {
+    for i in 0..DOF {
+        setting(&format!("q0[{i}]"), scene.q0[i], true, "must be finite")?;
+        let r = scene.links.radius[i];
+        setting(&format!("links.radius[{i}]"), r, r >= 0.0, "must be >= 0")?;
+        let ar = scene.armature[i];
+        setting(&format!("armature[{i}]"), ar, ar >= 0.0, "must be >= 0")?;
+        let d = scene.arm.joint_damping[i];
+        setting(
+            &format!("arm.joint_damping[{i}]"),
+            d,
+            d >= 0.0,
+            "must be >= 0",
+        )?;
+    }
+    Ok(())
+}
+
+/// An empty world with the scene's gravity and the solver settings that matter (see the
+/// robot module's notes).
+fn physics_world(ph: &PhysicsSettings, period: f64) -> PhysicsWorld {
+    let mut world = PhysicsWorld::new();
+    world.gravity = DVec3::new(0.0, 0.0, -ph.gravity);
+    let ip = &mut world.integration_parameters;
+    ip.dt = period / ph.substeps as f64;
+    ip.num_solver_iterations = ph.solver_iterations;
+    ip.contact_recycling = false;
+    // Clustering hands the solver merged manifolds and leaves the narrow-phase ones
+    // without impulses; the ground-truth contact forces read the latter.
+    ip.contact_clustering = false;
+    ip.static_contact_softness.natural_frequency = ph.contact_natural_frequency;
+    world
+}
+
+/// The multibody: a fixed root at the shoulder, then link i in DH frame i, each with its
+/// joint and its collider (inserted in that order, link by link).
+///
+/// Joint i turns about z of frame i-1. rapier's revolute DOF is the x axis of the joint
+/// frame, so the joint frame is frame i-1 turned by Ry(-90 deg) (x onto z) in the parent, and
+/// in the child it is that frame seen from frame i: C_i^-1 * Ry(-90 deg), where
+/// T_i = Rz(theta) C_i (Eq. 14). Then parent_from_child = Rz(theta) C_i.
+fn arm_multibody(
+    world: &mut PhysicsWorld,
+    scene: &Scene,
+    owners: &mut Vec<(ColliderHandle, Owner)>,
+) -> Result<[RigidBodyHandle; DOF + 1], SimError> {
+    let m = &scene.arm;
+    let joint_frame = GPose::from_rotation(rapier3d_f64::glamx::DQuat::from_rotation_y(
+        -std::f64::consts::FRAC_PI_2,
+    ));
+    let root = world.insert_body(RigidBodyBuilder::fixed().build());
+    let mut bodies = [root; DOF + 1];
+    for i in 0..DOF {
+        let mprops = link_mass_properties(scene, i)?;
+        let body = RigidBodyBuilder::dynamic()
+            .additional_mass_properties(mprops)
+            .can_sleep(false)
+            .build();
+        let h = world.insert_body(body);
+        bodies[i + 1] = h;
+        let dh = &m.dh[i];
+        let c = dh_transform(dh.a, dh.alpha, dh.d, 0.0).to_pose();
+        let c_inv = pose_to_g(&c.inverse());
+        let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+            .local_frame1(joint_frame)
+            .local_frame2(c_inv * joint_frame)
+            .build();
+        world
+            .multibody_joints
+            .insert(bodies[i], h, joint, true)
+            .ok_or_else(|| SimError::BadSetting {
+                name: format!("joint {}", i + 1),
+                value: i as f64 + 1.0,
+                reason: "rapier refused the multibody joint".into(),
+            })?;
+        if let Some(col) = link_collider(scene, i, &c) {
+            let ch = world.insert_collider(col, Some(h));
+            owners.push((ch, Owner::Arm(ArmBody::Link(i + 1))));
+        }
+    }
+    Ok(bodies)
+}
+
+/// Link i's mass properties in its DH frame; link 7 carries the held part's mass as a point
+/// at the origin of A's frame (its inertia about that point is left out).
+fn link_mass_properties(scene: &Scene, i: usize) -> Result<MassProperties, SimError> {
+    let li = &scene.arm.links[i];
+    setting(
+        &format!("arm.links[{i}].mass"),
+        li.mass,
+        li.mass > 0.0,
+        "must be positive",
+    )?;
+    let mut mprops =
+        MassProperties::with_inertia_matrix(vec_to_g(&li.com), li.mass, mat_to_g(&li.inertia));
+    if i == DOF - 1 {
+        if let Some(h) = &scene.held {
+            setting("held.mass", h.mass, h.mass >= 0.0, "must be >= 0")?;
+            if !finite_pose(&h.x_ea) {
+                return Err(SimError::BadPose {
+                    what: "held.x_ea".into(),
+                });
+            }
+            if h.mass > 0.0 {
+                mprops +=
+                    MassProperties::new(vec_to_g(&h.x_ea.translation.vector), h.mass, DVec3::ZERO);
+            }
+        }
+    }
+    Ok(mprops)
+}
+
+/// Link i's collider, from the origin of frame i-1 (seen from frame i, `c` being link i's
+/// fixed DH transform C_i) to frame i's: a capsule (a ball when the two coincide), and for
+/// link 7 a cylinder ending flush with the tool plate. `None` for a zero radius.
+fn link_collider(scene: &Scene, i: usize, c: &Pose) -> Option<Collider> {
+    let r = scene.links.radius[i];
+    if r <= 0.0 {
+        return None;
+    }
+    let a = c.inverse().translation.vector;
+    let b = Vector3::zeros();
+    let builder = if i == DOF - 1 {
+        // A cylinder ending flush with the tool plate.
+        let len = a.norm().max(1e-3);
+        let axis = if a.norm() > 1e-9 {
+            a / a.norm()
+        } else {
+            -Vector3::z()
+        };
+        let rot = ::nalgebra::UnitQuaternion::rotation_between(&Vector3::y(), &axis)
+            .unwrap_or_else(::nalgebra::UnitQuaternion::identity);
+        let x = Pose::from_parts(::nalgebra::Translation3::from(axis * len / 2.0), rot);
+        ColliderBuilder::cylinder(len / 2.0, r).position(pose_to_g(&x))
+    } else if (a - b).norm() < 1e-6 {
+        ColliderBuilder::ball(r)
+    } else {
+        ColliderBuilder::capsule_from_endpoints(vec_to_g(&a), vec_to_g(&b), r)
+    };
+    Some(
+        builder
+            .friction(scene.friction)
+            .friction_combine_rule(CoefficientCombineRule::Min)
+            .contact_skin(0.0)
+            .density(0.0)
+            .build(),
+    )
+}
+
+/// The held part A's collider on link 7, placed by `x_ea`.
+fn add_held(
+    world: &mut PhysicsWorld,
+    scene: &Scene,
+    link7: RigidBodyHandle,
+    owners: &mut Vec<(ColliderHandle, Owner)>,
+) -> Result<Option<(ColliderHandle, Pose)>, SimError> {
+    let Some(hp) = &scene.held else {
+        return Ok(None);
+    };
+    let col = collider_for(&hp.shape, &hp.name, &hp.x_ea, scene.friction)?.build();
+    let ch = world.insert_collider(col, Some(link7));
+    owners.push((ch, Owner::Arm(ArmBody::Held)));
+    Ok(Some((ch, hp.x_ea)))
+}
+
+/// The static parts B as fixed colliders at their true poses `x_wb`.
+fn add_parts(
+    world: &mut PhysicsWorld,
+    scene: &Scene,
+    owners: &mut Vec<(ColliderHandle, Owner)>,
+) -> Result<Vec<(String, Pose)>, SimError> {
+    let mut parts = Vec::new();
+    for (k, p) in scene.parts.iter().enumerate() {
+        if !finite_pose(&p.x_wb) {
+            return Err(SimError::BadPose {
+                what: format!("part '{}' x_wb", p.name),
+            });
+        }
+        let col = collider_for(&p.shape, &p.name, &p.x_wb, scene.friction)?.build();
+        let ch = world.insert_collider(col, None);
+        owners.push((ch, Owner::Obstacle(Obstacle::Part(k))));
+        parts.push((p.name.clone(), p.x_wb));
+    }
+    Ok(parts)
+}
+
+/// The table, if any: a 10 cm slab whose top lies `height_below_shoulder` below the
+/// shoulder.
+fn add_table(
+    world: &mut PhysicsWorld,
+    scene: &Scene,
+    owners: &mut Vec<(ColliderHandle, Owner)>,
+) -> Result<(), SimError> {
+    let Some(t) = &scene.table else {
+        return Ok(());
+    };
+    let h = t.height_below_shoulder;
+    setting("table.height_below_shoulder", h, true, "must be finite")?;
+    setting(
+        "table.half_size",
+        t.half_size,
+        t.half_size > 0.0,
+        "must be positive",
+    )?;
+    let col = ColliderBuilder::cuboid(t.half_size, t.half_size, 0.05)
+        .translation(DVec3::new(0.0, 0.0, -h - 0.05))
+        .friction(scene.friction)
+        .friction_combine_rule(CoefficientCombineRule::Min)
+        .contact_skin(0.0)
+        .build();
+    let ch = world.insert_collider(col, None);
+    owners.push((ch, Owner::Obstacle(Obstacle::Table)));
+    Ok(())
+}
+
+/// Self-contacts off; damping from the model (each insert wrote rapier's 0.1 default); the
+/// initial configuration one joint at a time (`Multibody::apply_displacements` panics on a
+/// fixed root); the armature; then the link poses from the joints.
+fn set_up_multibody(world: &mut PhysicsWorld, bodies: &[RigidBodyHandle; DOF + 1], scene: &Scene) {
+    let link = *world
+        .multibody_joints
+        .rigid_body_link(bodies[1])
+        .expect("link 1 is in the multibody");
+    let mb = world
+        .multibody_joints
+        .get_multibody_mut(link.multibody)
+        .expect("the arm's multibody exists");
+    mb.set_self_contacts_enabled(false);
+    for i in 1..=DOF {
+        let l = mb.link_mut(i).expect("seven links");
+        l.joint.apply_displacement(&[scene.q0[i - 1]]);
+    }
+    let ids: Vec<usize> = (1..=DOF)
+        .map(|i| mb.link(i).expect("seven links").assembly_id())
+        .collect();
+    let damping = mb.damping_mut();
+    for (i, id) in ids.iter().enumerate() {
+        damping[*id] = scene.arm.joint_damping[i];
+    }
+    let armature = mb.armature_mut();
+    for (i, id) in ids.iter().enumerate() {
+        armature[*id] = scene.armature[i];
+    }
+    mb.forward_kinematics(&world.bodies, false);
+    mb.update_rigid_bodies(&mut world.bodies, true);
+}
