@@ -362,64 +362,12 @@ impl<'a> TrajectoryFollower<'a> {
         loop {
             check_state(&state)?;
             let t = state.time - t0;
-            let (q_planned, qd_planned) = reference.sample(t);
-            let mut wrist_from_ik = None;
-            let q_target = match self.orientation_hold {
-                Some(ik) => {
-                    let r_we = fk_frame(self.model, &q_planned).r;
-                    let h = orientation_hold_target(ik, &q_planned, &state.q, &r_we);
-                    wrist_from_ik = Some(h.from_ik);
-                    if !h.from_ik {
-                        fallbacks += 1;
-                    }
-                    h.q
-                }
-                None => q_planned,
-            };
-            let at = |q: &Joints| {
-                let f = fk_frame(self.model, q);
-                f.r * self.options.error_point_e + f.p
-            };
-            let p_planned = at(&q_planned);
-            let p_sensed = at(&state.q);
-            let position_error = (p_planned - p_sensed).norm();
-            max_err = max_err.max(position_error);
-            let cmd = self
-                .controller
-                .update(dt, &q_target, &qd_planned, &state.q, &state.qd);
-            let force = if self.options.estimate_force {
-                estimate_force_at(self.model, &state.q, &cmd.pid, &self.options.force_point_e).ok()
-            } else {
-                None
-            };
-            let guard =
-                self.options
-                    .stop
-                    .check(&p_planned, &p_sensed, force.as_ref().map(|f| &f.force));
-            let completed = t >= end - eps;
-            let stop = guard.or(completed.then_some(StopReason::Completed));
-            let record = TickRecord {
-                time: state.time,
-                tick: ticks,
-                phase: Phase::Track,
-                q_planned,
-                q_target,
-                q: state.q,
-                qd: state.qd,
-                torque: if stop.is_some() {
-                    TorqueCommand {
-                        total: Joints::zeros(),
-                        pid: Joints::zeros(),
-                        gravity: Joints::zeros(),
-                    }
-                } else {
-                    cmd
-                },
-                position_error,
-                force,
-                stop,
-                wrist_from_ik,
-            };
+            let (record, cmd) = self.track_tick(dt, reference, &state, t, t >= end - eps, ticks);
+            if record.wrist_from_ik == Some(false) {
+                fallbacks += 1;
+            }
+            max_err = max_err.max(record.position_error);
+            let stop = record.stop;
             sink(&record);
             ticks += 1;
             match stop {
@@ -453,6 +401,75 @@ impl<'a> TrajectoryFollower<'a> {
                 }
             }
         }
+    }
+
+    /// One tracking tick `tick`, `t` into the move (`completed` once the reference and the
+    /// settle time have run out): the target (with the orientation hold of Eq. 107), the
+    /// Eq. 32 error, the controller, the Eq. 22 force estimate and the stop criteria.
+    /// Returns the tick's record (its torque zeroed if the move stops here) and the command.
+    fn track_tick(
+        &mut self,
+        dt: f64,
+        reference: &dyn JointReference,
+        state: &RobotState,
+        t: f64,
+        completed: bool,
+        tick: usize,
+    ) -> (TickRecord, TorqueCommand) {
+        let (q_planned, qd_planned) = reference.sample(t);
+        let mut wrist_from_ik = None;
+        let q_target = match self.orientation_hold {
+            Some(ik) => {
+                let r_we = fk_frame(self.model, &q_planned).r;
+                let h = orientation_hold_target(ik, &q_planned, &state.q, &r_we);
+                wrist_from_ik = Some(h.from_ik);
+                h.q
+            }
+            None => q_planned,
+        };
+        let at = |q: &Joints| {
+            let f = fk_frame(self.model, q);
+            f.r * self.options.error_point_e + f.p
+        };
+        let p_planned = at(&q_planned);
+        let p_sensed = at(&state.q);
+        let position_error = (p_planned - p_sensed).norm();
+        let cmd = self
+            .controller
+            .update(dt, &q_target, &qd_planned, &state.q, &state.qd);
+        let force = if self.options.estimate_force {
+            estimate_force_at(self.model, &state.q, &cmd.pid, &self.options.force_point_e).ok()
+        } else {
+            None
+        };
+        let guard =
+            self.options
+                .stop
+                .check(&p_planned, &p_sensed, force.as_ref().map(|f| &f.force));
+        let stop = guard.or(completed.then_some(StopReason::Completed));
+        let record = TickRecord {
+            time: state.time,
+            tick,
+            phase: Phase::Track,
+            q_planned,
+            q_target,
+            q: state.q,
+            qd: state.qd,
+            torque: if stop.is_some() {
+                TorqueCommand {
+                    total: Joints::zeros(),
+                    pid: Joints::zeros(),
+                    gravity: Joints::zeros(),
+                }
+            } else {
+                cmd
+            },
+            position_error,
+            force,
+            stop,
+            wrist_from_ik,
+        };
+        (record, cmd)
     }
 
     /// Holds `hold` for the configured hold time after a stop at `stop_time`. The integral

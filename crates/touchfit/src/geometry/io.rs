@@ -48,69 +48,8 @@ pub fn parse_obj(name: &str, text: &str) -> Result<ConvexMesh, GeometryError> {
         let content = raw.split('#').next().unwrap_or("");
         let mut it = content.split_whitespace();
         match it.next() {
-            Some("v") => {
-                let nums: Vec<&str> = it.collect();
-                if nums.len() < 3 || nums.len() > 4 {
-                    return Err(perr(
-                        line,
-                        format!("a vertex needs 3 coordinates, found {}", nums.len()),
-                    ));
-                }
-                let mut c = [0.0; 3];
-                for k in 0..3 {
-                    c[k] = nums[k].parse::<f64>().map_err(|_| {
-                        perr(
-                            line,
-                            format!("vertex coordinate {:?} is not a number", nums[k]),
-                        )
-                    })?;
-                }
-                // NaN/infinite coordinates are reported by the mesh check with the vertex
-                // index; a homogeneous w other than 1 would scale the point.
-                if let Some(w) = nums.get(3) {
-                    let w: f64 = w
-                        .parse()
-                        .map_err(|_| perr(line, format!("vertex weight {w:?} is not a number")))?;
-                    if w != 1.0 {
-                        if w == 0.0 || !w.is_finite() {
-                            return Err(perr(line, format!("vertex weight {w} is not usable")));
-                        }
-                        c = [c[0] / w, c[1] / w, c[2] / w];
-                    }
-                }
-                vertices.push(Point3::new(c[0], c[1], c[2]));
-            }
-            Some("f") => {
-                let mut f = Vec::new();
-                for tok in it {
-                    let idx = tok.split('/').next().unwrap_or("");
-                    let i: i64 = idx
-                        .parse()
-                        .map_err(|_| perr(line, format!("face index {tok:?} is not an integer")))?;
-                    let n = vertices.len() as i64;
-                    let resolved = if i > 0 {
-                        i - 1
-                    } else if i < 0 {
-                        n + i
-                    } else {
-                        -1
-                    };
-                    if resolved < 0 || resolved >= n {
-                        return Err(perr(
-                            line,
-                            format!("face index {i} refers to no vertex (there are {n} so far)"),
-                        ));
-                    }
-                    f.push(resolved as usize);
-                }
-                if f.len() < 3 {
-                    return Err(perr(
-                        line,
-                        format!("a face needs 3 corners, found {}", f.len()),
-                    ));
-                }
-                faces.push(f);
-            }
+            Some("v") => vertices.push(obj_vertex(it.collect(), |m| perr(line, m))?),
+            Some("f") => faces.push(obj_face(it, vertices.len(), |m| perr(line, m))?),
             _ => {}
         }
     }
@@ -121,6 +60,73 @@ pub fn parse_obj(name: &str, text: &str) -> Result<ConvexMesh, GeometryError> {
         });
     }
     ConvexMesh::from_polyhedron(name, &vertices, &faces)
+}
+
+/// The numbers of one OBJ `v` line: x y z and an optional homogeneous weight w.
+fn obj_vertex(
+    nums: Vec<&str>,
+    perr: impl Fn(String) -> GeometryError,
+) -> Result<Point3<f64>, GeometryError> {
+    if nums.len() < 3 || nums.len() > 4 {
+        return Err(perr(format!(
+            "a vertex needs 3 coordinates, found {}",
+            nums.len()
+        )));
+    }
+    let mut c = [0.0; 3];
+    for k in 0..3 {
+        c[k] = nums[k]
+            .parse::<f64>()
+            .map_err(|_| perr(format!("vertex coordinate {:?} is not a number", nums[k])))?;
+    }
+    // NaN/infinite coordinates are reported by the mesh check with the vertex
+    // index; a homogeneous w other than 1 would scale the point.
+    if let Some(w) = nums.get(3) {
+        let w: f64 = w
+            .parse()
+            .map_err(|_| perr(format!("vertex weight {w:?} is not a number")))?;
+        if w != 1.0 {
+            if w == 0.0 || !w.is_finite() {
+                return Err(perr(format!("vertex weight {w} is not usable")));
+            }
+            c = [c[0] / w, c[1] / w, c[2] / w];
+        }
+    }
+    Ok(Point3::new(c[0], c[1], c[2]))
+}
+
+/// The corners of one OBJ `f` line (`i`, `i/t`, `i/t/n`; negative indices count back from
+/// the `n_vertices` read so far), as 0-based vertex indices.
+fn obj_face<'a>(
+    tokens: impl Iterator<Item = &'a str>,
+    n_vertices: usize,
+    perr: impl Fn(String) -> GeometryError,
+) -> Result<Vec<usize>, GeometryError> {
+    let mut f = Vec::new();
+    for tok in tokens {
+        let idx = tok.split('/').next().unwrap_or("");
+        let i: i64 = idx
+            .parse()
+            .map_err(|_| perr(format!("face index {tok:?} is not an integer")))?;
+        let n = n_vertices as i64;
+        let resolved = if i > 0 {
+            i - 1
+        } else if i < 0 {
+            n + i
+        } else {
+            -1
+        };
+        if resolved < 0 || resolved >= n {
+            return Err(perr(format!(
+                "face index {i} refers to no vertex (there are {n} so far)"
+            )));
+        }
+        f.push(resolved as usize);
+    }
+    if f.len() < 3 {
+        return Err(perr(format!("a face needs 3 corners, found {}", f.len())));
+    }
+    Ok(f)
 }
 
 /// Parses STL (binary, or ASCII when the data starts with `solid` and is not a binary

@@ -175,100 +175,11 @@ impl ConvexMesh {
         faces: &[Vec<usize>],
     ) -> Result<ConvexMesh, GeometryError> {
         let name = name.into();
-        if faces.is_empty() {
-            return Err(GeometryError::Empty {
-                mesh: name,
-                missing: "faces",
-            });
-        }
-        for (fi, f) in faces.iter().enumerate() {
-            if f.len() < 3 {
-                return Err(GeometryError::BadFace {
-                    mesh: name,
-                    face: fi,
-                    reason: format!("{} corners (needs at least 3)", f.len()),
-                });
-            }
-            if let Some(&bad) = f.iter().find(|&&i| i >= vertices.len()) {
-                return Err(GeometryError::BadFace {
-                    mesh: name,
-                    face: fi,
-                    reason: format!(
-                        "vertex index {} out of range (there are {} vertices)",
-                        bad + 1,
-                        vertices.len()
-                    ),
-                });
-            }
-        }
+        check_faces(&name, vertices, faces)?;
         let mesh = Self::from_points(name.clone(), vertices)?;
         let tol = MESH_RELATIVE_TOLERANCE * mesh.size;
-        // Every vertex on the hull boundary: some hull plane passes through it.
-        for (i, v) in vertices.iter().enumerate() {
-            let outermost = mesh
-                .planes
-                .iter()
-                .map(|(n, off)| n.dot(&v.coords) - off)
-                .fold(f64::NEG_INFINITY, f64::max);
-            if outermost < -tol {
-                return Err(GeometryError::NotConvex {
-                    mesh: name,
-                    reason: format!(
-                        "vertex {} lies {:.3e} inside the convex hull of the vertices",
-                        i + 1,
-                        -outermost
-                    ),
-                });
-            }
-        }
-        // Every face plane supports the mesh (Newell normal, either orientation).
-        for (fi, f) in faces.iter().enumerate() {
-            let mut n = Vector3::zeros();
-            let mut c = Vector3::zeros();
-            for k in 0..f.len() {
-                let a = vertices[f[k]].coords;
-                let b = vertices[f[(k + 1) % f.len()]].coords;
-                n += a.cross(&b);
-                c += a;
-            }
-            c /= f.len() as f64;
-            let len = n.norm();
-            if len <= 1e-12 * mesh.size * mesh.size {
-                return Err(GeometryError::BadFace {
-                    mesh: name,
-                    face: fi,
-                    reason: "degenerate face (zero area)".to_string(),
-                });
-            }
-            let n = n / len;
-            let (mut lo, mut hi) = (0.0f64, 0.0f64);
-            let (mut ilo, mut ihi) = (0, 0);
-            for (i, v) in vertices.iter().enumerate() {
-                let d = n.dot(&(v.coords - c));
-                if d < lo {
-                    lo = d;
-                    ilo = i;
-                }
-                if d > hi {
-                    hi = d;
-                    ihi = i;
-                }
-            }
-            if lo < -tol && hi > tol {
-                return Err(GeometryError::NotConvex {
-                    mesh: name,
-                    reason: format!(
-                        "the plane of face {} has vertices on both sides \
-                         (vertex {} at {:.3e}, vertex {} at {:.3e})",
-                        fi + 1,
-                        ilo + 1,
-                        lo,
-                        ihi + 1,
-                        hi
-                    ),
-                });
-            }
-        }
+        check_vertices_on_hull(&mesh, vertices, tol)?;
+        check_face_planes(&mesh, vertices, faces, tol)?;
         Ok(mesh)
     }
 
@@ -371,6 +282,126 @@ impl ConvexMesh {
             size: self.size,
         }
     }
+}
+
+/// At least one face, each with at least three corners, every index in range.
+fn check_faces(
+    name: &str,
+    vertices: &[Point3<f64>],
+    faces: &[Vec<usize>],
+) -> Result<(), GeometryError> {
+    if faces.is_empty() {
+        return Err(GeometryError::Empty {
+            mesh: name.to_string(),
+            missing: "faces",
+        });
+    }
+    for (fi, f) in faces.iter().enumerate() {
+        if f.len() < 3 {
+            return Err(GeometryError::BadFace {
+                mesh: name.to_string(),
+                face: fi,
+                reason: format!("{} corners (needs at least 3)", f.len()),
+            });
+        }
+        if let Some(&bad) = f.iter().find(|&&i| i >= vertices.len()) {
+            return Err(GeometryError::BadFace {
+                mesh: name.to_string(),
+                face: fi,
+                reason: format!(
+                    "vertex index {} out of range (there are {} vertices)",
+                    bad + 1,
+                    vertices.len()
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Every vertex on the hull boundary: some hull plane of `mesh` passes through it (within
+/// `tol`).
+fn check_vertices_on_hull(
+    mesh: &ConvexMesh,
+    vertices: &[Point3<f64>],
+    tol: f64,
+) -> Result<(), GeometryError> {
+    for (i, v) in vertices.iter().enumerate() {
+        let outermost = mesh
+            .planes
+            .iter()
+            .map(|(n, off)| n.dot(&v.coords) - off)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if outermost < -tol {
+            return Err(GeometryError::NotConvex {
+                mesh: mesh.name.clone(),
+                reason: format!(
+                    "vertex {} lies {:.3e} inside the convex hull of the vertices",
+                    i + 1,
+                    -outermost
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Every face plane supports the mesh (Newell normal, either orientation): no vertices
+/// farther than `tol` on both sides.
+fn check_face_planes(
+    mesh: &ConvexMesh,
+    vertices: &[Point3<f64>],
+    faces: &[Vec<usize>],
+    tol: f64,
+) -> Result<(), GeometryError> {
+    for (fi, f) in faces.iter().enumerate() {
+        let mut n = Vector3::zeros();
+        let mut c = Vector3::zeros();
+        for k in 0..f.len() {
+            let a = vertices[f[k]].coords;
+            let b = vertices[f[(k + 1) % f.len()]].coords;
+            n += a.cross(&b);
+            c += a;
+        }
+        c /= f.len() as f64;
+        let len = n.norm();
+        if len <= 1e-12 * mesh.size * mesh.size {
+            return Err(GeometryError::BadFace {
+                mesh: mesh.name.clone(),
+                face: fi,
+                reason: "degenerate face (zero area)".to_string(),
+            });
+        }
+        let n = n / len;
+        let (mut lo, mut hi) = (0.0f64, 0.0f64);
+        let (mut ilo, mut ihi) = (0, 0);
+        for (i, v) in vertices.iter().enumerate() {
+            let d = n.dot(&(v.coords - c));
+            if d < lo {
+                lo = d;
+                ilo = i;
+            }
+            if d > hi {
+                hi = d;
+                ihi = i;
+            }
+        }
+        if lo < -tol && hi > tol {
+            return Err(GeometryError::NotConvex {
+                mesh: mesh.name.clone(),
+                reason: format!(
+                    "the plane of face {} has vertices on both sides \
+                     (vertex {} at {:.3e}, vertex {} at {:.3e})",
+                    fi + 1,
+                    ilo + 1,
+                    lo,
+                    ihi + 1,
+                    hi
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -222,26 +222,10 @@ impl WamIk {
         // Eq. 82: wrist centre.
         let w: Vector3<f64> = t.p - self.l3 * t.r.column(2);
         let w2 = w.norm_squared();
-        // Eqs. 90-94: a t^2 + b t + c = 0 in t = tan(theta4 / 2).
-        let a = (l1 - l2).powi(2) + 4.0 * k * k - w2;
-        let b = 4.0 * (l1 * k + l2 * k);
-        let c = (l1 + l2).powi(2) - w2;
-        let mut t4 = [0.0f64; 2];
-        let n4;
-        if a.abs() < 1e-14 {
-            // Degenerate quadratic: one finite root (the other is theta4 = pi).
-            t4[0] = -c / b;
-            n4 = 1;
-        } else {
-            let disc = b * b - 4.0 * a * c;
-            if disc < 0.0 {
-                return out; // wrist centre out of reach (ERRATA, Eq. 91)
-            }
-            let sq = disc.sqrt();
-            t4[0] = (-b + sq) / (2.0 * a);
-            t4[1] = (-b - sq) / (2.0 * a);
-            n4 = if sq == 0.0 { 1 } else { 2 };
-        }
+        // Eqs. 90-94: theta4 from the wrist centre's distance alone.
+        let Some((t4, n4)) = self.elbow_roots(w2) else {
+            return out; // wrist centre out of reach (ERRATA, Eq. 91)
+        };
         let (s3, c3) = theta3.sin_cos();
         let rho = (w.x * w.x + w.y * w.y).sqrt();
         for &tt in &t4[..n4] {
@@ -294,6 +278,30 @@ impl WamIk {
             }
         }
         out
+    }
+
+    /// Eqs. 90-94: the roots `t = tan(theta4 / 2)` of `a t^2 + b t + c = 0` for the squared
+    /// distance `w2` of the wrist centre from the shoulder, and how many there are (1 or
+    /// 2); `None` when the wrist centre is out of reach (ERRATA, Eq. 91).
+    fn elbow_roots(&self, w2: f64) -> Option<([f64; 2], usize)> {
+        let (l1, l2, k) = (self.l1, self.l2, self.k);
+        let a = (l1 - l2).powi(2) + 4.0 * k * k - w2;
+        let b = 4.0 * (l1 * k + l2 * k);
+        let c = (l1 + l2).powi(2) - w2;
+        let mut t4 = [0.0f64; 2];
+        if a.abs() < 1e-14 {
+            // Degenerate quadratic: one finite root (the other is theta4 = pi).
+            t4[0] = -c / b;
+            return Some((t4, 1));
+        }
+        let disc = b * b - 4.0 * a * c;
+        if disc < 0.0 {
+            return None;
+        }
+        let sq = disc.sqrt();
+        t4[0] = (-b + sq) / (2.0 * a);
+        t4[1] = (-b - sq) / (2.0 * a);
+        Some((t4, if sq == 0.0 { 1 } else { 2 }))
     }
 
     /// Rotation of frame 4 for the first four joints.

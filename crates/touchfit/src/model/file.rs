@@ -113,166 +113,14 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<ArmModel, ModelError> {
         origin: origin.to_string(),
         message: e.to_string().trim().replace('\n', " "),
     })?;
-    let invalid = |field: String, message: String| ModelError::Invalid {
-        origin: origin.to_string(),
-        field,
-        message,
-    };
-    let finite = |field: String, vals: &[f64]| -> Result<(), ModelError> {
-        match vals.iter().position(|v| !v.is_finite()) {
-            Some(i) => Err(invalid(
-                format!("{field}[{i}]"),
-                "not a finite number".into(),
-            )),
-            None => Ok(()),
-        }
-    };
-
-    if f.kinematics.dh.len() != DOF {
-        return Err(invalid(
-            "kinematics.dh".into(),
-            format!("needs {DOF} rows, found {}", f.kinematics.dh.len()),
-        ));
-    }
-    let mut dh = [DhRow {
-        a: 0.0,
-        alpha: 0.0,
-        d: 0.0,
-        theta_offset: 0.0,
-    }; DOF];
-    for (i, row) in f.kinematics.dh.iter().enumerate() {
-        if row.len() != 3 && row.len() != 4 {
-            return Err(invalid(
-                format!("kinematics.dh[{i}]"),
-                format!(
-                    "needs [a, alpha, d] or [a, alpha, d, theta_offset], found {} numbers",
-                    row.len()
-                ),
-            ));
-        }
-        finite(format!("kinematics.dh[{i}]"), row)?;
-        dh[i] = DhRow {
-            a: row[0],
-            alpha: row[1],
-            d: row[2],
-            theta_offset: row.get(3).copied().unwrap_or(0.0),
-        };
-    }
-    finite("kinematics.joint_min".into(), &f.kinematics.joint_min)?;
-    finite("kinematics.joint_max".into(), &f.kinematics.joint_max)?;
-    finite("kinematics.home".into(), &f.kinematics.home)?;
-    for i in 0..DOF {
-        if f.kinematics.joint_min[i] >= f.kinematics.joint_max[i] {
-            return Err(invalid(
-                format!("kinematics.joint_min[{i}]"),
-                format!(
-                    "lower limit {} is not below the upper limit {}",
-                    f.kinematics.joint_min[i], f.kinematics.joint_max[i]
-                ),
-            ));
-        }
-    }
+    let check = Check { origin };
+    let dh = check.dh_table(&f.kinematics)?;
+    check.joint_ranges(&f.kinematics)?;
     // `home` is not checked against the limits: the WAM's libbarrett home rests on the
     // elbow stop at q4 = 3.14, just past Table 2's 3.1.
-
-    let c = &f.control;
-    for (name, vals) in [
-        ("control.kp", &c.kp),
-        ("control.ki", &c.ki),
-        ("control.kd", &c.kd),
-        ("control.torque_limits", &c.torque_limits),
-        (
-            "control.torque_limits_libbarrett",
-            &c.torque_limits_libbarrett,
-        ),
-    ] {
-        finite(name.into(), vals)?;
-        if let Some(i) = vals.iter().position(|v| *v < 0.0) {
-            return Err(invalid(
-                format!("{name}[{i}]"),
-                "must not be negative".into(),
-            ));
-        }
-    }
-    if !(c.control_rate_hz.is_finite() && c.control_rate_hz > 0.0) {
-        return Err(invalid(
-            "control.control_rate_hz".into(),
-            "must be a positive number".into(),
-        ));
-    }
-    if !(c.position_error_max_m.is_finite() && c.position_error_max_m > 0.0) {
-        return Err(invalid(
-            "control.position_error_max_m".into(),
-            "must be a positive number".into(),
-        ));
-    }
-
-    let joint_damping = match &f.dynamics {
-        Some(d) => {
-            finite("dynamics.joint_damping".into(), &d.joint_damping)?;
-            if let Some(i) = d.joint_damping.iter().position(|v| *v < 0.0) {
-                return Err(invalid(
-                    format!("dynamics.joint_damping[{i}]"),
-                    "must not be negative".into(),
-                ));
-            }
-            Joints::from_row_slice(&d.joint_damping)
-        }
-        None => Joints::zeros(),
-    };
-
-    if f.links.len() != DOF {
-        return Err(invalid(
-            "links".into(),
-            format!("needs {DOF} [[links]] tables, found {}", f.links.len()),
-        ));
-    }
-    let mut links = [LinkInertia {
-        mass: 0.0,
-        com: Vector3::zeros(),
-        inertia: Matrix3::zeros(),
-    }; DOF];
-    for (i, l) in f.links.iter().enumerate() {
-        if !(l.mass.is_finite() && l.mass > 0.0) {
-            return Err(invalid(
-                format!("links[{i}].mass"),
-                format!("{} is not a positive mass", l.mass),
-            ));
-        }
-        finite(format!("links[{i}].com"), &l.com)?;
-        let flat: Vec<f64> = l.inertia.iter().flatten().copied().collect();
-        finite(format!("links[{i}].inertia"), &flat)?;
-        let inertia = Matrix3::from_row_slice(&flat);
-        if (inertia - inertia.transpose()).abs().max() > 1e-9 * inertia.abs().max().max(1e-12) {
-            return Err(invalid(
-                format!("links[{i}].inertia"),
-                "is not symmetric".into(),
-            ));
-        }
-        let eig = inertia.symmetric_eigenvalues();
-        if eig.iter().any(|&e| e <= 0.0) {
-            return Err(invalid(
-                format!("links[{i}].inertia"),
-                format!("is not positive definite (eigenvalues {eig:?})"),
-            ));
-        }
-        let mut link = LinkInertia {
-            mass: l.mass,
-            com: Vector3::from(l.com),
-            inertia,
-        };
-        if let Some(angle) = l.inertial_frame_rot_x {
-            if !angle.is_finite() {
-                return Err(invalid(
-                    format!("links[{i}].inertial_frame_rot_x"),
-                    "not a finite number".into(),
-                ));
-            }
-            link = rotate_inertia_about_x(link, angle);
-        }
-        links[i] = link;
-    }
-
+    let control = check.control(&f.control)?;
+    let joint_damping = check.joint_damping(f.dynamics.as_ref())?;
+    let links = check.links(&f.links)?;
     Ok(ArmModel {
         name: f.name.unwrap_or_else(|| origin.to_string()),
         dh,
@@ -281,7 +129,121 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<ArmModel, ModelError> {
         home: Joints::from_row_slice(&f.kinematics.home),
         links,
         joint_damping,
-        control: ControlDefaults {
+        control,
+    })
+}
+
+/// The validation of one file, stage by stage; errors name the file and the field.
+struct Check<'a> {
+    origin: &'a str,
+}
+
+impl Check<'_> {
+    fn invalid(&self, field: String, message: String) -> ModelError {
+        ModelError::Invalid {
+            origin: self.origin.to_string(),
+            field,
+            message,
+        }
+    }
+
+    fn finite(&self, field: String, vals: &[f64]) -> Result<(), ModelError> {
+        match vals.iter().position(|v| !v.is_finite()) {
+            Some(i) => Err(self.invalid(format!("{field}[{i}]"), "not a finite number".into())),
+            None => Ok(()),
+        }
+    }
+
+    /// Finite and not negative, element by element.
+    fn non_negative(&self, name: &str, vals: &[f64]) -> Result<(), ModelError> {
+        self.finite(name.into(), vals)?;
+        if let Some(i) = vals.iter().position(|v| *v < 0.0) {
+            return Err(self.invalid(format!("{name}[{i}]"), "must not be negative".into()));
+        }
+        Ok(())
+    }
+
+    /// Seven DH rows of three or four finite numbers (Eq. 14).
+    fn dh_table(&self, k: &FileKinematics) -> Result<[DhRow; DOF], ModelError> {
+        if k.dh.len() != DOF {
+            return Err(self.invalid(
+                "kinematics.dh".into(),
+                format!("needs {DOF} rows, found {}", k.dh.len()),
+            ));
+        }
+        let mut dh = [DhRow {
+            a: 0.0,
+            alpha: 0.0,
+            d: 0.0,
+            theta_offset: 0.0,
+        }; DOF];
+        for (i, row) in k.dh.iter().enumerate() {
+            if row.len() != 3 && row.len() != 4 {
+                return Err(self.invalid(
+                    format!("kinematics.dh[{i}]"),
+                    format!(
+                        "needs [a, alpha, d] or [a, alpha, d, theta_offset], found {} numbers",
+                        row.len()
+                    ),
+                ));
+            }
+            self.finite(format!("kinematics.dh[{i}]"), row)?;
+            dh[i] = DhRow {
+                a: row[0],
+                alpha: row[1],
+                d: row[2],
+                theta_offset: row.get(3).copied().unwrap_or(0.0),
+            };
+        }
+        Ok(dh)
+    }
+
+    /// Finite joint ranges, each lower limit below its upper limit; a finite home.
+    fn joint_ranges(&self, k: &FileKinematics) -> Result<(), ModelError> {
+        self.finite("kinematics.joint_min".into(), &k.joint_min)?;
+        self.finite("kinematics.joint_max".into(), &k.joint_max)?;
+        self.finite("kinematics.home".into(), &k.home)?;
+        for i in 0..DOF {
+            if k.joint_min[i] >= k.joint_max[i] {
+                return Err(self.invalid(
+                    format!("kinematics.joint_min[{i}]"),
+                    format!(
+                        "lower limit {} is not below the upper limit {}",
+                        k.joint_min[i], k.joint_max[i]
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Gains and torque limits not negative; a positive rate and error threshold.
+    fn control(&self, c: &FileControl) -> Result<ControlDefaults, ModelError> {
+        for (name, vals) in [
+            ("control.kp", &c.kp),
+            ("control.ki", &c.ki),
+            ("control.kd", &c.kd),
+            ("control.torque_limits", &c.torque_limits),
+            (
+                "control.torque_limits_libbarrett",
+                &c.torque_limits_libbarrett,
+            ),
+        ] {
+            self.non_negative(name, vals)?;
+        }
+        if !(c.control_rate_hz.is_finite() && c.control_rate_hz > 0.0) {
+            return Err(self.invalid(
+                "control.control_rate_hz".into(),
+                "must be a positive number".into(),
+            ));
+        }
+        if !(c.position_error_max_m.is_finite() && c.position_error_max_m > 0.0) {
+            return Err(self.invalid(
+                "control.position_error_max_m".into(),
+                "must be a positive number".into(),
+            ));
+        }
+        Ok(ControlDefaults {
             kp: Joints::from_row_slice(&c.kp),
             ki: Joints::from_row_slice(&c.ki),
             kd: Joints::from_row_slice(&c.kd),
@@ -289,8 +251,76 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<ArmModel, ModelError> {
             torque_limits_libbarrett: Joints::from_row_slice(&c.torque_limits_libbarrett),
             control_rate_hz: c.control_rate_hz,
             position_error_max_m: c.position_error_max_m,
-        },
-    })
+        })
+    }
+
+    /// The optional joint damping (zero without a `[dynamics]` table).
+    fn joint_damping(&self, d: Option<&FileDynamics>) -> Result<Joints, ModelError> {
+        match d {
+            Some(d) => {
+                self.non_negative("dynamics.joint_damping", &d.joint_damping)?;
+                Ok(Joints::from_row_slice(&d.joint_damping))
+            }
+            None => Ok(Joints::zeros()),
+        }
+    }
+
+    /// Seven `[[links]]` tables.
+    fn links(&self, file_links: &[FileLink]) -> Result<[LinkInertia; DOF], ModelError> {
+        if file_links.len() != DOF {
+            return Err(self.invalid(
+                "links".into(),
+                format!("needs {DOF} [[links]] tables, found {}", file_links.len()),
+            ));
+        }
+        let mut links = [LinkInertia {
+            mass: 0.0,
+            com: Vector3::zeros(),
+            inertia: Matrix3::zeros(),
+        }; DOF];
+        for (i, l) in file_links.iter().enumerate() {
+            links[i] = self.link(i, l)?;
+        }
+        Ok(links)
+    }
+
+    /// One link: a positive mass, a finite centre of mass, a symmetric positive definite
+    /// inertia, turned into the DH frame if the file gives it in a rotated one.
+    fn link(&self, i: usize, l: &FileLink) -> Result<LinkInertia, ModelError> {
+        if !(l.mass.is_finite() && l.mass > 0.0) {
+            return Err(self.invalid(
+                format!("links[{i}].mass"),
+                format!("{} is not a positive mass", l.mass),
+            ));
+        }
+        self.finite(format!("links[{i}].com"), &l.com)?;
+        let flat: Vec<f64> = l.inertia.iter().flatten().copied().collect();
+        self.finite(format!("links[{i}].inertia"), &flat)?;
+        let inertia = Matrix3::from_row_slice(&flat);
+        if (inertia - inertia.transpose()).abs().max() > 1e-9 * inertia.abs().max().max(1e-12) {
+            return Err(self.invalid(format!("links[{i}].inertia"), "is not symmetric".into()));
+        }
+        let eig = inertia.symmetric_eigenvalues();
+        if eig.iter().any(|&e| e <= 0.0) {
+            return Err(self.invalid(
+                format!("links[{i}].inertia"),
+                format!("is not positive definite (eigenvalues {eig:?})"),
+            ));
+        }
+        let link = LinkInertia {
+            mass: l.mass,
+            com: Vector3::from(l.com),
+            inertia,
+        };
+        match l.inertial_frame_rot_x {
+            Some(angle) if !angle.is_finite() => Err(self.invalid(
+                format!("links[{i}].inertial_frame_rot_x"),
+                "not a finite number".into(),
+            )),
+            Some(angle) => Ok(rotate_inertia_about_x(link, angle)),
+            None => Ok(link),
+        }
+    }
 }
 
 #[cfg(test)]

@@ -273,47 +273,7 @@ pub fn convert_path(
     let knots = path.knots();
     let g = knots.len() - 1;
     let x_g = &knots[g];
-    let mut evaluations = 0;
-    let q_goal = match goal {
-        Goal::Joints(q) => {
-            for i in 0..DOF {
-                if !(q[i] >= model.joint_min[i] && q[i] <= model.joint_max[i]) {
-                    return Err(PathError::GoalOutsideLimits {
-                        joint: i + 1,
-                        value: q[i],
-                        min: model.joint_min[i],
-                        max: model.joint_max[i],
-                    });
-                }
-            }
-            let x = fk(model, q);
-            let dp = (x.translation.vector - x_g.translation.vector).norm();
-            let da = rotation_angle_between(
-                x.rotation.to_rotation_matrix().matrix(),
-                x_g.rotation.to_rotation_matrix().matrix(),
-            );
-            if dp > opts.goal_tolerance || da > opts.goal_tolerance {
-                return Err(PathError::GoalMismatch {
-                    position_error: dp,
-                    angle_error: da,
-                    tolerance: opts.goal_tolerance,
-                });
-            }
-            *q
-        }
-        Goal::Closest(reference) => {
-            let r = closest_ik(ik, x_g, reference, SearchMethod::Exhaustive, &opts.search)
-                .ok_or(PathError::GoalUnreachable { knot: g })?;
-            evaluations += r.evaluations;
-            r.joints
-        }
-        Goal::GraspPosture(reference) => {
-            let r = grasp_posture(model, ik, x_g, reference, opts.search.step)
-                .ok_or(PathError::GoalUnreachable { knot: g })?;
-            evaluations += r.evaluations;
-            r.joints
-        }
-    };
+    let (q_goal, mut evaluations) = goal_joints(model, ik, x_g, g, goal, opts)?;
 
     // Walk backwards: rev[0] = Theta_G, rev[1] = Theta_{G-1}, ...
     let mut rev = vec![q_goal];
@@ -357,6 +317,57 @@ pub fn convert_path(
         ik_evaluations: evaluations,
         fallbacks,
     })
+}
+
+/// The goal configuration `Theta_G` for the last knot `x_g` (knot `g`) and the IK
+/// evaluations it took: a given configuration (checked against the limits and against
+/// `x_g`), the closest exhaustive solution to a reference, or the grasp posture of 3.2.1.
+fn goal_joints(
+    model: &ArmModel,
+    ik: &WamIk,
+    x_g: &Pose,
+    g: usize,
+    goal: &Goal,
+    opts: &ConvertOptions,
+) -> Result<(Joints, usize), PathError> {
+    match goal {
+        Goal::Joints(q) => {
+            for i in 0..DOF {
+                if !(q[i] >= model.joint_min[i] && q[i] <= model.joint_max[i]) {
+                    return Err(PathError::GoalOutsideLimits {
+                        joint: i + 1,
+                        value: q[i],
+                        min: model.joint_min[i],
+                        max: model.joint_max[i],
+                    });
+                }
+            }
+            let x = fk(model, q);
+            let dp = (x.translation.vector - x_g.translation.vector).norm();
+            let da = rotation_angle_between(
+                x.rotation.to_rotation_matrix().matrix(),
+                x_g.rotation.to_rotation_matrix().matrix(),
+            );
+            if dp > opts.goal_tolerance || da > opts.goal_tolerance {
+                return Err(PathError::GoalMismatch {
+                    position_error: dp,
+                    angle_error: da,
+                    tolerance: opts.goal_tolerance,
+                });
+            }
+            Ok((*q, 0))
+        }
+        Goal::Closest(reference) => {
+            let r = closest_ik(ik, x_g, reference, SearchMethod::Exhaustive, &opts.search)
+                .ok_or(PathError::GoalUnreachable { knot: g })?;
+            Ok((r.joints, r.evaluations))
+        }
+        Goal::GraspPosture(reference) => {
+            let r = grasp_posture(model, ik, x_g, reference, opts.search.step)
+                .ok_or(PathError::GoalUnreachable { knot: g })?;
+            Ok((r.joints, r.evaluations))
+        }
+    }
 }
 
 #[cfg(test)]
