@@ -49,7 +49,10 @@ fn first_difference(a: &Value, b: &Value, at: &str) -> Option<String> {
             .enumerate()
             .find_map(|(i, (p, q))| first_difference(p, q, &format!("{at}[{i}]"))),
         (Value::Number(x), Value::Number(y)) if !EXACT => {
-            let (x, y) = (x.as_f64().unwrap_or(f64::NAN), y.as_f64().unwrap_or(f64::NAN));
+            let (x, y) = (
+                x.as_f64().unwrap_or(f64::NAN),
+                y.as_f64().unwrap_or(f64::NAN),
+            );
             ((x - y).abs() > 1e-9 * x.abs().max(y.abs()))
                 .then(|| format!("{at}: {x} against {y} (relative 1e-9)"))
         }

@@ -11,8 +11,8 @@
 //! angle"), `v`, `w` the tool plate's linear and angular velocity `J qd`. Eq. 21 damps the
 //! measured velocity; a desired twist may be given (zero reproduces Eq. 21).
 
-use crate::control::dynamics::ArmDynamics;
 use crate::control::pid::{saturate, TorqueCommand};
+use crate::dynamics::{gravity_torques, ArmDynamics};
 use crate::kinematics::{jacobian_from_frames, link_frames};
 use crate::math::{Joints, Pose, DOF};
 use crate::model::ArmModel;
@@ -65,7 +65,7 @@ pub struct CartesianImpedance {
     pub gains: ImpedanceGains,
     /// Optional per-joint saturation of the impedance torques (the gravity model is added
     /// outside it, as in Eq. 17).
-    pub torque_limit: Option<Joints>,
+    pub torque_limits: Option<Joints>,
     /// The gravity model; `None` switches compensation off.
     pub gravity_model: Option<ArmDynamics>,
 }
@@ -76,7 +76,7 @@ impl CartesianImpedance {
     pub fn new(model: &ArmModel) -> CartesianImpedance {
         CartesianImpedance {
             gains: ImpedanceGains::default(),
-            torque_limit: None,
+            torque_limits: None,
             gravity_model: Some(ArmDynamics::new(model)),
         }
     }
@@ -113,14 +113,14 @@ impl CartesianImpedance {
         let jp = j.fixed_rows::<3>(0);
         let jw = j.fixed_rows::<3>(3);
         let raw = -(jp.transpose() * f) - jw.transpose() * m;
-        let pid = match &self.torque_limit {
+        let pid = match &self.torque_limits {
             Some(l) => saturate(&raw, l),
             None => raw,
         };
         let gravity = self
             .gravity_model
             .as_ref()
-            .map_or_else(Joints::zeros, |d| d.gravity_torques(q));
+            .map_or_else(Joints::zeros, |d| gravity_torques(d, q));
         TorqueCommand {
             total: gravity + pid,
             pid,
@@ -222,10 +222,10 @@ mod tests {
         let cmd = c.torques(&m, &q, &qd, &x_here, &z3, &z3);
         assert!(qd.dot(&cmd.pid) < 0.0);
         // Saturation applies per joint, gravity outside it.
-        c.torque_limit = Some(Joints::repeat(0.05));
+        c.torque_limits = Some(Joints::repeat(0.05));
         c.gravity_model = Some(ArmDynamics::new(&m));
         let cmd = c.torques(&m, &q, &Joints::zeros(), &x_d, &z3, &z3);
         assert!(cmd.pid.iter().all(|t| t.abs() <= 0.05));
-        assert!((cmd.total - cmd.pid - ArmDynamics::new(&m).gravity_torques(&q)).norm() < 1e-12);
+        assert!((cmd.total - cmd.pid - gravity_torques(&ArmDynamics::new(&m), &q)).norm() < 1e-12);
     }
 }

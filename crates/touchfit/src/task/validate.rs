@@ -108,7 +108,7 @@ fn arm(
             }
             Joints::from_row_slice(&t)
         }
-        None => arm.control.torque_limit_experiments,
+        None => arm.control.torque_limits,
     };
     Ok((arm, start_joints, torque_limits))
 }
