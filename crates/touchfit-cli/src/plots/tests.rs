@@ -2,10 +2,13 @@
 //! their defining quadratic and a published table, the hull against a brute force), and the
 //! PNGs decoded and measured (where a line of a known value lands, equal aspect).
 
+use super::footprint::{convex_hull_2d, cross};
 use super::*;
 use image::RgbImage;
+use nalgebra::Isometry3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::path::Path;
 use std::path::PathBuf;
 
 const Z95: f64 = 1.959_964;
