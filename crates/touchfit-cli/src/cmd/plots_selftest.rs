@@ -9,7 +9,7 @@ use crate::plots::{
 use anyhow::{Context, Result};
 use clap::Args;
 use nalgebra::{Isometry3, Vector3};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `touchfit plots-selftest`.
 #[derive(Debug, Args)]
@@ -22,7 +22,18 @@ pub struct PlotsSelftestArgs {
 /// Runs the command.
 pub fn run(a: &PlotsSelftestArgs) -> Result<()> {
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    forces(&a.out.join("forces.png"))?;
+    topview(&a.out.join("topview.png"))?;
+    success(&a.out.join("success.png"))?;
+    println!(
+        "wrote forces.png, topview.png, success.png to {}",
+        a.out.display()
+    );
+    Ok(())
+}
 
+/// A made-up force log: free motion, a contact that builds up, a slide with friction.
+fn forces(path: &Path) -> Result<()> {
     // A made-up force log: free motion, a contact that builds up, a slide with friction.
     let steps = vec![
         StepSpan {
@@ -64,13 +75,11 @@ pub fn run(a: &PlotsSelftestArgs) -> Result<()> {
             }
         })
         .collect();
-    forces_png(
-        &a.out.join("forces.png"),
-        &samples,
-        &steps,
-        "plots-selftest: estimated force",
-    )?;
+    forces_png(path, &samples, &steps, "plots-selftest: estimated force")
+}
 
+/// A 20 x 12 x 5 cm box from above, nominal and shifted / rotated, with three contacts.
+fn topview(path: &Path) -> Result<()> {
     // A 20 x 12 x 5 cm box, nominal and shifted / rotated.
     let corners: Vec<[f64; 3]> = (0..8)
         .map(|k| {
@@ -109,12 +118,15 @@ pub fn run(a: &PlotsSelftestArgs) -> Result<()> {
     ];
     let contacts = [[0.55, -0.03], [0.57, 0.0], [0.59, 0.03]];
     topview_png(
-        &a.out.join("topview.png"),
+        path,
         &outlines,
         &contacts,
         "plots-selftest: part B from above",
-    )?;
+    )
+}
 
+/// Synthetic success counts over offset and angle bins.
+fn success(path: &Path) -> Result<()> {
     // Synthetic success counts: estimation keeps working longer than nominal.
     let z = 1.959_964;
     let bin = |lo: f64, hi: f64, n: usize, w: usize, wo: usize| Bin {
@@ -151,15 +163,10 @@ pub fn run(a: &PlotsSelftestArgs) -> Result<()> {
         })
         .collect();
     success_png(
-        &a.out.join("success.png"),
+        path,
         &bins_offset,
         &bins_angle,
         &dissertation_markers(),
         "plots-selftest: success rate (synthetic counts)",
-    )?;
-    println!(
-        "wrote forces.png, topview.png, success.png to {}",
-        a.out.display()
-    );
-    Ok(())
+    )
 }

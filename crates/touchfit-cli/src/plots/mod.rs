@@ -25,8 +25,12 @@ pub use stats::wilson_interval;
 pub use success::{dissertation_markers, success_png};
 pub use topview::topview_png;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+
+/// A chart with f64 axes both ways, as every figure here draws.
+type XyChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// Font family for all text; fontconfig resolves it (DejaVu Sans on a stock Linux).
 const FONT: &str = "sans-serif";

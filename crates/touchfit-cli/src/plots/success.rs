@@ -1,7 +1,7 @@
 //! Success rate of a sweep against the initial offset and rotation of B (issue 7), with the
 //! dissertation's three experiments marked.
 
-use super::{Bin, Marker};
+use super::{Bin, Marker, XyChart};
 use super::{FONT, MARKER_COLOUR, SUCCESS_SIZE, WITHOUT_COLOUR, WITH_COLOUR};
 use anyhow::{bail, Context, Result};
 use plotters::coord::Shift;
@@ -65,21 +65,7 @@ fn success_panel<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let mut x_lo = bins
-        .iter()
-        .map(|b| b.lo * to_x)
-        .fold(f64::INFINITY, f64::min);
-    let mut x_hi = bins
-        .iter()
-        .map(|b| b.hi * to_x)
-        .fold(f64::NEG_INFINITY, f64::max);
-    for (_, m) in markers {
-        x_lo = x_lo.min(*m);
-        x_hi = x_hi.max(*m);
-    }
-    x_lo = x_lo.min(0.0);
-    // Room on the right for a centred marker label.
-    let x_hi = x_hi + 0.06 * (x_hi - x_lo);
+    let (x_lo, x_hi) = panel_x_range(bins, markers, to_x);
     let mut chart = ChartBuilder::on(area)
         .caption(caption, (FONT, 19))
         .margin(12)
@@ -105,9 +91,47 @@ where
         .bold_line_style(RGBColor(220, 220, 220))
         .draw()
         .map_err(|e| anyhow::anyhow!("{e}"))?;
+    draw_markers(&mut chart, markers)?;
+    draw_rates(&mut chart, bins, to_x, x_hi - x_lo)?;
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .label_font((FONT, 14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(180, 180, 180))
+        .draw()
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(())
+}
 
-    // Scenario markers: dashed vertical lines up to 100 %, labels above in two staggered rows
-    // (sorted by position) so close scenarios (5.6 and 6.2 cm) do not overprint each other.
+/// The x axis of a panel in plotted units: the bins, the markers and zero, with room on the
+/// right for a centred marker label.
+fn panel_x_range(bins: &[Bin], markers: &[(String, f64)], to_x: f64) -> (f64, f64) {
+    let mut x_lo = bins
+        .iter()
+        .map(|b| b.lo * to_x)
+        .fold(f64::INFINITY, f64::min);
+    let mut x_hi = bins
+        .iter()
+        .map(|b| b.hi * to_x)
+        .fold(f64::NEG_INFINITY, f64::max);
+    for (_, m) in markers {
+        x_lo = x_lo.min(*m);
+        x_hi = x_hi.max(*m);
+    }
+    x_lo = x_lo.min(0.0);
+    (x_lo, x_hi + 0.06 * (x_hi - x_lo))
+}
+
+/// Scenario markers: dashed vertical lines up to 100 %, labels above in two staggered rows
+/// (sorted by position) so close scenarios (5.6 and 6.2 cm) do not overprint each other.
+fn draw_markers<DB: DrawingBackend>(
+    chart: &mut XyChart<'_, DB>,
+    markers: &[(String, f64)],
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
     let mut order: Vec<usize> = (0..markers.len()).collect();
     order.sort_by(|&a, &b| markers[a].1.total_cmp(&markers[b].1));
     let style = (FONT, 13).into_font().color(&MARKER_COLOUR);
@@ -130,9 +154,21 @@ where
             )))
             .map_err(|e| anyhow::anyhow!("{e}"))?;
     }
+    Ok(())
+}
 
-    // Both variants at the bin centre, nudged apart so their error bars stay visible; empty
-    // bins have no rate and are left out.
+/// Both variants' success rates at the bin centre, nudged apart so their error bars stay
+/// visible, with their legend entries; empty bins have no rate and are left out. `x_span` is
+/// the width of the x axis (for the error bars' caps).
+fn draw_rates<'a, DB: DrawingBackend + 'a>(
+    chart: &mut XyChart<'a, DB>,
+    bins: &[Bin],
+    to_x: f64,
+    x_span: f64,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
     let variants = [
         ("with estimation", WITH_COLOUR, -0.12, true),
         ("without estimation", WITHOUT_COLOUR, 0.12, false),
@@ -151,7 +187,7 @@ where
                 (x, 100.0 * s as f64 / b.n as f64, 100.0 * ci.0, 100.0 * ci.1)
             })
             .collect();
-        let cap = 0.012 * (x_hi - x_lo);
+        let cap = 0.012 * x_span;
         chart
             .draw_series(pts.iter().flat_map(|&(x, _, lo, hi)| {
                 [
@@ -180,14 +216,6 @@ where
                     + Circle::new((12, 0), 4, colour.filled())
             });
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerLeft)
-        .label_font((FONT, 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(180, 180, 180))
-        .draw()
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
     Ok(())
 }
 
