@@ -8,7 +8,7 @@ use touchfit::task::{ExecFailure, TaskError};
 pub enum LabError {
     /// The task file is malformed.
     #[error(transparent)]
-    Task(#[from] TaskError),
+    Task(Box<TaskError>),
     /// The task has no `[truth]` section, so there is nothing to simulate.
     #[error("task {task}: the task has no [truth] section: nothing to simulate")]
     NoTruth {
@@ -27,7 +27,7 @@ pub enum LabError {
         /// Task name.
         task: String,
         /// Why.
-        failure: ExecFailure,
+        failure: Box<ExecFailure>,
     },
     /// The simulator refused the scene.
     #[error("simulator: {0}")]
@@ -84,7 +84,22 @@ pub enum LabError {
     },
 }
 
+impl From<TaskError> for LabError {
+    fn from(e: TaskError) -> LabError {
+        LabError::Task(Box::new(e))
+    }
+}
+
 impl LabError {
+    /// The failure of a preflight check of `task`.
+    #[must_use]
+    pub fn preflight(task: &str, failure: ExecFailure) -> LabError {
+        LabError::Preflight {
+            task: task.to_string(),
+            failure: Box::new(failure),
+        }
+    }
+
     /// An I/O error naming its file.
     pub fn io(path: impl Into<PathBuf>, e: impl std::fmt::Display) -> LabError {
         LabError::Io {

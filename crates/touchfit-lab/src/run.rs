@@ -109,10 +109,7 @@ pub struct RunOutcome {
 /// Runs `task` once in the simulator with B at the truth's pose (or `opts.x_wb_true`) and
 /// scores it from the truth.
 pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, LabError> {
-    preflight(task).map_err(|failure| LabError::Preflight {
-        task: task.name.clone(),
-        failure,
-    })?;
+    preflight(task).map_err(|failure| LabError::preflight(&task.name, failure))?;
     let x_wb_true = opts.x_wb_true.unwrap_or(truth.x_wb);
     let (scene, x_aac) = scene_for(task, truth, &x_wb_true, opts.seed);
     let sim = SimRobot::new(&scene)?;

@@ -76,10 +76,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
     let truth = truth.ok_or_else(|| LabError::NoTruth {
         task: task.name.clone(),
     })?;
-    preflight(&task).map_err(|failure| LabError::Preflight {
-        task: task.name.clone(),
-        failure,
-    })?;
+    preflight(&task).map_err(|failure| LabError::preflight(&task.name, failure))?;
     let (output, mut done) =
         SweepOutput::open(&a.out, &SweepMeta::of(&task.name, &spec), a.resume)?;
     let finished = done.iter().map(|r| r.trial).collect();
