@@ -126,9 +126,11 @@ fn estimation_is_at_least_as_successful_as_nominal_in_every_bin() {
         let n: u64 = bins.iter().map(|b| b["n"].as_u64().unwrap()).sum();
         assert_eq!(n, trials as u64, "{key}: every trial in one bin");
         for b in bins {
-            let ci = b["ci95_estimation"].as_array().unwrap();
+            let ci = b["ci_with"].as_array().unwrap();
             let (lo, hi) = (ci[0].as_f64().unwrap(), ci[1].as_f64().unwrap());
-            if let Some(p) = b["success_estimation"].as_f64() {
+            let n = b["n"].as_u64().unwrap();
+            if n > 0 {
+                let p = b["success_with"].as_u64().unwrap() as f64 / n as f64;
                 assert!(lo <= p && p <= hi, "{key}: {b}");
             }
         }
