@@ -272,6 +272,61 @@ pub fn convert_path(
     let knots = path.knots();
     let g = knots.len() - 1;
     let x_g = &knots[g];
+    let (q_goal, mut evaluations) = goal_joints(model, ik, x_g, g, goal, opts)?;
+
+    // Walk backwards: rev[0] = Theta_G, rev[1] = Theta_{G-1}, ...
+    let mut rev = vec![q_goal];
+    let mut fallbacks = 0;
+    let mut singularity = None;
+    for i in (1..=g).rev() {
+        let q_i = rev[rev.len() - 1];
+        let x_prev = &knots[i - 1];
+        let found = super::chain::closest_with_fallback(
+            ik,
+            x_prev,
+            &q_i,
+            opts.method,
+            &opts.search,
+            &mut evaluations,
+            &mut fallbacks,
+        );
+        let Some(sol) = found else {
+            singularity = Some(Singularity {
+                between: (i - 1, i),
+                reason: SingularityReason::Unreachable,
+                fault: None,
+            });
+            break;
+        };
+        if let Some(fault) = check_segment(model, &q_i, &sol.joints, x_prev, &opts.singularity) {
+            singularity = Some(Singularity {
+                between: (i - 1, i),
+                reason: fault.reason,
+                fault: Some(fault),
+            });
+            break;
+        }
+        rev.push(sol.joints);
+    }
+    rev.reverse();
+    Ok(Conversion {
+        valid_from: knots.len() - rev.len(),
+        joints: rev,
+        singularity,
+        ik_evaluations: evaluations,
+        fallbacks,
+    })
+}
+
+/// Theta_G from `goal` for the goal knot `x_g` (index `g`), and the IK evaluations that cost.
+fn goal_joints(
+    model: &ArmModel,
+    ik: &WamIk,
+    x_g: &Pose,
+    g: usize,
+    goal: &Goal,
+    opts: &ConvertOptions,
+) -> Result<(Joints, usize), PathError> {
     let mut evaluations = 0;
     let q_goal = match goal {
         Goal::Joints(q) => {
@@ -313,49 +368,7 @@ pub fn convert_path(
             r.joints
         }
     };
-
-    // Walk backwards: rev[0] = Theta_G, rev[1] = Theta_{G-1}, ...
-    let mut rev = vec![q_goal];
-    let mut fallbacks = 0;
-    let mut singularity = None;
-    for i in (1..=g).rev() {
-        let q_i = rev[rev.len() - 1];
-        let x_prev = &knots[i - 1];
-        let mut found = closest_ik(ik, x_prev, &q_i, opts.method, &opts.search);
-        if let Some(r) = &found {
-            evaluations += r.evaluations;
-        }
-        if found.is_none() && opts.method != SearchMethod::Exhaustive {
-            fallbacks += 1;
-            found = closest_ik(ik, x_prev, &q_i, SearchMethod::Exhaustive, &opts.search);
-            evaluations += found.map_or(0, |r| r.evaluations);
-        }
-        let Some(sol) = found else {
-            singularity = Some(Singularity {
-                between: (i - 1, i),
-                reason: SingularityReason::Unreachable,
-                fault: None,
-            });
-            break;
-        };
-        if let Some(fault) = check_segment(model, &q_i, &sol.joints, x_prev, &opts.singularity) {
-            singularity = Some(Singularity {
-                between: (i - 1, i),
-                reason: fault.reason,
-                fault: Some(fault),
-            });
-            break;
-        }
-        rev.push(sol.joints);
-    }
-    rev.reverse();
-    Ok(Conversion {
-        valid_from: knots.len() - rev.len(),
-        joints: rev,
-        singularity,
-        ik_evaluations: evaluations,
-        fallbacks,
-    })
+    Ok((q_goal, evaluations))
 }
 
 #[cfg(test)]

@@ -8,19 +8,27 @@
 //! [`CartesianPath`] -> [`convert_path`] ([`Conversion`]) -> [`time_knots`] ([`Timing`])
 //! -> [`JointSpline::fit_with_cartesian`] (or [`JointSpline::fit`] for joint limits only)
 //! -> [`JointSpline::sample`]; [`patch`] joins a new plan to the current joints.
+//!
+//! For comparing the closest-IK searches over a whole path, [`closest_ik_chain`] walks the
+//! same way without the singularity check, and [`sample_slide_turn`] is a fixed sample path
+//! through the wrist singularity.
 
 mod cartesian;
+mod chain;
 mod convert;
 mod patch;
+mod samples;
 mod spline;
 mod timing;
 
 pub use cartesian::{interpolate_pose, segment_count, CartesianPath, StepLimits};
+pub use chain::{closest_ik_chain, IkChain};
 pub use convert::{
     check_segment, convert_path, Conversion, ConvertOptions, Goal, SegmentFault, Singularity,
     SingularityOptions, SingularityReason,
 };
 pub use patch::{closest_knot, patch, PatchMode, Patched};
+pub use samples::{sample_slide_turn, SAMPLE_SLIDE_TURN_MID};
 pub use spline::{JointSpline, TrajectorySample, CARTESIAN_CHECKS, CARTESIAN_MARGIN};
 pub use timing::{time_knots, SpeedLimits, TimedKnots, Timing};
 
