@@ -1,10 +1,13 @@
 //! Kinematics figures: FK, Jacobian, one analytic IK call, and the closest-IK searches along
-//! the demo's densely sampled path (81 knots, 1 mm apart), converted backwards knot by knot.
+//! the library's sample path ([`sample_slide_turn`]: 81 knots, 1 mm apart, the one the demo
+//! converts), converted backwards knot by knot ([`closest_ik_chain`]).
 
 use super::{median_ns, BenchRow};
-use crate::cmd::kinematics_demo::{convert_backwards, goal_configuration, slide_path};
 use std::time::Instant;
-use touchfit::{fk, jacobian_world, ArmModel, Joints, SearchMethod, SearchOptions, WamIk};
+use touchfit::{
+    closest_ik_chain, fk, grasp_posture, jacobian_world, sample_slide_turn, ArmModel, Joints,
+    SearchMethod, SearchOptions, WamIk,
+};
 
 /// Measures the kinematics figures.
 pub fn run(quick: bool) -> Vec<BenchRow> {
@@ -47,8 +50,10 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
 /// machine noise affects them alike; medians and ratios of medians.
 fn path_searches(m: &ArmModel, ik: &WamIk, quick: bool) -> Vec<BenchRow> {
     let reps = if quick { 3 } else { 31 };
-    let knots = slide_path(m);
-    let Some(goal) = goal_configuration(m, ik, &knots) else {
+    let Ok(path) = sample_slide_turn(m) else {
+        return vec![];
+    };
+    let Some(goal) = grasp_posture(m, ik, path.goal(), &m.home, 0.01).map(|g| g.joints) else {
         return vec![];
     };
     let opts = SearchOptions::default();
@@ -58,9 +63,9 @@ fn path_searches(m: &ArmModel, ik: &WamIk, quick: bool) -> Vec<BenchRow> {
     for _ in 0..reps {
         for (i, &method) in methods.iter().enumerate() {
             let t = Instant::now();
-            let run = convert_backwards(ik, &knots, &goal, method, &opts);
+            let run = closest_ik_chain(ik, &path, &goal, method, &opts);
             times[i].push(t.elapsed().as_nanos() as f64);
-            evals[i] = std::hint::black_box(run).map_or(0, |r| r.evaluations);
+            evals[i] = std::hint::black_box(run).map_or(0, |r| r.ik_evaluations);
         }
     }
     let median: Vec<f64> = times
@@ -70,7 +75,7 @@ fn path_searches(m: &ArmModel, ik: &WamIk, quick: bool) -> Vec<BenchRow> {
             t[t.len() / 2]
         })
         .collect();
-    let n_knots = knots.len() - 1;
+    let n_knots = path.len() - 1;
     let note = format!("{n_knots} knots, 1 mm apart, step 0.01 rad; median of {reps}");
     let mut rows = Vec::new();
     for (i, method) in methods.iter().enumerate() {
