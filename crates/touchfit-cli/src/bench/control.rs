@@ -7,74 +7,31 @@ use touchfit::{
     RobotError, RobotState, SampledTrajectory, TrajectoryFollower,
 };
 
+/// The configuration every control figure is measured at.
+const Q: [f64; 7] = [0.3, 0.6, -0.4, 1.6, 0.2, 0.7, -0.1];
+
 /// Measures the control figures.
 pub fn run(quick: bool) -> Vec<BenchRow> {
-    let reps = if quick { 200 } else { 20_000 };
     let m = ArmModel::wam();
     let d = ArmDynamics::new(&m);
-    let q = Joints::from([0.3, 0.6, -0.4, 1.6, 0.2, 0.7, -0.1]);
+    let mut rows = model_rows(&m, &d, quick);
+    rows.extend(follower_rows(&m, &d, quick));
+    rows
+}
+
+/// The dynamics, Eq. 22 and one controller tick, each alone.
+fn model_rows(m: &ArmModel, d: &ArmDynamics, quick: bool) -> Vec<BenchRow> {
+    let reps = if quick { 200 } else { 20_000 };
+    let q = Joints::from(Q);
     let qd = Joints::from([0.1, -0.2, 0.3, 0.1, -0.5, 0.2, 0.4]);
     let tau = Joints::from([1.0, 5.0, -0.5, 2.0, 0.1, -0.2, 0.05]);
     let gravity_ns = median_ns(reps, || d.gravity_torques(&q));
     let id_ns = median_ns(reps, || d.inverse_dynamics(&q, &qd, &tau));
     let mass_ns = median_ns(reps, || d.mass_matrix(&q));
     let fd_ns = median_ns(reps, || d.forward_dynamics(&q, &qd, &tau));
-    let force_ns = median_ns(reps, || estimate_force(&m, &q, &tau));
-    let mut ctl = JointController::experiments(&m);
+    let force_ns = median_ns(reps, || estimate_force(m, &q, &tau));
+    let mut ctl = JointController::experiments(m);
     let tick_ns = median_ns(reps, || ctl.update(0.002, &q, &qd, &q, &Joints::zeros()));
-
-    // A whole follower run on the test double: 1 s hold of q at 500 Hz, 4 substeps.
-    let period = 0.002;
-    let armature = PidGains::from_model(&m).stabilising_armature(period);
-    let reference = SampledTrajectory::new(&[(0.0, q), (1.0, q)]).expect("valid");
-    let runs = if quick { 3 } else { 21 };
-    let mut ticks = 0usize;
-    let run_ns = median_ns(runs, || {
-        let mut robot = ModelRobot::new(d.with_armature(armature), q, period, 4);
-        let mut f = TrajectoryFollower::new(&m, JointController::experiments(&m));
-        f.options.settle_time = 0.0;
-        let r = f
-            .follow(&mut robot, &reference, &mut |_| {})
-            .expect("the test double does not fail");
-        ticks = r.ticks;
-        r.ticks
-    });
-    let per_tick = run_ns / ticks as f64;
-
-    // The follower alone, on a robot that only advances time (the plant costs nothing):
-    // what the control loop adds to any simulator's step.
-    struct Still {
-        t: u64,
-        q: Joints,
-    }
-    impl Robot for Still {
-        fn period(&self) -> f64 {
-            0.002
-        }
-        fn state(&self) -> RobotState {
-            RobotState {
-                time: self.t as f64 * 0.002,
-                q: self.q,
-                qd: Joints::zeros(),
-            }
-        }
-        fn apply_torques(&mut self, _: &Joints) -> Result<RobotState, RobotError> {
-            self.t += 1;
-            Ok(self.state())
-        }
-    }
-    let mut still_ticks = 0usize;
-    let still_ns = median_ns(runs, || {
-        let mut robot = Still { t: 0, q };
-        let mut f = TrajectoryFollower::new(&m, JointController::experiments(&m));
-        f.options.settle_time = 0.0;
-        let r = f
-            .follow(&mut robot, &reference, &mut |_| {})
-            .expect("never fails");
-        still_ticks = r.ticks;
-        r.ticks
-    });
-    let follower_only = still_ns / still_ticks as f64;
     let note = |what: &str| format!("median of {reps}; {what}");
     vec![
         BenchRow::new(
@@ -126,6 +83,69 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
             "ns",
             note("no robot"),
         ),
+    ]
+}
+
+/// A robot that only advances time (the plant costs nothing): what the control loop adds to
+/// any simulator's step.
+struct Still {
+    t: u64,
+    q: Joints,
+}
+
+impl Robot for Still {
+    fn period(&self) -> f64 {
+        0.002
+    }
+    fn state(&self) -> RobotState {
+        RobotState {
+            time: self.t as f64 * 0.002,
+            q: self.q,
+            qd: Joints::zeros(),
+        }
+    }
+    fn apply_torques(&mut self, _: &Joints) -> Result<RobotState, RobotError> {
+        self.t += 1;
+        Ok(self.state())
+    }
+}
+
+/// Whole follower runs holding `Q` for 1 s at 500 Hz: on the model-based test double, and on
+/// [`Still`].
+fn follower_rows(m: &ArmModel, d: &ArmDynamics, quick: bool) -> Vec<BenchRow> {
+    let q = Joints::from(Q);
+    // A whole follower run on the test double: 1 s hold of q at 500 Hz, 4 substeps.
+    let period = 0.002;
+    let armature = PidGains::from_model(m).stabilising_armature(period);
+    let reference = SampledTrajectory::new(&[(0.0, q), (1.0, q)]).expect("valid");
+    let runs = if quick { 3 } else { 21 };
+    let mut ticks = 0usize;
+    let run_ns = median_ns(runs, || {
+        let mut robot = ModelRobot::new(d.with_armature(armature), q, period, 4);
+        let mut f = TrajectoryFollower::new(m, JointController::experiments(m));
+        f.options.settle_time = 0.0;
+        let r = f
+            .follow(&mut robot, &reference, &mut |_| {})
+            .expect("the test double does not fail");
+        ticks = r.ticks;
+        r.ticks
+    });
+    let per_tick = run_ns / ticks as f64;
+
+    // The follower alone, on a robot that only advances time.
+    let mut still_ticks = 0usize;
+    let still_ns = median_ns(runs, || {
+        let mut robot = Still { t: 0, q };
+        let mut f = TrajectoryFollower::new(m, JointController::experiments(m));
+        f.options.settle_time = 0.0;
+        let r = f
+            .follow(&mut robot, &reference, &mut |_| {})
+            .expect("never fails");
+        still_ticks = r.ticks;
+        r.ticks
+    });
+    let follower_only = still_ns / still_ticks as f64;
+    vec![
         BenchRow::new(
             "control",
             "follower tick, control only (no plant)",

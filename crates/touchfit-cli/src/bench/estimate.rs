@@ -6,14 +6,25 @@ use nalgebra::Vector3;
 use std::time::Instant;
 use touchfit::{
     fit_meshes, fit_plane, fit_plane_orthogonal, mesh_cost, mesh_slides, mtd_exact,
-    pose_from_translation_axis_angle, DirectSearchMethod, MeshCost, MeshFitOptions, MtdFast,
-    MtdMethod, Pose, PoseDof,
+    pose_from_translation_axis_angle, DirectSearchMethod, MeshCost, MeshFitOptions, MeshSlides,
+    MtdFast, MtdMethod, Pose, PoseDof,
 };
 
 const S: &str = "estimate";
 
 /// Measures the estimation figures.
 pub fn run(quick: bool) -> Vec<BenchRow> {
+    let mut rows = plane_rows(quick);
+    // Mesh scenario: 2,000 poses, A of 200 vertices, B a box; initial error 3 mm, 1 deg.
+    let count = if quick { 400 } else { 2000 };
+    let sc = mesh_slides(count, 100, 10e-6, 1e-5, 1).expect("scenario");
+    rows.extend(mesh_cost_rows(&sc, quick));
+    rows.extend(mesh_fit_rows(&sc, quick));
+    rows
+}
+
+/// Plane fits of 2,000 points, without and with the table normal.
+fn plane_rows(quick: bool) -> Vec<BenchRow> {
     let mut rows = Vec::new();
     // Plane fits of 2,000 points over an 8 cm zigzag slide (deterministic points).
     let pts: Vec<Vector3<f64>> = (0..2000)
@@ -43,10 +54,14 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
         "ns",
         format!("median of {reps}, Eq. 41/64"),
     ));
+    rows
+}
 
-    // Mesh scenario: 2,000 poses, A of 200 vertices, B a box; initial error 3 mm, 1 deg.
-    let count = if quick { 400 } else { 2000 };
-    let sc = mesh_slides(count, 100, 10e-6, 1e-5, 1).expect("scenario");
+/// The mesh cost (Fig. 18) with the fast and the exact MTD side by side on 100 poses, and the
+/// fast one on all of them.
+fn mesh_cost_rows(sc: &MeshSlides, quick: bool) -> Vec<BenchRow> {
+    let count = sc.x_we.len();
+    let mut rows = Vec::new();
     let fast = MtdFast::new(&sc.mesh_a, &sc.mesh_b);
     let fast_d = |a: &Pose, b: &Pose| fast.mtd(a, b).map_or(f64::NAN, |r| r.mtd.distance);
     let exact_d = |a: &Pose, b: &Pose| {
@@ -95,7 +110,14 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
             fast.report().fallbacks
         ),
     ));
+    rows
+}
 
+/// Whole mesh fits over 6 DOFs from an initial error of about 3 mm and 1 deg, by each direct
+/// search (one run each).
+fn mesh_fit_rows(sc: &MeshSlides, quick: bool) -> Vec<BenchRow> {
+    let count = sc.x_we.len();
+    let mut rows = Vec::new();
     let x_wb0 = pose_from_translation_axis_angle(
         &Vector3::new(0.003, -0.002, 0.002),
         &Vector3::new(0.01, -0.01, 0.02),

@@ -5,8 +5,9 @@ use super::{median_ns, BenchRow};
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use std::f64::consts::PI;
 use touchfit::{
-    check_segment, convert_path, fk, time_knots, ArmModel, CartesianPath, ConvertOptions, Goal,
-    JointSpline, Joints, Pose, SearchMethod, SingularityOptions, SpeedLimits, WamIk,
+    check_segment, convert_path, fk, time_knots, ArmModel, CartesianPath, Conversion,
+    ConvertOptions, Goal, JointSpline, Joints, Pose, SearchMethod, SingularityOptions, SpeedLimits,
+    WamIk,
 };
 
 /// The benchmark path: the tool plate over a table traces a 5 cm circle in the horizontal
@@ -37,17 +38,32 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
     let ik = WamIk::new(&m).expect("the WAM has the WAM's structure");
     let q = Joints::from([0.0, 0.9, 0.0, 1.8, 0.0, 0.4, 0.0]);
     let path = circle_path(&m, &q, n);
-    let goal = Goal::Joints(q);
+    let limits = SpeedLimits::new(0.05, 0.5, 1.0).expect("positive limits");
+    let (c_local, mut rows) = end_to_end_rows(&m, &ik, &path, &Goal::Joints(q), &limits, reps);
+    rows.extend(stage_rows(&m, &path, &c_local, &limits, reps));
+    rows
+}
+
+/// The whole chain (conversion, timing, spline, sampling) with the refined and with the
+/// exhaustive search, interleaved; returns the refined search's conversion and the rows.
+fn end_to_end_rows(
+    m: &ArmModel,
+    ik: &WamIk,
+    path: &CartesianPath,
+    goal: &Goal,
+    limits: &SpeedLimits,
+    reps: usize,
+) -> (Conversion, Vec<BenchRow>) {
+    let n = path.len();
     let local = ConvertOptions::default();
     let exhaustive = ConvertOptions {
         method: SearchMethod::Exhaustive,
         ..local
     };
-    let limits = SpeedLimits::new(0.05, 0.5, 1.0).expect("positive limits");
     let end_to_end = |opts: &ConvertOptions| {
-        let c = convert_path(&m, &ik, &path, &goal, opts).expect("the goal is FK(q)");
-        let t = time_knots(&path.knots()[c.valid_from..], &c.joints, &limits).expect("timing");
-        let s = JointSpline::fit_with_cartesian(&t.knots, &m, &limits).expect("spline");
+        let c = convert_path(m, ik, path, goal, opts).expect("the goal is FK(q)");
+        let t = time_knots(&path.knots()[c.valid_from..], &c.joints, limits).expect("timing");
+        let s = JointSpline::fit_with_cartesian(&t.knots, m, limits).expect("spline");
         (c, s.sample(m.control.control_rate_hz).expect("rate").len())
     };
     let (c_local, samples) = end_to_end(&local);
@@ -64,37 +80,12 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
         v[v.len() / 2]
     };
     let (tl, te) = (med(&mut t_local), med(&mut t_exh));
-    // The singularity check alone (Eqs. 26-29), over every segment of the converted path.
-    let sopts = SingularityOptions::default();
-    let t_check = median_ns(reps.max(3), || {
-        let mut faults = 0;
-        for i in 1..c_local.joints.len() {
-            let x = &path.knots()[c_local.valid_from + i - 1];
-            faults += usize::from(
-                check_segment(&m, &c_local.joints[i], &c_local.joints[i - 1], x, &sopts).is_some(),
-            );
-        }
-        faults
-    });
-    // The spline stage alone: joint limits only, and joint plus tool-plate limits.
-    let timed = time_knots(
-        &path.knots()[c_local.valid_from..],
-        &c_local.joints,
-        &limits,
-    )
-    .expect("timing");
-    let t_spline = median_ns(reps.max(3), || {
-        JointSpline::fit(&timed.knots, &limits.joint)
-    });
-    let t_spline_cart = median_ns(reps.max(3), || {
-        JointSpline::fit_with_cartesian(&timed.knots, &m, &limits)
-    });
     let per = |t: f64| t / n as f64;
     let note = format!(
         "{n}-knot circle, median of {reps}; valid_from {} (local) / {} (exhaustive); {samples} samples at 500 Hz",
         c_local.valid_from, c_exh.valid_from
     );
-    vec![
+    let rows = vec![
         BenchRow::new(
             "path",
             "convert+time+spline, Refined search",
@@ -130,6 +121,40 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
             "evaluations",
             "0.01 rad grid over theta3",
         ),
+    ];
+    (c_local, rows)
+}
+
+/// The singularity check and the spline stage alone, on the converted path `c`.
+fn stage_rows(
+    m: &ArmModel,
+    path: &CartesianPath,
+    c: &Conversion,
+    limits: &SpeedLimits,
+    reps: usize,
+) -> Vec<BenchRow> {
+    let n = path.len();
+    // The singularity check alone (Eqs. 26-29), over every segment of the converted path.
+    let sopts = SingularityOptions::default();
+    let t_check = median_ns(reps.max(3), || {
+        let mut faults = 0;
+        for i in 1..c.joints.len() {
+            let x = &path.knots()[c.valid_from + i - 1];
+            faults +=
+                usize::from(check_segment(m, &c.joints[i], &c.joints[i - 1], x, &sopts).is_some());
+        }
+        faults
+    });
+    // The spline stage alone: joint limits only, and joint plus tool-plate limits.
+    let timed = time_knots(&path.knots()[c.valid_from..], &c.joints, limits).expect("timing");
+    let t_spline = median_ns(reps.max(3), || {
+        JointSpline::fit(&timed.knots, &limits.joint)
+    });
+    let t_spline_cart = median_ns(reps.max(3), || {
+        JointSpline::fit_with_cartesian(&timed.knots, m, limits)
+    });
+    let per = |t: f64| t / n as f64;
+    vec![
         BenchRow::new(
             "path",
             "spline fit, joint limits only",
@@ -150,7 +175,7 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
         BenchRow::new(
             "path",
             "singularity check (Eqs. 26-29) alone",
-            t_check / (c_local.joints.len().max(2) - 1) as f64,
+            t_check / (c.joints.len().max(2) - 1) as f64,
             "ns/segment",
             format!("median of {}", reps.max(3)),
         ),

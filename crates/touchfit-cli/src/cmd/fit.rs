@@ -301,128 +301,149 @@ fn plane_update(
 /// Runs the fit that `value` describes; relative file names resolve against `base`.
 pub fn fit_value(value: Value, base: &Path) -> Result<FitOutput> {
     let f: FitFile = serde_json::from_value(value).context("malformed fit file")?;
-    let mut notes = Vec::new();
-    let kind = f.kind.clone();
-    let out = match kind.as_str() {
-        "plane" => {
-            let pts = points(&f)?;
-            let fit = match &f.constraint_normals {
-                Some(c) if !c.is_empty() => {
-                    let c: Vec<Vector3<f64>> = c.iter().map(v3).collect();
-                    fit_plane_orthogonal(&pts, &c, f.weight)?
-                }
-                _ => fit_plane(&pts)?,
-            };
-            let x_wb = plane_update(&f, &fit, &pts, &mut notes)?;
-            FitOutput {
-                kind,
-                plane: Some(fit.w),
-                estimate: fit.estimate,
-                x_wb,
-                x_ea: None,
-                notes,
-            }
-        }
-        "line-plane" => {
-            let pts = points(&f)?;
-            let l = v3(need(&f.line, "line", &kind)?);
-            let fit = fit_line_plane(&pts, &l, f.weight)?;
-            let x_wb = plane_update(&f, &fit, &pts, &mut notes)?;
-            FitOutput {
-                kind,
-                plane: Some(fit.w),
-                estimate: fit.estimate,
-                x_wb,
-                x_ea: None,
-                notes,
-            }
-        }
-        "plane-plane" => {
-            let x_we = poses(&f)?;
-            let x_ea = pose(need(&f.x_ea, "x_ea", &kind)?, "x_ea")?;
-            let fa = need(&f.face_a, "face_a", &kind)?;
-            let fit = fit_plane_plane(&x_we, &x_ea, &v3(&fa.normal), &v3(&fa.point))?;
-            let pts = contact_points(&x_we, &x_ea, &v3(&fa.point));
-            let x_wb = plane_update(&f, &fit, &pts, &mut notes)?;
-            FitOutput {
-                kind,
-                plane: Some(fit.w),
-                estimate: fit.estimate,
-                x_wb,
-                x_ea: None,
-                notes,
-            }
-        }
-        "surface" => {
-            let pts = points(&f)?;
-            let x_wb = pose(need(&f.x_wb, "x_wb", &kind)?, "x_wb")?;
-            let axis = v3(need(&f.axis_b, "axis_b", &kind)?);
-            let s: Box<dyn ImplicitSurface> = match need(&f.surface, "surface", &kind)? {
-                SurfaceSpec::Sphere { radius } => Box::new(SphereSurface { radius: *radius }),
-                SurfaceSpec::Cylinder { radius } => Box::new(CylinderSurface { radius: *radius }),
-                SurfaceSpec::Ellipsoid { radii } => Box::new(EllipsoidSurface { radii: v3(radii) }),
-            };
-            let fit = fit_surface(&pts, s.as_ref(), &x_wb, &axis, &LmOptions::default())?;
-            FitOutput {
-                kind,
-                plane: None,
-                estimate: fit.estimate,
-                x_wb: Some(fit.x_wb),
-                x_ea: None,
-                notes,
-            }
-        }
-        "circle-plane" => {
-            let x_we = poses(&f)?;
-            let x_ea = pose(need(&f.x_ea, "x_ea", &kind)?, "x_ea")?;
-            let c = need(&f.circle, "circle", &kind)?;
-            let samples = circle_in_world(&x_we, &x_ea, &v3(&c.centre), &v3(&c.normal));
-            let cost = match f.cost.as_deref().unwrap_or("signed-distance") {
-                "signed-distance" => CircleCost::SignedDistance,
-                "discriminant" => CircleCost::Discriminant,
-                other => bail!("unknown cost {other:?} (expected \"signed-distance\" or \"discriminant\")"),
-            };
-            // Initial plane: given, or B's face under the initial x_wb.
-            let w0 = match (&f.initial_plane, &f.x_wb, &f.face_b) {
-                (Some(w), _, _) => v3(w),
-                (None, Some(x), Some(fb)) => {
-                    let x = pose(x, "x_wb")?;
-                    let fc = face(fb, "face_b")?;
-                    let n = x.rotation * fc.normal;
-                    let d = n.dot(&x.translation.vector) + fc.offset;
-                    if d.abs() < 1e-9 {
-                        bail!("face_b passes through the world origin; Eq. 35 cannot express it");
-                    }
-                    -n / d
-                }
-                _ => bail!("kind \"circle-plane\" needs \"initial_plane\" or \"x_wb\" with \"face_b\""),
-            };
-            let fit = fit_circle_plane(&samples, c.radius, &w0, cost, &LmOptions::default())?;
-            // The extreme points of the circle are the contact points for the update.
-            let pts: Vec<Vector3<f64>> = samples
-                .iter()
-                .map(|s| {
-                    let n = fit.w.normalize();
-                    let u = -(n - s.normal * s.normal.dot(&n));
-                    s.centre + u.normalize() * c.radius
-                })
-                .collect();
-            let x_wb = plane_update(&f, &fit, &pts, &mut notes)?;
-            FitOutput {
-                kind,
-                plane: Some(fit.w),
-                estimate: fit.estimate,
-                x_wb,
-                x_ea: None,
-                notes,
-            }
-        }
-        "mesh" => mesh_fit(&f, base)?,
+    match f.kind.as_str() {
+        "plane" => plane_fit(&f),
+        "line-plane" => line_plane_fit(&f),
+        "plane-plane" => plane_plane_fit(&f),
+        "surface" => surface_fit(&f),
+        "circle-plane" => circle_plane_fit(&f),
+        "mesh" => mesh_fit(&f, base),
         other => bail!(
             "unknown kind {other:?} (expected plane, line-plane, plane-plane, surface, circle-plane or mesh)"
         ),
+    }
+}
+
+/// A plane through contact points (Eqs. 35-37), optionally orthogonal to given normals (Eq. 41/64).
+fn plane_fit(f: &FitFile) -> Result<FitOutput> {
+    let kind = "plane";
+    let mut notes = Vec::new();
+    let pts = points(f)?;
+    let fit = match &f.constraint_normals {
+        Some(c) if !c.is_empty() => {
+            let c: Vec<Vector3<f64>> = c.iter().map(v3).collect();
+            fit_plane_orthogonal(&pts, &c, f.weight)?
+        }
+        _ => fit_plane(&pts)?,
     };
-    Ok(out)
+    let x_wb = plane_update(f, &fit, &pts, &mut notes)?;
+    Ok(FitOutput {
+        kind: kind.into(),
+        plane: Some(fit.w),
+        estimate: fit.estimate,
+        x_wb,
+        x_ea: None,
+        notes,
+    })
+}
+
+/// A plane through contact points containing a given line direction.
+fn line_plane_fit(f: &FitFile) -> Result<FitOutput> {
+    let kind = "line-plane";
+    let mut notes = Vec::new();
+    let pts = points(f)?;
+    let l = v3(need(&f.line, "line", kind)?);
+    let fit = fit_line_plane(&pts, &l, f.weight)?;
+    let x_wb = plane_update(f, &fit, &pts, &mut notes)?;
+    Ok(FitOutput {
+        kind: kind.into(),
+        plane: Some(fit.w),
+        estimate: fit.estimate,
+        x_wb,
+        x_ea: None,
+        notes,
+    })
+}
+
+/// A face of A sliding on a plane of B, from the end-effector poses.
+fn plane_plane_fit(f: &FitFile) -> Result<FitOutput> {
+    let kind = "plane-plane";
+    let mut notes = Vec::new();
+    let x_we = poses(f)?;
+    let x_ea = pose(need(&f.x_ea, "x_ea", kind)?, "x_ea")?;
+    let fa = need(&f.face_a, "face_a", kind)?;
+    let fit = fit_plane_plane(&x_we, &x_ea, &v3(&fa.normal), &v3(&fa.point))?;
+    let pts = contact_points(&x_we, &x_ea, &v3(&fa.point));
+    let x_wb = plane_update(f, &fit, &pts, &mut notes)?;
+    Ok(FitOutput {
+        kind: kind.into(),
+        plane: Some(fit.w),
+        estimate: fit.estimate,
+        x_wb,
+        x_ea: None,
+        notes,
+    })
+}
+
+/// A point on a sphere, cylinder or ellipsoid of B (Levenberg-Marquardt).
+fn surface_fit(f: &FitFile) -> Result<FitOutput> {
+    let kind = "surface";
+    let pts = points(f)?;
+    let x_wb = pose(need(&f.x_wb, "x_wb", kind)?, "x_wb")?;
+    let axis = v3(need(&f.axis_b, "axis_b", kind)?);
+    let s: Box<dyn ImplicitSurface> = match need(&f.surface, "surface", kind)? {
+        SurfaceSpec::Sphere { radius } => Box::new(SphereSurface { radius: *radius }),
+        SurfaceSpec::Cylinder { radius } => Box::new(CylinderSurface { radius: *radius }),
+        SurfaceSpec::Ellipsoid { radii } => Box::new(EllipsoidSurface { radii: v3(radii) }),
+    };
+    let fit = fit_surface(&pts, s.as_ref(), &x_wb, &axis, &LmOptions::default())?;
+    Ok(FitOutput {
+        kind: kind.into(),
+        plane: None,
+        estimate: fit.estimate,
+        x_wb: Some(fit.x_wb),
+        x_ea: None,
+        notes: Vec::new(),
+    })
+}
+
+/// A circular edge of A on a plane of B (Levenberg-Marquardt).
+fn circle_plane_fit(f: &FitFile) -> Result<FitOutput> {
+    let kind = "circle-plane";
+    let mut notes = Vec::new();
+    let x_we = poses(f)?;
+    let x_ea = pose(need(&f.x_ea, "x_ea", kind)?, "x_ea")?;
+    let c = need(&f.circle, "circle", kind)?;
+    let samples = circle_in_world(&x_we, &x_ea, &v3(&c.centre), &v3(&c.normal));
+    let cost = match f.cost.as_deref().unwrap_or("signed-distance") {
+        "signed-distance" => CircleCost::SignedDistance,
+        "discriminant" => CircleCost::Discriminant,
+        other => bail!("unknown cost {other:?} (expected \"signed-distance\" or \"discriminant\")"),
+    };
+    // Initial plane: given, or B's face under the initial x_wb.
+    let w0 = match (&f.initial_plane, &f.x_wb, &f.face_b) {
+        (Some(w), _, _) => v3(w),
+        (None, Some(x), Some(fb)) => {
+            let x = pose(x, "x_wb")?;
+            let fc = face(fb, "face_b")?;
+            let n = x.rotation * fc.normal;
+            let d = n.dot(&x.translation.vector) + fc.offset;
+            if d.abs() < 1e-9 {
+                bail!("face_b passes through the world origin; Eq. 35 cannot express it");
+            }
+            -n / d
+        }
+        _ => bail!("kind \"circle-plane\" needs \"initial_plane\" or \"x_wb\" with \"face_b\""),
+    };
+    let fit = fit_circle_plane(&samples, c.radius, &w0, cost, &LmOptions::default())?;
+    // The extreme points of the circle are the contact points for the update.
+    let pts: Vec<Vector3<f64>> = samples
+        .iter()
+        .map(|s| {
+            let n = fit.w.normalize();
+            let u = -(n - s.normal * s.normal.dot(&n));
+            s.centre + u.normalize() * c.radius
+        })
+        .collect();
+    let x_wb = plane_update(f, &fit, &pts, &mut notes)?;
+    Ok(FitOutput {
+        kind: kind.into(),
+        plane: Some(fit.w),
+        estimate: fit.estimate,
+        x_wb,
+        x_ea: None,
+        notes,
+    })
 }
 
 fn mesh_fit(f: &FitFile, base: &Path) -> Result<FitOutput> {

@@ -4,7 +4,7 @@ use crate::args::{load_model, parse_joints, parse_numbers};
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
-use touchfit::{closest_ik, pose_from_row_major, SearchMethod, SearchOptions, WamIk};
+use touchfit::{closest_ik, pose_from_row_major, Joints, Pose, SearchMethod, SearchOptions, WamIk};
 
 /// The closest-IK search, as named on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -61,7 +61,7 @@ pub struct IkArgs {
     pub json: bool,
 }
 
-fn fmt_joints(q: &touchfit::Joints) -> String {
+fn fmt_joints(q: &Joints) -> String {
     q.iter()
         .map(|v| format!("{v:.6}"))
         .collect::<Vec<_>>()
@@ -78,30 +78,41 @@ pub fn run(a: &IkArgs) -> Result<()> {
         Some(t) => parse_joints(t, "--reference")?,
         None => model.home,
     };
-    let (lo, hi) = ik.theta3_range();
-    if let Some(t) = &a.theta3 {
-        let t3 = parse_numbers(t, 1, "--theta3")?[0];
-        if !(lo..=hi).contains(&t3) {
-            bail!("--theta3 {t3} is outside joint 3's range [{lo}, {hi}]");
-        }
-        let sols = ik.solve(&x_we, t3, &reference);
-        if sols.is_empty() {
-            bail!(
-                "no IK solution for this pose with theta3 = {t3} (out of reach or every \
-                 branch outside the joint limits)"
-            );
-        }
-        let list: Vec<Vec<f64>> = sols.iter().map(|q| q.iter().copied().collect()).collect();
-        if a.json {
-            println!("{}", serde_json::json!({ "solutions": list }));
-        } else {
-            println!("{} IK branch(es) with theta3 = {t3}:", sols.len());
-            for q in sols.iter() {
-                println!("  [{}]", fmt_joints(q));
-            }
-        }
-        return Ok(());
+    match &a.theta3 {
+        Some(t) => branches(a, &ik, &x_we, t, &reference),
+        None => closest(a, &ik, &x_we, &reference),
     }
+}
+
+/// With `--theta3`: every valid branch at that theta3.
+fn branches(a: &IkArgs, ik: &WamIk, x_we: &Pose, theta3: &str, reference: &Joints) -> Result<()> {
+    let (lo, hi) = ik.theta3_range();
+    let t3 = parse_numbers(theta3, 1, "--theta3")?[0];
+    if !(lo..=hi).contains(&t3) {
+        bail!("--theta3 {t3} is outside joint 3's range [{lo}, {hi}]");
+    }
+    let sols = ik.solve(x_we, t3, reference);
+    if sols.is_empty() {
+        bail!(
+            "no IK solution for this pose with theta3 = {t3} (out of reach or every \
+             branch outside the joint limits)"
+        );
+    }
+    let list: Vec<Vec<f64>> = sols.iter().map(|q| q.iter().copied().collect()).collect();
+    if a.json {
+        println!("{}", serde_json::json!({ "solutions": list }));
+    } else {
+        println!("{} IK branch(es) with theta3 = {t3}:", sols.len());
+        for q in sols.iter() {
+            println!("  [{}]", fmt_joints(q));
+        }
+    }
+    Ok(())
+}
+
+/// Without `--theta3`: the closest solution to the reference by the chosen search.
+fn closest(a: &IkArgs, ik: &WamIk, x_we: &Pose, reference: &Joints) -> Result<()> {
+    let (lo, hi) = ik.theta3_range();
     if !(a.step.is_finite() && a.step > 0.0 && a.step <= hi - lo) {
         bail!(
             "--step must be a positive number of radians up to {}",
@@ -113,11 +124,11 @@ pub fn run(a: &IkArgs) -> Result<()> {
         ..SearchOptions::default()
     };
     let method: SearchMethod = a.search.into();
-    let mut sol = closest_ik(&ik, &x_we, &reference, method, &opts);
+    let mut sol = closest_ik(ik, x_we, reference, method, &opts);
     if sol.is_none() && method != SearchMethod::Exhaustive {
         // A local search finds nothing when no solution lies near the reference's theta3;
         // fall back to the exhaustive search, as the path conversion does.
-        sol = closest_ik(&ik, &x_we, &reference, SearchMethod::Exhaustive, &opts);
+        sol = closest_ik(ik, x_we, reference, SearchMethod::Exhaustive, &opts);
         if sol.is_some() {
             eprintln!(
                 "note: the {} search found nothing near the reference's theta3; the answer \
