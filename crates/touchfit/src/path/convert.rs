@@ -282,15 +282,15 @@ pub fn convert_path(
     for i in (1..=g).rev() {
         let q_i = rev[rev.len() - 1];
         let x_prev = &knots[i - 1];
-        let mut found = closest_ik(ik, x_prev, &q_i, opts.method, &opts.search);
-        if let Some(r) = &found {
-            evaluations += r.evaluations;
-        }
-        if found.is_none() && opts.method != SearchMethod::Exhaustive {
-            fallbacks += 1;
-            found = closest_ik(ik, x_prev, &q_i, SearchMethod::Exhaustive, &opts.search);
-            evaluations += found.map_or(0, |r| r.evaluations);
-        }
+        let found = super::chain::closest_with_fallback(
+            ik,
+            x_prev,
+            &q_i,
+            opts.method,
+            &opts.search,
+            &mut evaluations,
+            &mut fallbacks,
+        );
         let Some(sol) = found else {
             singularity = Some(Singularity {
                 between: (i - 1, i),
