@@ -2,7 +2,10 @@
 
 use anyhow::{bail, Context, Result};
 use std::path::PathBuf;
-use touchfit::{ArmModel, Joints, DOF};
+use touchfit::{
+    math::{Joints, DOF},
+    model::ArmModel,
+};
 
 /// Parses a comma- or whitespace-separated list of exactly `n` finite numbers; `what` names
 /// the argument in errors.

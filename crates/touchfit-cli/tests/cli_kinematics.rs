@@ -2,7 +2,11 @@
 //! against the library, and its errors (one line, non-zero exit, no panic).
 
 use std::process::{Command, Output};
-use touchfit::{fk, pose_to_row_major, ArmModel, Joints};
+use touchfit::{
+    kinematics::fk,
+    math::{pose_to_row_major, Joints},
+    model::ArmModel,
+};
 
 fn touchfit(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_touchfit"))
@@ -69,7 +73,7 @@ fn fk_json_matches_the_library() {
             assert!((row[c] - m[(r, c)]).abs() < 1e-12);
         }
     }
-    let w = touchfit::manipulability(&ArmModel::wam(), &Joints::from(Q));
+    let w = touchfit::kinematics::manipulability(&ArmModel::wam(), &Joints::from(Q));
     assert!((v["manipulability"].as_f64().unwrap() - w).abs() < 1e-12);
     // The zero configuration: tool plate straight up at l1 + l2 + l3 = 0.91 m.
     let v = json_ok(&["fk", "--joints", "0,0,0,0,0,0,0", "--json"]);
@@ -99,7 +103,7 @@ fn ik_with_theta3_lists_branches_that_reproduce_the_pose() {
         let xs = fk(&m, &s);
         assert!((xs.translation.vector - x.translation.vector).norm() < 1e-9);
         assert!(xs.rotation.angle_to(&x.rotation) < 1e-9);
-        found |= touchfit::manhattan(&s, &q) < 1e-6;
+        found |= touchfit::math::manhattan(&s, &q) < 1e-6;
     }
     assert!(found, "q is not among the branches");
 }
@@ -129,7 +133,7 @@ fn ik_search_returns_the_closest_solution_for_each_method() {
         ]);
         let joints = Joints::from_row_slice(&vec_of(&v["joints"]));
         let d = v["manhattan"].as_f64().unwrap();
-        assert!((touchfit::manhattan(&joints, &q) - d).abs() < 1e-12);
+        assert!((touchfit::math::manhattan(&joints, &q) - d).abs() < 1e-12);
         assert!((v["theta3"].as_f64().unwrap() - joints[2]).abs() < 1e-15);
         let n = v["evaluations"].as_u64().unwrap();
         if method == "exhaustive" {
@@ -144,7 +148,10 @@ fn ik_search_returns_the_closest_solution_for_each_method() {
     let v = json_ok(&["ik", "--pose", &pose, "--json"]);
     let joints = Joints::from_row_slice(&vec_of(&v["joints"]));
     let home = ArmModel::wam().home;
-    assert!((touchfit::manhattan(&joints, &home) - v["manhattan"].as_f64().unwrap()).abs() < 1e-12);
+    assert!(
+        (touchfit::math::manhattan(&joints, &home) - v["manhattan"].as_f64().unwrap()).abs()
+            < 1e-12
+    );
     assert_eq!(v["evaluations"].as_u64().unwrap(), 561);
 }
 

@@ -3,7 +3,11 @@
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use touchfit::{fk, pose_to_row_major, ArmModel, Joints, Pose};
+use touchfit::{
+    kinematics::fk,
+    math::{pose_to_row_major, Joints, Pose},
+    model::ArmModel,
+};
 
 fn exe() -> Command {
     Command::new(env!("CARGO_BIN_EXE_touchfit"))

@@ -71,9 +71,11 @@ fn cube_and_octahedron_at_known_poses() {
 
 #[test]
 fn binary_stl_written_by_the_library_is_read_back() {
-    let m = touchfit::ConvexMesh::cuboid("box", &nalgebra::Vector3::new(0.5, 0.25, 0.125)).unwrap();
+    let m =
+        touchfit::geometry::ConvexMesh::cuboid("box", &nalgebra::Vector3::new(0.5, 0.25, 0.125))
+            .unwrap();
     let p = tmp("box.stl");
-    std::fs::write(&p, touchfit::mesh_to_stl_binary(&m)).unwrap();
+    std::fs::write(&p, touchfit::geometry::mesh_to_stl_binary(&m)).unwrap();
     let cube = meshes().join("cube.obj");
     let v = mtd_json(
         p.to_str().unwrap(),

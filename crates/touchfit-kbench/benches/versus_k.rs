@@ -13,7 +13,9 @@ use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 use std::time::Instant;
 use touchfit::{
-    closest_ik, fk, fk_frame, ArmModel, Joints, Pose, SearchMethod, SearchOptions, WamIk,
+    kinematics::{closest_ik, fk, fk_frame, SearchMethod, SearchOptions, WamIk},
+    math::{Joints, Pose},
+    model::ArmModel,
 };
 
 /// Seeded random configuration inside the limits with a margin.
@@ -26,7 +28,7 @@ fn random_q(m: &ArmModel, rng: &mut ChaCha8Rng, margin: f64) -> Joints {
 /// row 7's. nalgebra 0.30 (k's) is reached through plain numbers only.
 fn k_chain(m: &ArmModel) -> k::SerialChain<f64> {
     use k::nalgebra as kna;
-    let fixed = |row: &touchfit::DhRow| {
+    let fixed = |row: &touchfit::model::DhRow| {
         kna::Isometry3::from_parts(
             kna::Translation3::new(row.a, 0.0, row.d),
             kna::UnitQuaternion::from_axis_angle(&kna::Vector3::x_axis(), row.alpha),
@@ -91,7 +93,7 @@ fn k_targets(m: &ArmModel, n: usize) -> Vec<(Pose, Joints)> {
 fn pose_error(m: &ArmModel, q: &Joints, x: &Pose) -> f64 {
     let f = fk_frame(m, q);
     let xr = x.rotation.to_rotation_matrix();
-    (f.p - x.translation.vector).norm() + touchfit::rotation_angle_between(&f.r, xr.matrix())
+    (f.p - x.translation.vector).norm() + touchfit::math::rotation_angle_between(&f.r, xr.matrix())
 }
 
 const TOL: f64 = 1e-6;

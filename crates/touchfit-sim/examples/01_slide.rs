@@ -7,7 +7,13 @@
 //! Run: `cargo run --release -p touchfit-sim --example 01_slide`
 
 use nalgebra::{Point3, UnitQuaternion, Vector3};
-use touchfit::{estimate_force, fk, ArmModel, JointController, Joints, Pose, Robot, WamIk};
+use touchfit::{
+    control::{estimate_force, JointController},
+    kinematics::{fk, WamIk},
+    math::{Joints, Pose},
+    model::ArmModel,
+    robot::Robot,
+};
 use touchfit_sim::{HeldPart, PartShape, Scene, SimRobot, StaticPart};
 
 const FACE_Z: f64 = -0.25;

@@ -16,7 +16,10 @@ use ::nalgebra::Vector3;
 use rapier3d_f64::glamx::DVec3;
 use rapier3d_f64::math::Pose as GPose;
 use rapier3d_f64::prelude::*;
-use touchfit::{dh_transform, Pose, DOF};
+use touchfit::{
+    kinematics::dh_transform,
+    math::{Pose, DOF},
+};
 
 /// Which arm body a collider belongs to, and which obstacle a static collider is.
 #[derive(Debug, Clone, Copy)]

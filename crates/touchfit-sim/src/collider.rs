@@ -9,7 +9,7 @@ use ::nalgebra::Vector3;
 use rapier3d_f64::glamx::DVec3;
 use rapier3d_f64::math::Pose as GPose;
 use rapier3d_f64::prelude::*;
-use touchfit::Pose;
+use touchfit::math::Pose;
 
 /// Whether every number of a pose is finite.
 pub(crate) fn finite_pose(x: &Pose) -> bool {

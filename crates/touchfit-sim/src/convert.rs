@@ -7,7 +7,7 @@
 use nalgebra::{Isometry3, Matrix3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use rapier3d_f64::glamx::{DMat3, DQuat, DVec3};
 use rapier3d_f64::math::Pose as GPose;
-use touchfit::Pose;
+use touchfit::math::Pose;
 
 /// nalgebra vector -> glam.
 pub(crate) fn vec_to_g(v: &Vector3<f64>) -> DVec3 {
@@ -55,7 +55,7 @@ pub(crate) fn mat_to_g(m: &Matrix3<f64>) -> DMat3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use touchfit::pose_from_translation_axis_angle;
+    use touchfit::math::pose_from_translation_axis_angle;
 
     #[test]
     fn round_trips_and_agrees_on_action() {

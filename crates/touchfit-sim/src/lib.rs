@@ -1,9 +1,9 @@
 //! touchfit-sim: a physics stand-in for the Barrett WAM and the parts it assembles.
 //!
 //! The arm is a reduced-coordinate multibody (rapier3d-f64) built from the
-//! [`touchfit::ArmModel`]: DH frames (Eq. 14), link masses, centres of mass and inertias,
+//! [`touchfit::model::ArmModel`]: DH frames (Eq. 14), link masses, centres of mass and inertias,
 //! the model's joint damping. It is driven by explicit joint torques each 2 ms control tick
-//! and reports encoder readings through [`touchfit::Robot`], exactly what the executor would
+//! and reports encoder readings through [`touchfit::robot::Robot`], exactly what the executor would
 //! get from the real arm. Its back-drivability is real rigid-body dynamics: a saturated PID
 //! (Eqs. 17-19) pushing a held part into a face yields, and the part slides.
 //!
@@ -12,7 +12,7 @@
 //!
 //! # Example
 //! ```
-//! use touchfit::{Joints, Robot};
+//! use touchfit::{math::Joints, robot::Robot};
 //! use touchfit_sim::{Scene, SimRobot};
 //! let q0 = Joints::from([0.0, 0.6, 0.0, 1.8, 0.0, 0.7, 0.0]);
 //! let mut sim = SimRobot::new(&Scene::wam_free(q0)).unwrap();

@@ -18,7 +18,11 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use rapier3d_f64::glamx::DVec3;
 use rapier3d_f64::prelude::*;
-use touchfit::{check_torques, ArmModel, Joints, Pose, Robot, RobotError, RobotState, DOF};
+use touchfit::{
+    math::{Joints, Pose, DOF},
+    model::ArmModel,
+    robot::{check_torques, Robot, RobotError, RobotState},
+};
 
 /// The simulated arm and its world. Implements [`Robot`]: the executor sees only sensed
 /// joints, as from the real WAM's encoders. Ground truth for scoring is [`SimRobot::truth`].

@@ -11,7 +11,10 @@
 
 use crate::error::SimError;
 use serde::{Deserialize, Serialize};
-use touchfit::{ArmModel, Joints, Pose};
+use touchfit::{
+    math::{Joints, Pose},
+    model::ArmModel,
+};
 
 /// A part's geometry in its own frame. Every piece must be convex; concave parts are
 /// compounds of convex pieces (see [`PartShape::cradle`]).

@@ -1,11 +1,11 @@
 //! Ground truth of a simulation, for scoring and tests only.
 //!
-//! Nothing here is reachable through [`touchfit::Robot`]: an executor or estimator handed a
+//! Nothing here is reachable through [`touchfit::robot::Robot`]: an executor or estimator handed a
 //! `&mut dyn Robot` cannot see it. Evaluation code asks the simulator itself
 //! ([`crate::SimRobot::truth`]) and compares estimates against it.
 
 use nalgebra::Vector3;
-use touchfit::{Joints, Pose, DOF};
+use touchfit::math::{Joints, Pose, DOF};
 
 /// An arm-side body in a contact.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

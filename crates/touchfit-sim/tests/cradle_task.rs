@@ -13,7 +13,7 @@ mod common;
 use common::*;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use std::path::Path;
-use touchfit::{JointController, Pose, Task};
+use touchfit::{control::JointController, math::Pose, task::Task};
 use touchfit_sim::{HeldPart, PartShape, Scene, SimRobot, StaticPart};
 
 /// World z of B's top face (its origin), as in the ball-in-groove check.
@@ -58,7 +58,7 @@ fn push_down(
     duration: f64,
     ticks: usize,
 ) -> Tick {
-    let model = touchfit::ArmModel::wam();
+    let model = touchfit::model::ArmModel::wam();
     let q0 = ik(&model, &tool_down(a), &reference_posture());
     let knots = line_knots(&model, a, b, 0.001, &q0);
     let mut scene = Scene::wam_free(q0);
@@ -123,7 +123,7 @@ fn peg_pushed_end_first_into_the_side_face_below_the_top_stops_there() {
     let z = B_TOP - 0.1 + below;
     let a = Vector3::new(face_x - PEG_LENGTH - 0.005, 0.0, z);
     let b = Vector3::new(face_x - PEG_LENGTH + 0.01, 0.0, z);
-    let model = touchfit::ArmModel::wam();
+    let model = touchfit::model::ArmModel::wam();
     let q0 = ik(&model, &tool_down(a), &reference_posture());
     let knots = line_knots(&model, a, b, 0.001, &q0);
     let mut scene = Scene::wam_free(q0);

@@ -4,11 +4,11 @@ mod common;
 
 use common::*;
 use nalgebra::Vector3;
-use touchfit::{JointController, Pose};
+use touchfit::{control::JointController, math::Pose};
 use touchfit_sim::{PartShape, Scene, SimRobot, StaticPart};
 
 fn log_bits(seed: u64) -> Vec<u64> {
-    let model = touchfit::ArmModel::wam();
+    let model = touchfit::model::ArmModel::wam();
     let face = -0.25;
     let a = Vector3::new(0.4, -0.02, face + 0.002 + PEG_LENGTH);
     let b = Vector3::new(0.4, 0.02, face - 0.01 + PEG_LENGTH);

@@ -6,11 +6,11 @@ mod common;
 
 use common::*;
 use nalgebra::Vector3;
-use touchfit::{fk, JointController};
+use touchfit::{control::JointController, kinematics::fk};
 use touchfit_sim::{Scene, SimRobot};
 
-fn setup() -> (Scene, Vec<touchfit::Joints>) {
-    let model = touchfit::ArmModel::wam();
+fn setup() -> (Scene, Vec<touchfit::math::Joints>) {
+    let model = touchfit::model::ArmModel::wam();
     // Lateral, with a rise: q6 stays near 0.5 rad, away from the wrist singularity.
     let a = Vector3::new(0.4, -0.08, -0.15);
     let b = Vector3::new(0.4, 0.08, -0.12);

@@ -7,14 +7,14 @@ mod common;
 
 use common::*;
 use nalgebra::Vector3;
-use touchfit::{JointController, Pose};
+use touchfit::{control::JointController, math::Pose};
 use touchfit_sim::{PartShape, Scene, SimRobot, StaticPart};
 
 /// Top face of the block (world z).
 const FACE_Z: f64 = -0.25;
 
-fn scene_and_path(depth_into_face: f64) -> (Scene, Vec<touchfit::Joints>) {
-    let model = touchfit::ArmModel::wam();
+fn scene_and_path(depth_into_face: f64) -> (Scene, Vec<touchfit::math::Joints>) {
+    let model = touchfit::model::ArmModel::wam();
     // Peg tip 1 cm above the face, then straight down to `depth_into_face` below it.
     let a = Vector3::new(0.4, 0.0, FACE_Z + 0.01 + PEG_LENGTH);
     let b = Vector3::new(0.4, 0.0, FACE_Z - depth_into_face + PEG_LENGTH);
@@ -92,7 +92,7 @@ fn pressing_force_is_bounded_and_estimated() {
         if t.time > 0.9 {
             steady += 1;
             // The library's Eq. 22 (QR), cross-checked against an SVD solve.
-            let f_est = touchfit::estimate_force(&model, &t.q, &t.tau_pid)
+            let f_est = touchfit::control::estimate_force(&model, &t.q, &t.tau_pid)
                 .unwrap()
                 .force;
             let w = force_estimate(&model, &t.q, &t.tau_pid);

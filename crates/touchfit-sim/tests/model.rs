@@ -2,7 +2,12 @@
 //! motion matches the model's own dynamics (RNEA forward dynamics of the control library),
 //! so the back-drivability seen in the other tests is the model's, not an artefact.
 
-use touchfit::{fk_all, ArmDynamics, Joints, Robot, DOF};
+use touchfit::{
+    dynamics::ArmDynamics,
+    kinematics::fk_all,
+    math::{Joints, DOF},
+    robot::Robot,
+};
 use touchfit_sim::{Scene, SimRobot};
 
 fn q_test() -> Joints {
@@ -35,11 +40,11 @@ fn free_motion_matches_the_model_dynamics() {
     let tau = Joints::from([1.0, -2.0, 0.5, 1.0, 0.1, -0.2, 0.05]);
     let mut sim = SimRobot::new(&scene).unwrap();
     // The simulator adds reflected motor inertia (armature) to the mass matrix's diagonal.
-    let m = touchfit::mass_matrix(&dynamics, &q_test())
-        + touchfit::JointMatrix::from_diagonal(&scene.armature);
+    let m = touchfit::dynamics::mass_matrix(&dynamics, &q_test())
+        + touchfit::dynamics::JointMatrix::from_diagonal(&scene.armature);
     let qdd = m
         .lu()
-        .solve(&(tau - touchfit::gravity_torques(&dynamics, &q_test())))
+        .solve(&(tau - touchfit::dynamics::gravity_torques(&dynamics, &q_test())))
         .unwrap();
     sim.apply_torques(&tau).unwrap();
     let qd = sim.truth().qd;
@@ -50,7 +55,7 @@ fn free_motion_matches_the_model_dynamics() {
     let mut sim_bare = SimRobot::new(&bare).unwrap();
     sim_bare.apply_torques(&tau).unwrap();
     let qdd_bare =
-        touchfit::forward_dynamics(&dynamics, &q_test(), &Joints::zeros(), &tau).unwrap();
+        touchfit::dynamics::forward_dynamics(&dynamics, &q_test(), &Joints::zeros(), &tau).unwrap();
     let qd_bare = sim_bare.truth().qd;
     for i in 0..DOF {
         let e = qdd_bare[i] * sim.period();
@@ -84,7 +89,7 @@ fn gravity_compensation_holds_the_arm_still() {
     let mut held = SimRobot::new(&scene).unwrap();
     let mut fall = SimRobot::new(&scene).unwrap();
     for _ in 0..100 {
-        let g = touchfit::gravity_torques(&dynamics, &held.truth().q);
+        let g = touchfit::dynamics::gravity_torques(&dynamics, &held.truth().q);
         held.apply_torques(&g).unwrap();
         fall.apply_torques(&Joints::zeros()).unwrap();
     }

@@ -6,7 +6,11 @@ mod common;
 
 use common::*;
 use nalgebra::Vector3;
-use touchfit::{JointController, Joints, Pose, Robot};
+use touchfit::{
+    control::JointController,
+    math::{Joints, Pose},
+    robot::Robot,
+};
 use touchfit_sim::{CradleDims, HeldPart, PartShape, Scene, SimError, SimRobot, StaticPart};
 
 #[test]
@@ -88,7 +92,7 @@ fn bad_input_is_named() {
 /// below `nominal_z` for the tool plate; returns the final true tool-plate height and the
 /// number of contact points with part 0.
 fn press(held: HeldPart, part: StaticPart, tool_z_start: f64, tool_z_goal: f64) -> (f64, usize) {
-    let model = touchfit::ArmModel::wam();
+    let model = touchfit::model::ArmModel::wam();
     let a = Vector3::new(0.4, 0.0, tool_z_start);
     let b = Vector3::new(0.4, 0.0, tool_z_goal);
     let q0 = ik(&model, &tool_down(a), &reference_posture());

@@ -6,14 +6,14 @@ mod common;
 
 use common::*;
 use nalgebra::Vector3;
-use touchfit::{fk, JointController, Pose};
+use touchfit::{control::JointController, kinematics::fk, math::Pose};
 use touchfit_sim::{PartShape, Scene, SimRobot, StaticPart};
 
 const FACE_Z: f64 = -0.25;
 
 #[test]
 fn slides_along_a_face_keeping_contact() {
-    let model = touchfit::ArmModel::wam();
+    let model = touchfit::model::ArmModel::wam();
     // Tip 1 mm above the face at y = -6 cm; down to 1 cm below the face; then 12 cm along y.
     let a = Vector3::new(0.4, -0.06, FACE_Z + 0.001 + PEG_LENGTH);
     let b = Vector3::new(0.4, -0.06, FACE_Z - 0.01 + PEG_LENGTH);

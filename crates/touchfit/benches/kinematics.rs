@@ -10,7 +10,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 use touchfit::{
-    closest_ik, fk, jacobian_world, ArmModel, Joints, Pose, SearchMethod, SearchOptions, WamIk,
+    kinematics::{closest_ik, fk, jacobian_world, SearchMethod, SearchOptions, WamIk},
+    math::{Joints, Pose},
+    model::ArmModel,
 };
 
 /// Seeded random configuration inside the limits with a margin.

@@ -3,7 +3,11 @@
 //!
 //! `cargo run -p touchfit --example 01_forward_kinematics`
 
-use touchfit::{fk, jacobian_world, link_frames, manipulability, ArmModel, Joints};
+use touchfit::{
+    kinematics::{fk, jacobian_world, link_frames, manipulability},
+    math::Joints,
+    model::ArmModel,
+};
 
 fn main() {
     // The model is data: the DH table, limits, home and inertias of crates/touchfit/data/wam7.toml.

@@ -6,7 +6,11 @@
 //! `cargo run -p touchfit --example 02_closest_ik`
 
 use nalgebra::{Translation3, Vector3};
-use touchfit::{closest_ik, fk, ArmModel, Joints, SearchMethod, SearchOptions, WamIk};
+use touchfit::{
+    kinematics::{closest_ik, fk, SearchMethod, SearchOptions, WamIk},
+    math::Joints,
+    model::ArmModel,
+};
 
 fn main() {
     let wam = ArmModel::wam();

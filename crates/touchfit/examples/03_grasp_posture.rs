@@ -5,8 +5,12 @@
 //! `cargo run -p touchfit --example 03_grasp_posture`
 
 use touchfit::{
-    fk, grasp_posture, grasp_posture_score, link_frames, manipulability, max_manipulability,
-    ArmModel, Joints, WamIk,
+    kinematics::{
+        fk, grasp_posture, grasp_posture_score, link_frames, manipulability, max_manipulability,
+        WamIk,
+    },
+    math::Joints,
+    model::ArmModel,
 };
 
 fn main() {

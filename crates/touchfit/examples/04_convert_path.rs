@@ -6,8 +6,13 @@
 
 use nalgebra::Vector3;
 use touchfit::{
-    convert_path, fk, time_knots, ArmModel, CartesianPath, ConvertOptions, Goal, JointSpline,
-    Joints, SpeedLimits, StepLimits, WamIk,
+    kinematics::{fk, WamIk},
+    math::Joints,
+    model::ArmModel,
+    path::{
+        convert_path, time_knots, CartesianPath, ConvertOptions, Goal, JointSpline, SpeedLimits,
+        StepLimits,
+    },
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

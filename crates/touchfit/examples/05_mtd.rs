@@ -7,9 +7,12 @@
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use touchfit::{mtd_exact, ConvexMesh, MtdFast, Pose};
+use touchfit::{
+    geometry::{mtd_exact, ConvexMesh, MtdFast},
+    math::Pose,
+};
 
-fn main() -> Result<(), touchfit::GeometryError> {
+fn main() -> Result<(), touchfit::geometry::GeometryError> {
     // A 10 cm cube, and the convex hull of 200 random points in a 6 cm ball.
     let cube = ConvexMesh::cuboid("cube", &Vector3::repeat(0.05))?;
     let mut rng = ChaCha8Rng::seed_from_u64(5);

@@ -9,8 +9,14 @@
 
 use nalgebra::Vector3;
 use touchfit::{
-    fk_frame, gravity_torques, jacobian_world, ArmDynamics, ArmModel, JointController, Joints,
-    ModelRobot, PenaltyWall, PidGains, Robot, SampledTrajectory, TrajectoryFollower,
+    control::{
+        JointController, ModelRobot, PenaltyWall, PidGains, SampledTrajectory, TrajectoryFollower,
+    },
+    dynamics::{gravity_torques, ArmDynamics},
+    kinematics::{fk_frame, jacobian_world},
+    math::Joints,
+    model::ArmModel,
+    robot::Robot,
 };
 
 fn main() {
@@ -78,7 +84,7 @@ fn main() {
     let mut peak = 0.0f64;
     let mut last_estimate = None;
     let report = {
-        let mut sink = |r: &touchfit::TickRecord| {
+        let mut sink = |r: &touchfit::control::TickRecord| {
             if let Some(f) = r.force {
                 peak = peak.max(f.force.norm());
                 last_estimate = Some(f.force);

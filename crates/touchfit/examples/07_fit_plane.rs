@@ -8,7 +8,10 @@ use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
-use touchfit::{fit_plane_orthogonal, pose_from_row_major, update_from_plane_fit, FacePlane};
+use touchfit::{
+    estimate::{fit_plane_orthogonal, update_from_plane_fit, FacePlane},
+    math::pose_from_row_major,
+};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     // The current estimate of B after the guarded move (Eq. 66): B's y axis is the table

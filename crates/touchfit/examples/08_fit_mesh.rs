@@ -7,8 +7,9 @@
 use nalgebra::Vector3;
 use std::time::Instant;
 use touchfit::{
-    fit_meshes, mesh_slides, mesh_to_obj, pose_from_translation_axis_angle, pose_to_row_major,
-    MeshFitOptions, MtdMethod, PoseDof,
+    estimate::{fit_meshes, mesh_slides, MeshFitOptions, PoseDof},
+    geometry::{mesh_to_obj, MtdMethod},
+    math::{pose_from_translation_axis_angle, pose_to_row_major},
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

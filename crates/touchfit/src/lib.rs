@@ -11,9 +11,15 @@
 //! Frames follow the monogram notation: `x_wb` is the pose of frame B in frame W, so
 //! `x_wa = x_we * x_ea`. SI units and radians throughout.
 //!
+//! The modules follow the data flow: [`model`] (the arm) and [`math`] beneath
+//! [`kinematics`] and [`geometry`], then [`dynamics`], [`path`], [`control`] and
+//! [`estimate`], with [`task`] (task files, planning, the executor) on top; [`robot`] is the
+//! trait a simulator or a real arm implements. [`prelude`] holds the few names most programs
+//! need; everything else is imported from its module.
+//!
 //! # Example
 //! ```
-//! use touchfit::{closest_ik, fk, ArmModel, Joints, SearchMethod, SearchOptions, WamIk};
+//! use touchfit::prelude::*;
 //! let wam = ArmModel::wam();
 //! let ik = WamIk::new(&wam).unwrap();
 //! let q = Joints::from([0.1, 0.5, -0.2, 1.5, 0.3, 0.5, 0.0]);
@@ -37,21 +43,4 @@ pub mod path;
 pub mod robot;
 pub mod task;
 
-pub use control::*;
-pub use dynamics::{
-    com_positions, coriolis_torques, forward_dynamics, gravity_torques, inverse_dynamics,
-    kinetic_energy, mass_matrix, potential_energy, rnea, ArmDynamics, JointMatrix, Payload,
-    STANDARD_GRAVITY,
-};
-pub use estimate::*;
-pub use geometry::*;
-pub use kinematics::*;
-pub use math::{
-    inverse_pose, manhattan, pose_from_row_major, pose_from_translation_axis_angle,
-    pose_to_row_major, quaternion_about_axis, rotation_about_axis, rotation_angle_between,
-    rotation_cos_angle, wrap_angle, Joints, Pose, PoseError, DOF,
-};
-pub use model::{ArmModel, ControlDefaults, DhRow, LinkInertia, ModelError, WAM7_TOML};
-pub use path::*;
-pub use robot::{check_torques, Robot, RobotError, RobotState};
-pub use task::*;
+pub mod prelude;

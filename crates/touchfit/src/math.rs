@@ -23,7 +23,7 @@ pub type Joints = SVector<f64, DOF>;
 /// # Example
 /// ```
 /// use nalgebra::Vector3;
-/// let r = touchfit::rotation_about_axis(&Vector3::z(), std::f64::consts::FRAC_PI_2);
+/// let r = touchfit::math::rotation_about_axis(&Vector3::z(), std::f64::consts::FRAC_PI_2);
 /// let v = r * Vector3::x();
 /// assert!((v - Vector3::y()).norm() < 1e-15);
 /// ```
@@ -57,7 +57,7 @@ pub fn rotation_cos_angle(r_a: &Matrix3<f64>, r_b: &Matrix3<f64>) -> f64 {
 /// use nalgebra::{UnitQuaternion, Vector3};
 /// let a = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.3);
 /// let b = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), -0.2);
-/// let phi = touchfit::rotation_angle_between(
+/// let phi = touchfit::math::rotation_angle_between(
 ///     a.to_rotation_matrix().matrix(),
 ///     b.to_rotation_matrix().matrix(),
 /// );

@@ -4,9 +4,15 @@
 
 use nalgebra::Vector3;
 use touchfit::{
-    estimate_force, fk, fk_frame, ArmDynamics, ArmModel, ControlError, JointController,
-    JointReference, Joints, ModelRobot, PenaltyWall, Phase, PidGains, Robot, SampledTrajectory,
-    StopReason, TickRecord, TrajectoryFollower, WamIk,
+    control::{
+        estimate_force, ControlError, JointController, JointReference, ModelRobot, PenaltyWall,
+        Phase, PidGains, SampledTrajectory, StopReason, TickRecord, TrajectoryFollower,
+    },
+    dynamics::ArmDynamics,
+    kinematics::{fk, fk_frame, WamIk},
+    math::Joints,
+    model::ArmModel,
+    robot::Robot,
 };
 
 const Q_START: [f64; 7] = [0.0, 0.6, 0.0, 1.6, 0.0, 0.5, 0.0];
@@ -79,11 +85,11 @@ fn references_run_on_move_time_from_their_own_start() {
         assert!((q0 - q5).norm() < 1e-12 && (v0 - v5).norm() < 1e-9);
     }
     // The path module's spline through the same knots, started at 2 s.
-    let knots = touchfit::TimedKnots {
+    let knots = touchfit::path::TimedKnots {
         times: vec![2.0, 2.5, 3.0],
         joints: vec![a, (a + b) * 0.5, b],
     };
-    let spline = touchfit::JointSpline::fit_unlimited(&knots).unwrap();
+    let spline = touchfit::path::JointSpline::fit_unlimited(&knots).unwrap();
     assert!((JointReference::duration(&spline) - 1.0).abs() < 1e-12);
     for k in 0..=20 {
         let t = f64::from(k) * 0.05;
@@ -172,7 +178,7 @@ fn joints_moved_by(m: &ArmModel, q: &Joints, dx: &Vector3<f64>) -> Joints {
     let mut out = *q;
     let target = fk_frame(m, q).p + dx;
     for _ in 0..50 {
-        let j = touchfit::jacobian_world(m, &out);
+        let j = touchfit::kinematics::jacobian_world(m, &out);
         let jp = j.fixed_rows::<3>(0).into_owned();
         let err = target - fk_frame(m, &out).p;
         let jjt = jp * jp.transpose() + nalgebra::Matrix3::identity() * 1e-6;
@@ -206,13 +212,13 @@ fn guarded_move_into_a_wall_stops_on_position_error_and_eq_22_reads_the_contact(
             fn period(&self) -> f64 {
                 self.inner.period()
             }
-            fn state(&self) -> touchfit::RobotState {
+            fn state(&self) -> touchfit::robot::RobotState {
                 self.inner.state()
             }
             fn apply_torques(
                 &mut self,
                 tau: &Joints,
-            ) -> Result<touchfit::RobotState, touchfit::RobotError> {
+            ) -> Result<touchfit::robot::RobotState, touchfit::robot::RobotError> {
                 let s = self.inner.apply_torques(tau)?;
                 self.forces.push(self.inner.contact_force());
                 Ok(s)
@@ -244,7 +250,7 @@ fn guarded_move_into_a_wall_stops_on_position_error_and_eq_22_reads_the_contact(
     // frictionless wall) and its inertia adds a few per cent: allow 15 %.
     let w = m.control.torque_limits;
     let static_bound = |q: &Joints| {
-        let jp = touchfit::jacobian_world(&m, q);
+        let jp = touchfit::kinematics::jacobian_world(&m, q);
         let lever = jp.fixed_rows::<3>(0).transpose() * Vector3::new(1.0, 0.0, 0.0);
         (0..7)
             .filter(|&i| lever[i].abs() > 1e-9)
@@ -333,7 +339,7 @@ fn orientation_hold_keeps_the_tool_orientation_while_contact_pushes_the_arm() {
         let worst = log
             .iter()
             .map(|r| {
-                touchfit::rotation_angle_between(
+                touchfit::math::rotation_angle_between(
                     &fk_frame(&m, &r.q).r,
                     &fk_frame(&m, &r.q_planned).r,
                 )
@@ -377,8 +383,8 @@ fn log_rows_match_the_header_and_robot_errors_surface() {
         fn period(&self) -> f64 {
             0.002
         }
-        fn state(&self) -> touchfit::RobotState {
-            touchfit::RobotState {
+        fn state(&self) -> touchfit::robot::RobotState {
+            touchfit::robot::RobotState {
                 time: 0.0,
                 q: Joints::from(Q_START),
                 qd: Joints::zeros(),
@@ -387,8 +393,8 @@ fn log_rows_match_the_header_and_robot_errors_surface() {
         fn apply_torques(
             &mut self,
             _: &Joints,
-        ) -> Result<touchfit::RobotState, touchfit::RobotError> {
-            Err(touchfit::RobotError::Failure {
+        ) -> Result<touchfit::robot::RobotState, touchfit::robot::RobotError> {
+            Err(touchfit::robot::RobotError::Failure {
                 time: 0.0,
                 message: "e-stop".into(),
             })
@@ -409,14 +415,14 @@ fn an_unmodelled_payload_reads_as_its_weight_through_eq_22() {
     let armature = PidGains::from_model(&m).stabilising_armature(0.002);
     let plant = ArmDynamics::new(&m)
         .with_armature(armature)
-        .with_payload(&touchfit::Payload::point_mass(1.0, com_e));
+        .with_payload(&touchfit::dynamics::Payload::point_mass(1.0, com_e));
     let mut robot = ModelRobot::new(plant, q, 0.002, 4);
     let mut follower = TrajectoryFollower::new(&m, JointController::libbarrett(&m));
     follower.options.force_point_e = com_e;
     let tr = SampledTrajectory::new(&[(0.0, q), (2.0, q)]).unwrap();
     let (report, log) = follower.follow_collect(&mut robot, &tr).unwrap();
     assert_eq!(report.stop, StopReason::Completed);
-    let weight = touchfit::STANDARD_GRAVITY;
+    let weight = touchfit::dynamics::STANDARD_GRAVITY;
     for r in &log[log.len() - 50..log.len() - 1] {
         let f = r.force.unwrap();
         assert!(

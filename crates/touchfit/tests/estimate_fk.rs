@@ -6,8 +6,10 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use touchfit::{
-    contact_points, fit_plane_orthogonal, fk, pose_from_translation_axis_angle, ArmModel, Joints,
-    Pose, WamIk,
+    estimate::{contact_points, fit_plane_orthogonal},
+    kinematics::{fk, WamIk},
+    math::{pose_from_translation_axis_angle, Joints, Pose},
+    model::ArmModel,
 };
 
 #[test]

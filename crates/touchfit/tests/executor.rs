@@ -5,8 +5,9 @@
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use std::path::Path;
 use touchfit::{
-    execute, preflight, ArmDynamics, ExecEvent, ExecOptions, Feature, ModelRobot, PenaltyWall,
-    PidGains, Task,
+    control::{ModelRobot, PenaltyWall, PidGains},
+    dynamics::ArmDynamics,
+    task::{execute, preflight, ExecEvent, ExecOptions, Feature, Task},
 };
 
 fn task() -> Task {
@@ -32,12 +33,12 @@ fn guarded_move_and_slide_recover_the_face() {
     let period = 1.0 / t.arm.control.control_rate_hz;
     let plant = ArmDynamics::new(&t.arm)
         .with_armature(PidGains::from_model(&t.arm).stabilising_armature(period))
-        .with_payload(&touchfit::Payload::point_mass(
+        .with_payload(&touchfit::dynamics::Payload::point_mass(
             t.held.mass,
             (t.x_ea * nalgebra::Point3::new(0.0, 0.0, 0.15)).coords,
         ));
     let mut robot = ModelRobot::new(plant, t.start_joints, period, 4);
-    robot.joint_damping = touchfit::Joints::repeat(0.5);
+    robot.joint_damping = touchfit::math::Joints::repeat(0.5);
     robot.wall = Some(PenaltyWall {
         point_w: face_w.point.coords,
         normal_w: face_w.normal.into_inner(),

@@ -5,7 +5,10 @@
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use touchfit::{mtd_exact, ConvexMesh, MtdFast, Pose};
+use touchfit::{
+    geometry::{mtd_exact, ConvexMesh, MtdFast},
+    math::Pose,
+};
 
 const AGREE: f64 = 1e-9;
 
@@ -323,7 +326,7 @@ fn many_sided_faces_polish_or_fall_back_counted() {
     }
     assert_eq!(
         fast.report(),
-        touchfit::MtdFastReport {
+        touchfit::geometry::MtdFastReport {
             calls: 4,
             fallbacks: 0
         }
@@ -331,11 +334,14 @@ fn many_sided_faces_polish_or_fall_back_counted() {
     let (a, b) = (prism("A", 70), prism("B", 70));
     let fast = MtdFast::new(&a, &b);
     let f = fast.mtd(&flat, &x_wb).unwrap();
-    assert_eq!(f.fallback, Some(touchfit::FallbackReason::LargeFeature));
+    assert_eq!(
+        f.fallback,
+        Some(touchfit::geometry::FallbackReason::LargeFeature)
+    );
     assert!((f.mtd.distance - 0.005).abs() < 1e-12, "{}", f.mtd.distance);
     assert_eq!(
         fast.report(),
-        touchfit::MtdFastReport {
+        touchfit::geometry::MtdFastReport {
             calls: 1,
             fallbacks: 1
         }

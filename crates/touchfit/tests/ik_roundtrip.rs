@@ -5,7 +5,11 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::{PI, TAU};
-use touchfit::{fk_frame, ArmModel, Frame, Joints, WamIk, DOF};
+use touchfit::{
+    kinematics::{fk_frame, Frame, WamIk},
+    math::{Joints, DOF},
+    model::ArmModel,
+};
 
 fn random_q(m: &ArmModel, rng: &mut ChaCha8Rng) -> Joints {
     Joints::from_fn(|i, _| rng.random_range(m.joint_min[i]..m.joint_max[i]))

@@ -4,10 +4,14 @@ use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use touchfit::{
-    check_segment, closest_ik_exhaustive, convert_path, fk, fk_frame, jacobian_world, manhattan,
-    patch, time_knots, ArmModel, CartesianPath, ConvertOptions, Goal, JointSpline, Joints,
-    PatchMode, PathError, Pose, SearchMethod, SingularityOptions, SingularityReason, SpeedLimits,
-    StepLimits, WamIk, DOF,
+    kinematics::{closest_ik_exhaustive, fk, fk_frame, jacobian_world, SearchMethod, WamIk},
+    math::{manhattan, Joints, Pose, DOF},
+    model::ArmModel,
+    path::{
+        check_segment, convert_path, patch, time_knots, CartesianPath, ConvertOptions, Goal,
+        JointSpline, PatchMode, PathError, SingularityOptions, SingularityReason, SpeedLimits,
+        StepLimits,
+    },
 };
 
 fn wam() -> (ArmModel, WamIk) {

@@ -3,9 +3,14 @@
 
 use super::{median_ns, BenchRow};
 use touchfit::{
-    estimate_force, forward_dynamics, gravity_torques, inverse_dynamics, mass_matrix, ArmDynamics,
-    ArmModel, JointController, Joints, ModelRobot, PidGains, Robot, RobotError, RobotState,
-    SampledTrajectory, TrajectoryFollower,
+    control::{
+        estimate_force, JointController, ModelRobot, PidGains, SampledTrajectory,
+        TrajectoryFollower,
+    },
+    dynamics::{forward_dynamics, gravity_torques, inverse_dynamics, mass_matrix, ArmDynamics},
+    math::Joints,
+    model::ArmModel,
+    robot::{Robot, RobotError, RobotState},
 };
 
 /// The configuration every control figure is measured at.

@@ -5,9 +5,12 @@ use super::{median_ns, BenchRow};
 use nalgebra::Vector3;
 use std::time::Instant;
 use touchfit::{
-    fit_meshes, fit_plane, fit_plane_orthogonal, mesh_cost, mesh_slides, mtd_exact,
-    pose_from_translation_axis_angle, DirectSearchMethod, MeshCost, MeshFitOptions, MeshSlides,
-    MtdFast, MtdMethod, Pose, PoseDof,
+    estimate::{
+        fit_meshes, fit_plane, fit_plane_orthogonal, mesh_cost, mesh_slides, DirectSearchMethod,
+        MeshCost, MeshFitOptions, MeshSlides, PoseDof,
+    },
+    geometry::{mtd_exact, MtdFast, MtdMethod},
+    math::{pose_from_translation_axis_angle, Pose},
 };
 
 const S: &str = "estimate";

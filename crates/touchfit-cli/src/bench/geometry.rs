@@ -6,7 +6,10 @@ use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::time::Instant;
-use touchfit::{mtd_exact, ConvexMesh, MtdFast, Pose};
+use touchfit::{
+    geometry::{mtd_exact, ConvexMesh, MtdFast},
+    math::Pose,
+};
 
 fn unit(rng: &mut ChaCha8Rng) -> Vector3<f64> {
     loop {

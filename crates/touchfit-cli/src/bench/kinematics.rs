@@ -5,8 +5,10 @@
 use super::{median_ns, BenchRow};
 use std::time::Instant;
 use touchfit::{
-    closest_ik_chain, fk, grasp_posture, jacobian_world, sample_slide_turn, ArmModel, Joints,
-    SearchMethod, SearchOptions, WamIk,
+    kinematics::{fk, grasp_posture, jacobian_world, SearchMethod, SearchOptions, WamIk},
+    math::Joints,
+    model::ArmModel,
+    path::{closest_ik_chain, sample_slide_turn},
 };
 
 /// Measures the kinematics figures.

@@ -5,9 +5,13 @@ use super::{median_ns, BenchRow};
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use std::f64::consts::PI;
 use touchfit::{
-    check_segment, convert_path, fk, time_knots, ArmModel, CartesianPath, Conversion,
-    ConvertOptions, Goal, JointSpline, Joints, Pose, SearchMethod, SingularityOptions, SpeedLimits,
-    WamIk,
+    kinematics::{fk, SearchMethod, WamIk},
+    math::{Joints, Pose},
+    model::ArmModel,
+    path::{
+        check_segment, convert_path, time_knots, CartesianPath, Conversion, ConvertOptions, Goal,
+        JointSpline, SingularityOptions, SpeedLimits,
+    },
 };
 
 /// The benchmark path: the tool plate over a table traces a 5 cm circle in the horizontal

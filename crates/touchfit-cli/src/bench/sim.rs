@@ -7,7 +7,13 @@
 use super::BenchRow;
 use nalgebra::{UnitQuaternion, Vector3};
 use std::time::Instant;
-use touchfit::{ArmModel, JointController, Joints, Pose, Robot, WamIk};
+use touchfit::{
+    control::JointController,
+    kinematics::WamIk,
+    math::{Joints, Pose},
+    model::ArmModel,
+    robot::Robot,
+};
 use touchfit_sim::{CradleDims, HeldPart, PartShape, Scene, SimRobot, StaticPart};
 
 const FACE_Z: f64 = -0.25;

@@ -7,8 +7,11 @@ use clap::Args;
 use serde_json::{json, Map, Value};
 use std::path::PathBuf;
 use touchfit::{
-    convert_path, pose_from_row_major, time_knots, CartesianPath, ConvertOptions, Goal,
-    JointSpline, Joints, Pose, SpeedLimits, WamIk, DOF,
+    kinematics::WamIk,
+    math::{pose_from_row_major, Joints, Pose, DOF},
+    path::{
+        convert_path, time_knots, CartesianPath, ConvertOptions, Goal, JointSpline, SpeedLimits,
+    },
 };
 
 /// Arguments of `touchfit convert`.
@@ -137,8 +140,8 @@ pub fn run(a: &ConvertArgs) -> Result<()> {
     };
     let conv = convert_path(&model, &ik, &path, &goal, &ConvertOptions::default()).map_err(
         |e| match e {
-            touchfit::PathError::GoalMismatch { .. }
-            | touchfit::PathError::GoalOutsideLimits { .. } => {
+            touchfit::path::PathError::GoalMismatch { .. }
+            | touchfit::path::PathError::GoalOutsideLimits { .. } => {
                 anyhow!("field \"goal_joints\": {e}")
             }
             e => anyhow!(e),

@@ -9,11 +9,15 @@ use serde::Deserialize;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use touchfit::{
-    circle_in_world, contact_points, fit_circle_plane, fit_line_plane, fit_meshes, fit_plane,
-    fit_plane_orthogonal, fit_plane_plane, fit_surface, pose_from_row_major, pose_to_row_major,
-    update_from_plane_fit, update_from_plane_fit_free, Bounds, CircleCost, CylinderSurface,
-    DirectSearchMethod, EllipsoidSurface, Estimate, FacePlane, ImplicitSurface, LmOptions,
-    MeshCost, MeshFitOptions, MtdMethod, PlaneFit, Pose, PoseDof, SphereSurface,
+    estimate::{
+        circle_in_world, contact_points, fit_circle_plane, fit_line_plane, fit_meshes, fit_plane,
+        fit_plane_orthogonal, fit_plane_plane, fit_surface, update_from_plane_fit,
+        update_from_plane_fit_free, Bounds, CircleCost, CylinderSurface, DirectSearchMethod,
+        EllipsoidSurface, Estimate, FacePlane, ImplicitSurface, LmOptions, MeshCost,
+        MeshFitOptions, PlaneFit, PoseDof, SphereSurface,
+    },
+    geometry::MtdMethod,
+    math::{pose_from_row_major, pose_to_row_major, Pose},
 };
 
 /// Arguments of `touchfit fit`.
@@ -455,8 +459,8 @@ fn mesh_fit(f: &FitFile, base: &Path) -> Result<FitOutput> {
             base.join(p)
         }
     };
-    let mesh_a = touchfit::read_mesh(resolve(need(&f.mesh_a, "mesh_a", kind)?))?;
-    let mesh_b = touchfit::read_mesh(resolve(need(&f.mesh_b, "mesh_b", kind)?))?;
+    let mesh_a = touchfit::geometry::read_mesh(resolve(need(&f.mesh_a, "mesh_a", kind)?))?;
+    let mesh_b = touchfit::geometry::read_mesh(resolve(need(&f.mesh_b, "mesh_b", kind)?))?;
     let x_we = poses(f)?;
     let x_ea = pose(need(&f.x_ea, "x_ea", kind)?, "x_ea")?;
     let x_wb = pose(need(&f.x_wb, "x_wb", kind)?, "x_wb")?;

@@ -26,8 +26,8 @@ pub fn run(a: &FkArgs) -> Result<()> {
     if let Err(e) = model.check_limits(&q) {
         eprintln!("warning: {e}");
     }
-    let x_we = touchfit::fk(&model, &q);
-    let m = touchfit::manipulability(&model, &q);
+    let x_we = touchfit::kinematics::fk(&model, &q);
+    let m = touchfit::kinematics::manipulability(&model, &q);
     let h = x_we.to_homogeneous();
     let rows: Vec<[f64; 4]> = (0..4)
         .map(|r| [h[(r, 0)], h[(r, 1)], h[(r, 2)], h[(r, 3)]])

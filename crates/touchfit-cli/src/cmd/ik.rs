@@ -4,7 +4,10 @@ use crate::args::{load_model, parse_joints, parse_numbers};
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
-use touchfit::{closest_ik, pose_from_row_major, Joints, Pose, SearchMethod, SearchOptions, WamIk};
+use touchfit::{
+    kinematics::{closest_ik, SearchMethod, SearchOptions, WamIk},
+    math::{pose_from_row_major, Joints, Pose},
+};
 
 /// The closest-IK search, as named on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

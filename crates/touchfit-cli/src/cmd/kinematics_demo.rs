@@ -10,8 +10,12 @@ use anyhow::{bail, Result};
 use clap::Args;
 use std::time::Instant;
 use touchfit::{
-    closest_ik, closest_ik_chain, fk, grasp_posture, manhattan, manipulability, sample_slide_turn,
-    ArmModel, CartesianPath, IkChain, Joints, SearchMethod, SearchOptions, WamIk,
+    kinematics::{
+        closest_ik, fk, grasp_posture, manipulability, SearchMethod, SearchOptions, WamIk,
+    },
+    math::{manhattan, Joints},
+    model::ArmModel,
+    path::{closest_ik_chain, sample_slide_turn, CartesianPath, IkChain},
 };
 
 /// Arguments of `touchfit kinematics-demo`.

@@ -5,7 +5,10 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use nalgebra::Vector3;
 use std::path::PathBuf;
-use touchfit::{mtd, pose_from_translation_axis_angle, read_mesh, MtdMethod, Pose};
+use touchfit::{
+    geometry::{mtd, read_mesh, MtdMethod},
+    math::{pose_from_translation_axis_angle, Pose},
+};
 
 /// Which MTD algorithm to run.
 #[derive(Debug, Clone, Copy, ValueEnum)]

@@ -5,7 +5,13 @@
 #![allow(dead_code)]
 
 use nalgebra::{Point3, SMatrix, UnitQuaternion, Vector3, Vector6};
-use touchfit::{fk, jacobian_world, ArmModel, JointController, Joints, Pose, Robot, WamIk, DOF};
+use touchfit::{
+    control::JointController,
+    kinematics::{fk, jacobian_world, WamIk},
+    math::{Joints, Pose, DOF},
+    model::ArmModel,
+    robot::Robot,
+};
 use touchfit_sim::{HeldPart, PartShape, SimRobot, SimTruth};
 
 /// Tool plate at `p` with its z axis pointing straight down (world -z).

@@ -84,7 +84,7 @@ pub fn estimate_wrench(
 ///
 /// # Example
 /// ```
-/// use touchfit::{estimate_force, jacobian_world, ArmModel, Joints};
+/// use touchfit::{control::estimate_force, kinematics::jacobian_world, model::ArmModel, math::Joints};
 /// use nalgebra::Vector6;
 /// let wam = ArmModel::wam();
 /// let q = Joints::from([0.1, 0.6, -0.2, 1.6, 0.3, 0.5, 0.0]);

@@ -1,10 +1,10 @@
 //! Control without a force sensor (dissertation 2.3.2-2.3.4, 3.3): the saturated joint PID
-//! of Eq. 17 with the gravity model (an [`crate::ArmDynamics`], the dynamics module's
+//! of Eq. 17 with the gravity model (an [`crate::dynamics::ArmDynamics`], the dynamics module's
 //! recursive Newton-Euler), Cartesian impedance control (Eq. 21), the end-effector force estimate (Eq. 22), stop criteria for
 //! guarded and compliant moves (Eq. 32), the orientation hold of 3.3 (Eq. 107), and a joint
-//! trajectory follower that runs the loop against any [`crate::Robot`].
+//! trajectory follower that runs the loop against any [`crate::robot::Robot`].
 //!
-//! No physics here: the simulator lives in its own crate and implements [`crate::Robot`].
+//! No physics here: the simulator lives in its own crate and implements [`crate::robot::Robot`].
 
 mod follower;
 mod force;
@@ -18,7 +18,6 @@ use crate::robot::RobotError;
 
 // Transitional: task/executor.rs (being split on another branch) still imports these two
 // from here; once it imports them from `crate::dynamics`, delete this line.
-pub(crate) use crate::dynamics::{ArmDynamics, Payload};
 
 pub use follower::{
     FollowOptions, FollowReport, JointReference, Phase, SampledTrajectory, TickRecord,

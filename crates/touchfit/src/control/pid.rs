@@ -37,7 +37,7 @@ use crate::model::ArmModel;
 ///
 /// # Example
 /// ```
-/// use touchfit::{saturate, Joints};
+/// use touchfit::{control::saturate, math::Joints};
 /// let x = Joints::from([3.0, -3.0, 0.5, 0.0, 9.0, -9.0, 1.0]);
 /// let k = Joints::from([1.0, 1.0, 1.0, 1.0, -2.0, 2.0, 1.0]);
 /// let s = saturate(&x, &k);
@@ -127,7 +127,7 @@ pub fn zoh_pd_spectral_radius(kp: f64, kd: f64, inertia: f64, period: f64) -> f6
 ///
 /// # Example
 /// ```
-/// use touchfit::{ArmModel, JointPid, Joints};
+/// use touchfit::{model::ArmModel, control::JointPid, math::Joints};
 /// let wam = ArmModel::wam();
 /// let mut pid = JointPid::experiments(&wam);
 /// let q_d = Joints::from([0.0, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0]);

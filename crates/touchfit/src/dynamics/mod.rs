@@ -90,7 +90,7 @@ fn merge(a: &LinkInertia, b: &LinkInertia) -> LinkInertia {
 ///
 /// # Example
 /// ```
-/// use touchfit::{gravity_torques, ArmDynamics, ArmModel, Joints};
+/// use touchfit::{dynamics::{gravity_torques, ArmDynamics}, model::ArmModel, math::Joints};
 /// let wam = ArmModel::wam();
 /// let dynamics = ArmDynamics::new(&wam);
 /// // Joint 1 turns about the vertical: gravity never loads it.

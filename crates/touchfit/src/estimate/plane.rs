@@ -130,7 +130,7 @@ pub fn contact_points(x_we: &[Pose], x_ea: &Pose, p_a: &Vector3<f64>) -> Vec<Vec
 /// let pts: Vec<_> = (0..20)
 ///     .map(|i| Vector3::new(0.01 * i as f64, 0.02 * (i % 5) as f64, 0.5))
 ///     .collect();
-/// let fit = touchfit::fit_plane(&pts).unwrap();
+/// let fit = touchfit::estimate::fit_plane(&pts).unwrap();
 /// assert!((fit.w - Vector3::new(0.0, 0.0, -2.0)).norm() < 1e-9);
 /// ```
 pub fn fit_plane(points: &[Vector3<f64>]) -> Result<PlaneFit, EstimateError> {

@@ -138,7 +138,7 @@ impl Prepared {
 /// # Example
 /// ```
 /// use nalgebra::{Translation3, Vector3};
-/// use touchfit::{ConvexMesh, MtdFast, Pose};
+/// use touchfit::{geometry::{ConvexMesh, MtdFast}, math::Pose};
 /// let a = ConvexMesh::cuboid("a", &Vector3::repeat(0.5)).unwrap();
 /// let b = ConvexMesh::cuboid("b", &Vector3::repeat(0.5)).unwrap();
 /// let fast = MtdFast::new(&a, &b);

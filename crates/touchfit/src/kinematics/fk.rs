@@ -28,7 +28,7 @@ pub fn fk_all(model: &ArmModel, q: &Joints) -> [Pose; DOF] {
 ///
 /// # Example
 /// ```
-/// use touchfit::{fk, ArmModel, Joints};
+/// use touchfit::{kinematics::fk, model::ArmModel, math::Joints};
 /// let wam = ArmModel::wam();
 /// // All joints at zero: the arm points straight up, l1 + l2 + l3 = 0.91 m.
 /// let x_we = fk(&wam, &Joints::zeros());

@@ -93,7 +93,7 @@ impl ArmModel {
     ///
     /// # Example
     /// ```
-    /// let wam = touchfit::ArmModel::wam();
+    /// let wam = touchfit::model::ArmModel::wam();
     /// assert_eq!(wam.dh[2].d, 0.55);
     /// ```
     #[must_use]

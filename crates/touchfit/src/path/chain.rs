@@ -29,8 +29,9 @@ pub struct IkChain {
 ///
 /// # Example
 /// ```
-/// use touchfit::{closest_ik_chain, fk, grasp_posture, sample_slide_turn, ArmModel,
-///     SearchMethod, SearchOptions, WamIk};
+/// use touchfit::kinematics::{fk, grasp_posture, SearchMethod, SearchOptions, WamIk};
+/// use touchfit::model::ArmModel;
+/// use touchfit::path::{closest_ik_chain, sample_slide_turn};
 /// let wam = ArmModel::wam();
 /// let ik = WamIk::new(&wam).unwrap();
 /// let path = sample_slide_turn(&wam).unwrap();

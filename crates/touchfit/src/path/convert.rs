@@ -239,8 +239,10 @@ pub fn check_segment(
 /// # Example
 /// ```
 /// use nalgebra::Vector3;
-/// use touchfit::{convert_path, fk, ArmModel, CartesianPath, ConvertOptions, Goal, Joints,
-///     StepLimits, WamIk};
+/// use touchfit::kinematics::{fk, WamIk};
+/// use touchfit::math::Joints;
+/// use touchfit::model::ArmModel;
+/// use touchfit::path::{convert_path, CartesianPath, ConvertOptions, Goal, StepLimits};
 /// let wam = ArmModel::wam();
 /// let ik = WamIk::new(&wam).unwrap();
 /// let q = Joints::from([0.0, 0.9, 0.0, 1.8, 0.0, 0.4, 0.0]);

@@ -17,7 +17,7 @@ pub const SAMPLE_SLIDE_TURN_MID: [f64; 7] = [0.1, 1.3, 0.9, 2.4, -1.6, 0.5, 0.0]
 /// a held part might be screwed along a slot. Knot `k` is
 /// `Trans(d * s) * x_mid * Rot_z(10 deg * s / 0.08)` with `s = -0.04 + 0.001 k` (m).
 ///
-/// Converted backwards from the grasp-posture goal ([`grasp_posture`](crate::grasp_posture)
+/// Converted backwards from the grasp-posture goal ([`grasp_posture`](crate::kinematics::grasp_posture)
 /// at `model.home`), the path passes theta6 = 0 about a third of the way back, where the
 /// closest-IK searches part ways: the grid searches jump half a radian between neighbouring
 /// knots, the refined ones follow the continuous optimum.

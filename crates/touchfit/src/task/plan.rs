@@ -303,7 +303,7 @@ mod tests {
     fn an_update_of_x_wb_moves_the_plan() {
         let t = cradle();
         let step = &t.steps[0];
-        let x_we = crate::fk(&t.arm, &t.start_joints);
+        let x_we = crate::kinematics::fk(&t.arm, &t.start_joints);
         let a = plan_step(&t, step, &t.x_wb_nominal, &x_we).unwrap();
         let moved = Translation3::new(0.01, -0.02, 0.0) * t.x_wb_nominal;
         let b = plan_step(&t, step, &moved, &x_we).unwrap();

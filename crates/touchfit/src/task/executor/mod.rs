@@ -24,9 +24,8 @@ pub use failure::{EstimationFailure, ExecFailure};
 pub use preflight::{preflight, step_feature_distance};
 pub use records::{EstimatedDof, StepRecord, UpdateRecord};
 
-use crate::control::{
-    ArmDynamics, JointController, JointPid, Payload, PidGains, TickRecord, TrajectoryFollower,
-};
+use crate::control::{JointController, JointPid, PidGains, TickRecord, TrajectoryFollower};
+use crate::dynamics::{ArmDynamics, Payload};
 use crate::kinematics::WamIk;
 use crate::math::Pose;
 use crate::path::PatchMode;
