@@ -2,7 +2,6 @@
 //! B at a true pose, the table, friction and sensor noise from the task's truth.
 
 use nalgebra::{Translation3, Vector3};
-use touchfit::geometry::ConvexMesh;
 use touchfit::math::Pose;
 use touchfit::task::{ShapeSpec, Task, Truth};
 use touchfit_sim::{HeldPart, PartShape, Scene, SensorModel, StaticPart, Table};
@@ -16,14 +15,7 @@ use touchfit_sim::{HeldPart, PartShape, Scene, SensorModel, StaticPart, Table};
 #[must_use]
 pub fn scene_for(task: &Task, truth: &Truth, x_wb_true: &Pose, seed: u64) -> (Scene, Pose) {
     let (held_shape, x_aac) = held_shape(task);
-    let fixed_shape = PartShape::Compound {
-        pieces: task
-            .fixed
-            .pieces
-            .iter()
-            .map(|p| (Pose::identity(), hull(p)))
-            .collect(),
-    };
+    let fixed_shape = PartShape::from_pieces(&task.fixed.pieces);
     let mut scene = Scene::wam_free(task.start_joints);
     scene.arm = task.arm.clone();
     scene.held = Some(HeldPart {
@@ -55,12 +47,6 @@ pub fn scene_for(task: &Task, truth: &Truth, x_wb_true: &Pose, seed: u64) -> (Sc
     (scene, x_aac)
 }
 
-fn hull(m: &ConvexMesh) -> PartShape {
-    PartShape::ConvexHull {
-        points: m.vertices().iter().map(|v| [v.x, v.y, v.z]).collect(),
-    }
-}
-
 /// The held part's simulator shape in a frame at its centroid, and that frame in A's.
 fn held_shape(task: &Task) -> (PartShape, Pose) {
     match &task.held.shape {
@@ -83,7 +69,12 @@ fn held_shape(task: &Task) -> (PartShape, Pose) {
             }
             let x = Pose::from(Translation3::from(c / n));
             let inv = x.inverse();
-            let pieces = task.held.pieces.iter().map(|p| (inv, hull(p))).collect();
+            let pieces = task
+                .held
+                .pieces
+                .iter()
+                .map(|p| (inv, PartShape::hull_of(p)))
+                .collect();
             (PartShape::Compound { pieces }, x)
         }
     }

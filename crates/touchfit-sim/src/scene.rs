@@ -9,15 +9,15 @@
 //! part frame's z axis, centred on the origin (rapier's cylinders run along y; the builder
 //! turns them).
 
-use crate::error::SimError;
 use serde::{Deserialize, Serialize};
 use touchfit::{
+    geometry::ConvexMesh,
     math::{Joints, Pose},
     model::ArmModel,
 };
 
 /// A part's geometry in its own frame. Every piece must be convex; concave parts are
-/// compounds of convex pieces (see [`PartShape::cradle`]).
+/// compounds of convex pieces (see [`PartShape::from_pieces`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum PartShape {
@@ -51,112 +51,27 @@ pub enum PartShape {
     },
 }
 
-/// Dimensions of a cradle: a block with a half-cylindrical groove open at the top and
-/// blind at one end, the part B of the dissertation's cradle experiment (Chapter 5).
-///
-/// Part frame: the groove axis is the x axis; the block's top face is the plane z = 0 and
-/// the groove is the half-cylinder `y^2 + z^2 <= radius^2, z <= 0`; the block spans
-/// x in [-length/2, length/2], y in [-width/2, width/2], z in [-height, 0]; the blind end
-/// is a wall of thickness `end_wall` at the +x end.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct CradleDims {
-    /// Length along the groove (m).
-    pub length: f64,
-    /// Width across the groove (m); more than 2 * radius.
-    pub width: f64,
-    /// Height of the block below its top face (m); more than radius.
-    pub height: f64,
-    /// Groove radius (m).
-    pub radius: f64,
-    /// Number of flat slabs approximating the half-cylinder (>= 4).
-    pub slabs: usize,
-    /// Thickness of the wall closing the +x end (m); 0 for a through slot.
-    pub end_wall: f64,
-}
-
 impl PartShape {
-    /// A compound cradle: bottom block, two side blocks, `slabs` flat slabs tangent to the
-    /// groove circle and an end wall (see [`CradleDims`]). The slabs' inner faces form the
-    /// polygon circumscribed about the circle, so the groove surface lies between the radius
-    /// and radius / cos(pi / (2 slabs)).
-    pub fn cradle(d: &CradleDims) -> Result<PartShape, SimError> {
-        let ok = d.length > 0.0
-            && d.radius > 0.0
-            && d.width > 2.0 * d.radius
-            && d.height > d.radius
-            && d.slabs >= 4
-            && d.end_wall >= 0.0
-            && d.end_wall < d.length
-            && [d.length, d.width, d.height, d.radius, d.end_wall]
+    /// The convex hull of one mesh's vertices (in the mesh's frame).
+    #[must_use]
+    pub fn hull_of(mesh: &ConvexMesh) -> PartShape {
+        PartShape::ConvexHull {
+            points: mesh.vertices().iter().map(|v| [v.x, v.y, v.z]).collect(),
+        }
+    }
+
+    /// A compound of the convex hulls of `pieces`, all in the part frame: how a part built
+    /// by [`touchfit::geometry`] (the cradle of [`touchfit::geometry::cradle_pieces`], a task
+    /// file's boxes and prisms) enters the simulator, so that it simulates the very pieces the
+    /// planner and the estimators use.
+    #[must_use]
+    pub fn from_pieces(pieces: &[ConvexMesh]) -> PartShape {
+        PartShape::Compound {
+            pieces: pieces
                 .iter()
-                .all(|v| v.is_finite());
-        if !ok {
-            return Err(SimError::BadShape {
-                part: "cradle".into(),
-                reason: format!(
-                    "needs length > end_wall >= 0, width > 2 radius, height > radius, \
-                     slabs >= 4, finite values; got {d:?}"
-                ),
-            });
+                .map(|m| (Pose::identity(), PartShape::hull_of(m)))
+                .collect(),
         }
-        let (l, w, h, r) = (d.length, d.width, d.height, d.radius);
-        let trans = |x: f64, y: f64, z: f64| Pose::translation(x, y, z);
-        let mut pieces = Vec::new();
-        // Bottom block: under the groove, z in [-h, -r].
-        pieces.push((
-            trans(0.0, 0.0, -(h + r) / 2.0),
-            PartShape::Cuboid {
-                half_extents: [l / 2.0, w / 2.0, (h - r) / 2.0],
-            },
-        ));
-        // Side blocks: |y| in [r, w/2], z in [-r, 0].
-        for s in [-1.0, 1.0] {
-            pieces.push((
-                trans(0.0, s * (r + w / 2.0) / 2.0, -r / 2.0),
-                PartShape::Cuboid {
-                    half_extents: [l / 2.0, (w / 2.0 - r) / 2.0, r / 2.0],
-                },
-            ));
-        }
-        // Slabs: slab k is tangent to the circle at angle phi_k from -z towards +y; its inner
-        // face is 2 r tan(dphi/2) wide, so neighbours meet at the circumscribed polygon's
-        // corners; it is r thick outwards so that it reaches into the blocks (overlap is fine).
-        let dphi = std::f64::consts::PI / d.slabs as f64;
-        let half_w = r * (dphi / 2.0).tan();
-        let slab_len = l - d.end_wall;
-        for k in 0..d.slabs {
-            let phi = -std::f64::consts::FRAC_PI_2 + (k as f64 + 0.5) * dphi;
-            // Outward normal at the tangent point.
-            let n = nalgebra::Vector3::new(0.0, phi.sin(), -phi.cos());
-            let centre = n * (r + r / 2.0);
-            // The slab's local z (its thickness) along n; antiparallel (n = -z, an odd slab
-            // count) has no unique shortest rotation, so turn by pi about x there.
-            let rot = nalgebra::UnitQuaternion::rotation_between(&nalgebra::Vector3::z(), &n)
-                .unwrap_or_else(|| {
-                    nalgebra::UnitQuaternion::from_axis_angle(
-                        &nalgebra::Vector3::x_axis(),
-                        std::f64::consts::PI,
-                    )
-                });
-            pieces.push((
-                Pose::from_parts(
-                    nalgebra::Translation3::new(-d.end_wall / 2.0, centre.y, centre.z),
-                    rot,
-                ),
-                PartShape::Cuboid {
-                    half_extents: [slab_len / 2.0, half_w, r / 2.0],
-                },
-            ));
-        }
-        if d.end_wall > 0.0 {
-            pieces.push((
-                trans(l / 2.0 - d.end_wall / 2.0, 0.0, -r / 2.0),
-                PartShape::Cuboid {
-                    half_extents: [d.end_wall / 2.0, w / 2.0, r / 2.0],
-                },
-            ));
-        }
-        Ok(PartShape::Compound { pieces })
     }
 }
 
@@ -353,15 +268,20 @@ mod tests {
         let mut s = Scene::wam_free(Joints::from([0.1, 0.2, 0.3, 1.4, 0.5, 0.6, 0.7]));
         s.parts.push(StaticPart {
             name: "cradle".into(),
-            shape: PartShape::cradle(&CradleDims {
-                length: 0.2,
-                width: 0.1,
-                height: 0.06,
-                radius: 0.021,
-                slabs: 8,
-                end_wall: 0.01,
-            })
-            .unwrap(),
+            shape: PartShape::from_pieces(
+                &touchfit::geometry::cradle_pieces(
+                    &touchfit::geometry::CradleSpec {
+                        width: 0.1,
+                        height: 0.06,
+                        length: 0.2,
+                        slot_radius: 0.021,
+                        back_wall: 0.01,
+                        slabs: 4,
+                    },
+                    "cradle",
+                )
+                .unwrap(),
+            ),
             x_wb: Pose::translation(0.4, 0.0, -0.25),
         });
         s.held = Some(HeldPart {
@@ -397,31 +317,6 @@ mod tests {
                 x.len() == y.len() && x.iter().all(|(k, u)| y.get(k).is_some_and(|v| close(u, v)))
             }
             _ => a == b,
-        }
-    }
-
-    #[test]
-    fn cradle_groove_is_tangent_to_the_circle() {
-        // Every slab's inner face is at the groove radius from the axis: the piece centre
-        // lies 1.5 r out along its normal, half a thickness (r/2) behind the face.
-        let d = CradleDims {
-            length: 0.2,
-            width: 0.1,
-            height: 0.06,
-            radius: 0.021,
-            slabs: 12,
-            end_wall: 0.0,
-        };
-        let PartShape::Compound { pieces } = PartShape::cradle(&d).unwrap() else {
-            panic!("a cradle is a compound")
-        };
-        assert_eq!(pieces.len(), 3 + 12);
-        for (x, _) in &pieces[3..] {
-            let n = x.rotation * nalgebra::Vector3::z();
-            let c = x.translation.vector;
-            let inner = c - n * (d.radius / 2.0);
-            assert!((nalgebra::Vector2::new(inner.y, inner.z).norm() - d.radius).abs() < 1e-12);
-            assert!(n.z <= 1e-12, "slab faces point into the groove from below");
         }
     }
 }

@@ -6,12 +6,13 @@ mod common;
 
 use common::*;
 use nalgebra::Vector3;
+use touchfit::geometry::{cradle_pieces, CradleSpec};
 use touchfit::{
     control::JointController,
     math::{Joints, Pose},
     robot::Robot,
 };
-use touchfit_sim::{CradleDims, HeldPart, PartShape, Scene, SimError, SimRobot, StaticPart};
+use touchfit_sim::{HeldPart, PartShape, Scene, SimError, SimRobot, StaticPart};
 
 #[test]
 fn encoder_readings_are_quantised_around_the_truth() {
@@ -70,16 +71,6 @@ fn bad_input_is_named() {
     let e = SimRobot::new(&scene).unwrap_err();
     assert!(e.to_string().contains("nested"), "{e}");
 
-    let bad = CradleDims {
-        length: 0.2,
-        width: 0.04,
-        height: 0.05,
-        radius: 0.03,
-        slabs: 12,
-        end_wall: 0.01,
-    };
-    assert!(PartShape::cradle(&bad).is_err());
-
     let mut scene = Scene::wam_free(Joints::zeros());
     scene.physics.substeps = 0;
     assert!(SimRobot::new(&scene)
@@ -110,13 +101,15 @@ fn press(held: HeldPart, part: StaticPart, tool_z_start: f64, tool_z_goal: f64) 
 
 #[test]
 fn ball_seats_in_the_cradle_groove() {
-    let dims = CradleDims {
-        length: 0.2,
+    // The task files' cradle (one builder for planner, estimators and simulator): groove
+    // along the part's z, opening towards +y, its axis on the top face y = 0.
+    let spec = CradleSpec {
         width: 0.1,
         height: 0.06,
-        radius: 0.025,
-        slabs: 16,
-        end_wall: 0.01,
+        length: 0.2,
+        slot_radius: 0.025,
+        back_wall: 0.01,
+        slabs: 8,
     };
     let top = -0.24;
     let rb = 0.02;
@@ -126,15 +119,26 @@ fn ball_seats_in_the_cradle_groove() {
         x_ea: Pose::translation(0.0, 0.0, 0.08),
         mass: 0.0,
     };
+    // Part y up (world z), the groove along world x: columns (part x, y, z) = world (y, z, x).
+    let turn = nalgebra::UnitQuaternion::from_matrix(&nalgebra::Matrix3::new(
+        0.0, 0.0, 1.0, //
+        1.0, 0.0, 0.0, //
+        0.0, 1.0, 0.0,
+    ));
     let cradle = StaticPart {
         name: "cradle".into(),
-        shape: PartShape::cradle(&dims).unwrap(),
-        x_wb: Pose::translation(0.4, 0.0, top),
+        shape: PartShape::from_pieces(&cradle_pieces(&spec, "cradle").unwrap()),
+        x_wb: Pose::from_parts(nalgebra::Translation3::new(0.4, 0.0, top), turn),
     };
-    // The ball rests on the two slabs either side of the bottom (tangent at +-dphi/2): its
-    // centre sits (r - rb) / cos(dphi / 2) below the groove axis.
-    let dphi = std::f64::consts::PI / dims.slabs as f64;
-    let seat_centre = top - (dims.radius - rb) / (dphi / 2.0).cos();
+    // The ball rests on the two bottom slabs, whose faces run from the groove's lowest point
+    // (0, -r) to the polygon vertex at dphi = (pi/2) / slabs on the circle of radius
+    // r / cos(dphi / 2); a ball on two such lines, rising at theta, has its centre
+    // rb / cos(theta) above their meeting point.
+    let r = spec.slot_radius;
+    let dphi = std::f64::consts::FRAC_PI_2 / spec.slabs as f64;
+    let rv = r / (dphi / 2.0).cos();
+    let theta = (r - rv * dphi.cos()).atan2(rv * dphi.sin());
+    let seat_centre = top - r + rb / theta.cos();
     let start = top + 0.005 + 0.08;
     let goal = seat_centre - 0.01 + 0.08;
     let (z, n) = press(ball, cradle, start, goal);
@@ -149,6 +153,20 @@ fn ball_seats_in_the_cradle_groove() {
         centre - seat_centre
     );
     assert!(n >= 1, "no contact with the cradle");
+}
+
+#[test]
+fn a_bad_cradle_is_refused_before_the_simulator_sees_it() {
+    let bad = CradleSpec {
+        width: 0.04,
+        height: 0.05,
+        length: 0.2,
+        slot_radius: 0.03,
+        back_wall: 0.01,
+        slabs: 6,
+    };
+    let e = cradle_pieces(&bad, "cradle").unwrap_err().to_string();
+    assert!(e.contains("slot_radius") && e.contains("cradle"), "{e}");
 }
 
 #[test]

@@ -9,12 +9,13 @@ use nalgebra::{UnitQuaternion, Vector3};
 use std::time::Instant;
 use touchfit::{
     control::JointController,
+    geometry::{cradle_pieces, CradleSpec},
     kinematics::WamIk,
     math::{Joints, Pose},
     model::ArmModel,
     robot::Robot,
 };
-use touchfit_sim::{CradleDims, HeldPart, PartShape, Scene, SimRobot, StaticPart};
+use touchfit_sim::{HeldPart, PartShape, Scene, SimRobot, StaticPart};
 
 const FACE_Z: f64 = -0.25;
 const PEG: f64 = 0.10;
@@ -74,21 +75,29 @@ fn cases() -> Vec<Case> {
     slide4.physics.solver_iterations = 4;
     let mut free = Scene::wam_free(ik(&m, Vector3::new(0.4, -0.06, FACE_Z + 0.05 + PEG)));
     free.held = Some(peg.clone());
-    let cradle_dims = CradleDims {
-        length: 0.2,
+    // Cradle: the peg's end pressed into the groove (many convex pieces near the contact),
+    // sliding across it: the task files' cradle (geometry::cradle_pieces), 18 slabs a side.
+    let spec = CradleSpec {
         width: 0.1,
         height: 0.06,
-        radius: 0.021,
-        slabs: 36,
-        end_wall: 0.01,
+        length: 0.2,
+        slot_radius: 0.021,
+        back_wall: 0.01,
+        slabs: 18,
     };
-    // Cradle: the peg's end pressed into the groove (many convex pieces near the contact).
+    // Part y up (world z), the groove (part z) along world x: columns (part x, y, z) =
+    // world (y, z, x).
+    let turn = UnitQuaternion::from_matrix(&nalgebra::Matrix3::new(
+        0.0, 0.0, 1.0, //
+        1.0, 0.0, 0.0, //
+        0.0, 1.0, 0.0,
+    ));
     let mut cradle = slide.clone();
     cradle.physics.substeps = 1;
     cradle.parts = vec![StaticPart {
         name: "cradle".into(),
-        shape: PartShape::cradle(&cradle_dims).expect("valid cradle"),
-        x_wb: Pose::translation(0.4, 0.0, FACE_Z),
+        shape: PartShape::from_pieces(&cradle_pieces(&spec, "cradle").expect("valid cradle")),
+        x_wb: Pose::from_parts(nalgebra::Translation3::new(0.4, 0.0, FACE_Z), turn),
     }];
     cradle.q0 = ik(&m, Vector3::new(0.4, -0.06, FACE_Z + 0.005 + PEG));
     vec![
