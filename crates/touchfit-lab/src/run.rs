@@ -7,7 +7,7 @@
 use crate::logs::{LogWriter, TruthWriter};
 use crate::report::{row_major, EstimateReport, RunReport, StepReport, REPORT_SCHEMA_VERSION};
 use crate::scene::scene_for;
-use crate::scored::Scored;
+use crate::scored::{FirstContacts, Scored};
 use crate::seat::{pose_error, seat, NotSeated, Seat};
 use crate::LabError;
 use std::path::PathBuf;
@@ -113,59 +113,31 @@ pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, 
     let x_wb_true = opts.x_wb_true.unwrap_or(truth.x_wb);
     let (scene, x_aac) = scene_for(task, truth, &x_wb_true, opts.seed);
     let sim = SimRobot::new(&scene)?;
-    let (mut truth_w, mut log) = match &opts.logs {
-        Some(dir) => {
-            std::fs::create_dir_all(dir).map_err(|e| LabError::io(dir, e))?;
-            (
-                Some(TruthWriter::create(&dir.join("truth.csv"))?),
-                Some(LogWriter::create(&dir.join("log.csv"))?),
-            )
-        }
-        None => (None, None),
-    };
+    let (mut truth_w, log) = open_logs(opts.logs.as_ref())?;
     let mut robot = Scored::new(sim, truth_w.as_mut().map(|w| (w, x_aac, x_wb_true)));
-    let mut forces: Vec<ForceSample> = Vec::new();
-    let mut spans: Vec<StepSpan> = Vec::new();
+    let mut rec = Recorder {
+        log,
+        forces: Vec::new(),
+        spans: Vec::new(),
+    };
     let wall = Instant::now();
     let exec_opts = ExecOptions {
         estimation: opts.estimation,
         ..ExecOptions::default()
     };
-    let execution = execute(task, &mut robot, &exec_opts, &mut |e| match e {
-        ExecEvent::StepStart { step, .. } => spans.push(StepSpan {
-            name: step.name.clone(),
-            t0: f64::NAN,
-            t1: f64::NAN,
-        }),
-        ExecEvent::Tick { index, record } => {
-            let f = record
-                .force
-                .as_ref()
-                .map_or([f64::NAN; 3], |f| [f.force.x, f.force.y, f.force.z]);
-            if let Some(s) = spans.last_mut() {
-                if s.t0.is_nan() {
-                    s.t0 = record.time;
-                }
-                s.t1 = record.time;
-            }
-            forces.push(ForceSample { t: record.time, f });
-            if let Some(w) = log.as_mut() {
-                w.tick(&task.steps[index].name, record);
-            }
-        }
-        // A step's rows reach the disk when it ends, so an interrupted run keeps them.
-        ExecEvent::StepEnd(_) => {
-            if let Some(w) = log.as_mut() {
-                w.flush();
-            }
-        }
-        ExecEvent::Update(_) => {}
-    });
-    let wall_s = wall.elapsed().as_secs_f64();
-    let peak_force = robot.peak_force;
-    let first_contacts = robot.first_contacts();
+    let execution = execute(task, &mut robot, &exec_opts, &mut |e| rec.event(task, e));
+    let measured = Measured {
+        wall_s: wall.elapsed().as_secs_f64(),
+        peak_force: robot.peak_force,
+        first_contacts: robot.first_contacts(),
+    };
     let t = robot.sim.truth();
     drop(robot);
+    let Recorder {
+        log,
+        forces,
+        mut spans,
+    } = rec;
     if let Some(w) = log {
         w.finish()?;
     }
@@ -183,31 +155,9 @@ pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, 
         (None, Some(g), Some(s)) => NotSeated::of(g, s).map(RunFailure::NotSeated),
         _ => Some(RunFailure::Unscored),
     };
-    let (e0_m, e0_deg) = pose_error(&task.x_wb_nominal, &x_wb_true);
-    let (e1_m, e1_deg) = pose_error(&execution.x_wb_final, &x_wb_true);
-    let report = RunReport {
-        schema_version: REPORT_SCHEMA_VERSION,
-        task: task.name.clone(),
-        success: seated,
-        failure: failure.as_ref().map(ToString::to_string),
-        failure_kind: failure.as_ref().map(RunFailure::kind),
-        estimation: opts.estimation,
-        seed: opts.seed,
-        x_wb_nominal: row_major(&task.x_wb_nominal),
-        x_wb_true: row_major(&x_wb_true),
-        x_wb_final: row_major(&execution.x_wb_final),
-        estimates: execution.updates.iter().map(EstimateReport::of).collect(),
-        initial_error_m: e0_m,
-        initial_error_deg: e0_deg,
-        final_error_m: e1_m,
-        final_error_deg: e1_deg,
-        seat,
-        peak_force_n: peak_force,
-        first_contact_s: first_contacts,
-        steps: execution.steps.iter().map(StepReport::of).collect(),
-        sim_time_s: execution.end_time,
-        wall_time_s: wall_s,
-    };
+    let report = report(
+        task, opts, &execution, &failure, seat, &x_wb_true, &measured,
+    );
     spans.retain(|s| s.t0.is_finite() && s.t1 > s.t0);
     Ok(RunOutcome {
         report,
@@ -219,4 +169,103 @@ pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, 
         forces,
         spans,
     })
+}
+
+/// log.csv and truth.csv in `dir` (created), or no logs.
+fn open_logs(dir: Option<&PathBuf>) -> Result<(Option<TruthWriter>, Option<LogWriter>), LabError> {
+    let Some(dir) = dir else {
+        return Ok((None, None));
+    };
+    std::fs::create_dir_all(dir).map_err(|e| LabError::io(dir, e))?;
+    Ok((
+        Some(TruthWriter::create(&dir.join("truth.csv"))?),
+        Some(LogWriter::create(&dir.join("log.csv"))?),
+    ))
+}
+
+/// What a run collects from the executor's events: the force samples, the steps' spans and
+/// log.csv's rows.
+struct Recorder {
+    log: Option<LogWriter>,
+    forces: Vec<ForceSample>,
+    spans: Vec<StepSpan>,
+}
+
+impl Recorder {
+    fn event(&mut self, task: &Task, e: ExecEvent<'_>) {
+        match e {
+            ExecEvent::StepStart { step, .. } => self.spans.push(StepSpan {
+                name: step.name.clone(),
+                t0: f64::NAN,
+                t1: f64::NAN,
+            }),
+            ExecEvent::Tick { index, record } => {
+                let f = record
+                    .force
+                    .as_ref()
+                    .map_or([f64::NAN; 3], |f| [f.force.x, f.force.y, f.force.z]);
+                if let Some(s) = self.spans.last_mut() {
+                    if s.t0.is_nan() {
+                        s.t0 = record.time;
+                    }
+                    s.t1 = record.time;
+                }
+                self.forces.push(ForceSample { t: record.time, f });
+                if let Some(w) = self.log.as_mut() {
+                    w.tick(&task.steps[index].name, record);
+                }
+            }
+            // A step's rows reach the disk when it ends, so an interrupted run keeps them.
+            ExecEvent::StepEnd(_) => {
+                if let Some(w) = self.log.as_mut() {
+                    w.flush();
+                }
+            }
+            ExecEvent::Update(_) => {}
+        }
+    }
+}
+
+/// What the simulator's side measured over the run.
+struct Measured {
+    wall_s: f64,
+    peak_force: f64,
+    first_contacts: FirstContacts,
+}
+
+/// report.json's content.
+fn report(
+    task: &Task,
+    opts: &RunOptions,
+    execution: &Execution,
+    failure: &Option<RunFailure>,
+    seat: Option<Seat>,
+    x_wb_true: &Pose,
+    measured: &Measured,
+) -> RunReport {
+    let (e0_m, e0_deg) = pose_error(&task.x_wb_nominal, x_wb_true);
+    let (e1_m, e1_deg) = pose_error(&execution.x_wb_final, x_wb_true);
+    RunReport {
+        schema_version: REPORT_SCHEMA_VERSION,
+        task: task.name.clone(),
+        success: seat.is_some_and(|s| s.seated),
+        failure: failure.as_ref().map(ToString::to_string),
+        failure_kind: failure.as_ref().map(RunFailure::kind),
+        estimation: opts.estimation,
+        seed: opts.seed,
+        x_wb_nominal: row_major(&task.x_wb_nominal),
+        x_wb_true: row_major(x_wb_true),
+        x_wb_final: row_major(&execution.x_wb_final),
+        estimates: execution.updates.iter().map(EstimateReport::of).collect(),
+        initial_error_m: e0_m,
+        initial_error_deg: e0_deg,
+        final_error_m: e1_m,
+        final_error_deg: e1_deg,
+        seat,
+        peak_force_n: measured.peak_force,
+        first_contact_s: measured.first_contacts,
+        steps: execution.steps.iter().map(StepReport::of).collect(),
+        sim_time_s: execution.end_time,
+        wall_time_s: measured.wall_s,
+    }
 }
