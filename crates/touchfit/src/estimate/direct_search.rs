@@ -108,10 +108,44 @@ fn validate(
     Ok(())
 }
 
+/// The cost as the searches see it: NaN counts as +inf (an infinitely bad candidate),
+/// points are clamped into the bounds, and evaluations are counted.
+struct Objective<'b, F> {
+    f: F,
+    bounds: Option<&'b Bounds>,
+    evaluations: usize,
+}
+
+impl<F: FnMut(&DVector<f64>) -> f64> Objective<'_, F> {
+    fn eval(&mut self, x: &DVector<f64>) -> f64 {
+        self.evaluations += 1;
+        let v = (self.f)(x);
+        if v.is_nan() {
+            f64::INFINITY
+        } else {
+            v
+        }
+    }
+
+    fn project(&self, mut x: DVector<f64>) -> DVector<f64> {
+        if let Some(b) = self.bounds {
+            b.clamp(&mut x);
+        }
+        x
+    }
+
+    /// The point projected into the bounds, and its cost.
+    fn at(&mut self, x: DVector<f64>) -> (DVector<f64>, f64) {
+        let x = self.project(x);
+        let v = self.eval(&x);
+        (x, v)
+    }
+}
+
 /// Nelder-Mead simplex search (reflection 1, expansion 2, contraction 1/2, shrink 1/2) from
 /// `x0` with an initial simplex of `x0 + step_i e_i`.
 pub fn nelder_mead(
-    mut f: impl FnMut(&DVector<f64>) -> f64,
+    f: impl FnMut(&DVector<f64>) -> f64,
     x0: &DVector<f64>,
     step: &DVector<f64>,
     bounds: Option<&Bounds>,
@@ -119,40 +153,15 @@ pub fn nelder_mead(
 ) -> Result<DirectSearchReport, EstimateError> {
     validate(x0, step, bounds)?;
     let n = x0.len();
-    let project = |mut x: DVector<f64>| {
-        if let Some(b) = bounds {
-            b.clamp(&mut x);
-        }
-        x
+    let mut obj = Objective {
+        f,
+        bounds,
+        evaluations: 0,
     };
-    let mut evals = 0usize;
-    let mut eval = |x: &DVector<f64>, evals: &mut usize| {
-        *evals += 1;
-        let v = f(x);
-        if v.is_nan() {
-            f64::INFINITY
-        } else {
-            v
-        }
-    };
-    let mut simplex: Vec<(DVector<f64>, f64)> = Vec::with_capacity(n + 1);
-    simplex.push((x0.clone(), eval(x0, &mut evals)));
-    for i in 0..n {
-        let mut x = x0.clone();
-        x[i] += step[i];
-        // If the step leaves the box, step the other way.
-        if let Some(b) = bounds {
-            if x[i] > b.upper[i] {
-                x[i] = x0[i] - step[i];
-            }
-        }
-        let x = project(x);
-        let v = eval(&x, &mut evals);
-        simplex.push((x, v));
-    }
+    let mut simplex = initial_simplex(&mut obj, x0, step);
     let mut iterations = 0;
     let mut converged = false;
-    while evals < opts.max_evaluations {
+    while obj.evaluations < opts.max_evaluations {
         simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
         let best = &simplex[0];
         let size = simplex[1..]
@@ -168,38 +177,7 @@ pub fn nelder_mead(
             break;
         }
         iterations += 1;
-        let centroid = simplex[..n].iter().map(|(x, _)| x).sum::<DVector<f64>>() / n as f64;
-        let worst = simplex[n].clone();
-        let xr = project(&centroid + (&centroid - &worst.0));
-        let fr = eval(&xr, &mut evals);
-        if fr < simplex[0].1 {
-            let xe = project(&centroid + (&xr - &centroid) * 2.0);
-            let fe = eval(&xe, &mut evals);
-            simplex[n] = if fe < fr { (xe, fe) } else { (xr, fr) };
-        } else if fr < simplex[n - 1].1 {
-            simplex[n] = (xr, fr);
-        } else {
-            // Contraction: outside if the reflection improved on the worst, else inside.
-            let (xc, fc) = if fr < worst.1 {
-                let xc = project(&centroid + (&xr - &centroid) * 0.5);
-                let fc = eval(&xc, &mut evals);
-                (xc, fc)
-            } else {
-                let xc = project(&centroid + (&worst.0 - &centroid) * 0.5);
-                let fc = eval(&xc, &mut evals);
-                (xc, fc)
-            };
-            if fc < worst.1.min(fr) {
-                simplex[n] = (xc, fc);
-            } else {
-                let b = simplex[0].0.clone();
-                for v in simplex.iter_mut().skip(1) {
-                    let x = project(&b + (&v.0 - &b) * 0.5);
-                    let fx = eval(&x, &mut evals);
-                    *v = (x, fx);
-                }
-            }
-        }
+        simplex_update(&mut obj, &mut simplex);
     }
     simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
     let (x, fx) = simplex.swap_remove(0);
@@ -207,15 +185,70 @@ pub fn nelder_mead(
         x,
         f: fx,
         iterations,
-        evaluations: evals,
+        evaluations: obj.evaluations,
         converged,
     })
+}
+
+/// `x0` and `x0 + step_i e_i` (the other way where that leaves the box), with their costs.
+fn initial_simplex<F: FnMut(&DVector<f64>) -> f64>(
+    obj: &mut Objective<'_, F>,
+    x0: &DVector<f64>,
+    step: &DVector<f64>,
+) -> Vec<(DVector<f64>, f64)> {
+    let n = x0.len();
+    let mut simplex: Vec<(DVector<f64>, f64)> = Vec::with_capacity(n + 1);
+    simplex.push((x0.clone(), obj.eval(x0)));
+    for i in 0..n {
+        let mut x = x0.clone();
+        x[i] += step[i];
+        if let Some(b) = obj.bounds {
+            if x[i] > b.upper[i] {
+                x[i] = x0[i] - step[i];
+            }
+        }
+        simplex.push(obj.at(x));
+    }
+    simplex
+}
+
+/// One Nelder-Mead update of a simplex sorted best first: the worst vertex replaced by the
+/// reflection, the expansion or a contraction, or the whole simplex shrunk towards the best.
+fn simplex_update<F: FnMut(&DVector<f64>) -> f64>(
+    obj: &mut Objective<'_, F>,
+    simplex: &mut [(DVector<f64>, f64)],
+) {
+    let n = simplex.len() - 1;
+    let centroid = simplex[..n].iter().map(|(x, _)| x).sum::<DVector<f64>>() / n as f64;
+    let worst = simplex[n].clone();
+    let (xr, fr) = obj.at(&centroid + (&centroid - &worst.0));
+    if fr < simplex[0].1 {
+        let (xe, fe) = obj.at(&centroid + (&xr - &centroid) * 2.0);
+        simplex[n] = if fe < fr { (xe, fe) } else { (xr, fr) };
+    } else if fr < simplex[n - 1].1 {
+        simplex[n] = (xr, fr);
+    } else {
+        // Contraction: outside if the reflection improved on the worst, else inside.
+        let (xc, fc) = if fr < worst.1 {
+            obj.at(&centroid + (&xr - &centroid) * 0.5)
+        } else {
+            obj.at(&centroid + (&worst.0 - &centroid) * 0.5)
+        };
+        if fc < worst.1.min(fr) {
+            simplex[n] = (xc, fc);
+        } else {
+            let b = simplex[0].0.clone();
+            for v in simplex.iter_mut().skip(1) {
+                *v = obj.at(&b + (&v.0 - &b) * 0.5);
+            }
+        }
+    }
 }
 
 /// Hooke-Jeeves pattern search: exploratory moves of `step_i` along each coordinate, a
 /// pattern move along the last improvement, and halving of the steps when nothing improves.
 pub fn hooke_jeeves(
-    mut f: impl FnMut(&DVector<f64>) -> f64,
+    f: impl FnMut(&DVector<f64>) -> f64,
     x0: &DVector<f64>,
     step: &DVector<f64>,
     bounds: Option<&Bounds>,
@@ -223,83 +256,25 @@ pub fn hooke_jeeves(
 ) -> Result<DirectSearchReport, EstimateError> {
     validate(x0, step, bounds)?;
     let n = x0.len();
-    let project = |mut x: DVector<f64>| {
-        if let Some(b) = bounds {
-            b.clamp(&mut x);
-        }
-        x
-    };
-    let mut evals = 0usize;
-    let mut eval = |x: &DVector<f64>, evals: &mut usize| {
-        *evals += 1;
-        let v = f(x);
-        if v.is_nan() {
-            f64::INFINITY
-        } else {
-            v
-        }
-    };
-    // Exploratory move around `base` (cost `fb`): try +h and -h per coordinate.
-    let explore = |base: &DVector<f64>,
-                   fb: f64,
-                   h: &DVector<f64>,
-                   evals: &mut usize,
-                   eval: &mut dyn FnMut(&DVector<f64>, &mut usize) -> f64|
-     -> (DVector<f64>, f64) {
-        let mut x = base.clone();
-        let mut fx = fb;
-        for i in 0..n {
-            for sign in [1.0, -1.0] {
-                let mut y = x.clone();
-                y[i] += sign * h[i];
-                let y = project(y);
-                if y[i] == x[i] {
-                    continue;
-                }
-                let fy = eval(&y, evals);
-                if fy < fx {
-                    x = y;
-                    fx = fy;
-                    break;
-                }
-            }
-        }
-        (x, fx)
+    let mut obj = Objective {
+        f,
+        bounds,
+        evaluations: 0,
     };
     let mut h = step.clone();
     let mut base = x0.clone();
-    let mut fbase = eval(&base, &mut evals);
+    let mut fbase = obj.eval(&base);
     let mut iterations = 0;
     let mut converged = false;
-    while evals < opts.max_evaluations {
+    while obj.evaluations < opts.max_evaluations {
         if (0..n).all(|i| h[i] < opts.x_tolerance * step[i]) {
             converged = true;
             break;
         }
         iterations += 1;
-        let (x1, f1) = explore(&base, fbase, &h, &mut evals, &mut eval);
+        let (x1, f1) = explore(&mut obj, &base, fbase, &h);
         if f1 < fbase {
-            // Pattern moves while they keep improving.
-            let mut prev = base;
-            let mut cur = x1;
-            let mut fcur = f1;
-            loop {
-                if evals >= opts.max_evaluations {
-                    break;
-                }
-                let xp = project(&cur + (&cur - &prev));
-                let fp = eval(&xp, &mut evals);
-                let (x2, f2) = explore(&xp, fp, &h, &mut evals, &mut eval);
-                if f2 < fcur {
-                    prev = cur;
-                    cur = x2;
-                    fcur = f2;
-                } else {
-                    break;
-                }
-            }
-            base = cur;
-            fbase = fcur;
+            (base, fbase) = pattern_moves(&mut obj, base, (x1, f1), &h, opts.max_evaluations);
         } else {
             h *= 0.5;
         }
@@ -308,9 +283,61 @@ pub fn hooke_jeeves(
         x: base,
         f: fbase,
         iterations,
-        evaluations: evals,
+        evaluations: obj.evaluations,
         converged,
     })
+}
+
+/// Hooke-Jeeves' exploratory move around `base` (cost `fb`): +h, then -h, per coordinate,
+/// keeping each improvement.
+fn explore<F: FnMut(&DVector<f64>) -> f64>(
+    obj: &mut Objective<'_, F>,
+    base: &DVector<f64>,
+    fb: f64,
+    h: &DVector<f64>,
+) -> (DVector<f64>, f64) {
+    let mut x = base.clone();
+    let mut fx = fb;
+    for i in 0..x.len() {
+        for sign in [1.0, -1.0] {
+            let mut y = x.clone();
+            y[i] += sign * h[i];
+            let y = obj.project(y);
+            if y[i] == x[i] {
+                continue;
+            }
+            let fy = obj.eval(&y);
+            if fy < fx {
+                x = y;
+                fx = fy;
+                break;
+            }
+        }
+    }
+    (x, fx)
+}
+
+/// Pattern moves from `prev` through the improved point `cur` while they keep improving
+/// (or the budget ends); returns the last improved point and its cost.
+fn pattern_moves<F: FnMut(&DVector<f64>) -> f64>(
+    obj: &mut Objective<'_, F>,
+    mut prev: DVector<f64>,
+    (mut cur, mut fcur): (DVector<f64>, f64),
+    h: &DVector<f64>,
+    max_evaluations: usize,
+) -> (DVector<f64>, f64) {
+    while obj.evaluations < max_evaluations {
+        let (xp, fp) = obj.at(&cur + (&cur - &prev));
+        let (x2, f2) = explore(obj, &xp, fp, h);
+        if f2 < fcur {
+            prev = cur;
+            cur = x2;
+            fcur = f2;
+        } else {
+            break;
+        }
+    }
+    (cur, fcur)
 }
 
 #[cfg(test)]

@@ -24,7 +24,9 @@
 use nalgebra::{DMatrix, DVector, Translation3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 
-use super::direct_search::{hooke_jeeves, nelder_mead, Bounds, DirectSearchOptions};
+use super::direct_search::{
+    hooke_jeeves, nelder_mead, Bounds, DirectSearchOptions, DirectSearchReport,
+};
 use super::estimate::{least_squares_covariance, Estimate, EstimateError};
 use crate::geometry::{mtd_exact, ConvexMesh, MtdFast, MtdMethod};
 use crate::math::Pose;
@@ -256,6 +258,10 @@ where
 /// Fits the free DOFs of `x_wb` and `x_ea` to the sampled end-effector poses `x_we` of an
 /// exploratory move in contact (4.3.2), from the initial `x_wb0`, `x_ea0`.
 ///
+/// The stages: the direct search of Fig. 18 (over an evenly spaced subset of the poses when
+/// `opts.coarse_poses` asks for one), then Gauss-Newton polishing on all poses after a
+/// coarse search, then the covariance from the Jacobian of the per-pose distances.
+///
 /// Errors: no poses, fewer poses than free DOFs, a DOF the data do not determine (e.g.
 /// translating B along the face that A slid on), bad bounds or steps.
 pub fn fit_mesh<D>(
@@ -269,33 +275,16 @@ pub fn fit_mesh<D>(
 where
     D: Fn(&Pose, &Pose) -> f64 + Sync,
 {
+    check_fit_inputs(x_we, free)?;
+    let fit = MeshProblem {
+        x_we,
+        x_ea0,
+        x_wb0,
+        free,
+        distance: &distance,
+        opts,
+    };
     let n = free.len();
-    if n == 0 {
-        return Err(EstimateError::Invalid("no free DOFs".into()));
-    }
-    for (i, d) in free.iter().enumerate() {
-        if free[..i].contains(d) {
-            return Err(EstimateError::Invalid(format!(
-                "DOF {} is listed twice",
-                d.name()
-            )));
-        }
-    }
-    if x_we.len() <= n {
-        return Err(EstimateError::TooFewData {
-            what: "end-effector poses",
-            got: x_we.len(),
-            need: n + 1,
-        });
-    }
-    for (index, x) in x_we.iter().enumerate() {
-        if !x.to_homogeneous().iter().all(|v| v.is_finite()) {
-            return Err(EstimateError::NonFinite {
-                what: "end-effector pose",
-                index,
-            });
-        }
-    }
     let step = match &opts.step {
         Some(s) => s.clone(),
         None => DVector::from_iterator(
@@ -304,47 +293,10 @@ where
                 .map(|d| if d.is_rotation() { 0.02 } else { 0.005 }),
         ),
     };
-    let search = |poses: &[Pose],
-                  x0: &DVector<f64>,
-                  step: &DVector<f64>,
-                  sopts: &DirectSearchOptions| {
-        let f = |p: &DVector<f64>| {
-            let (x_wb, x_ea) = poses_from_params(x_wb0, x_ea0, free, p);
-            mesh_cost(poses, &x_ea, &x_wb, &distance, opts.cost)
-        };
-        match opts.method {
-            DirectSearchMethod::NelderMead => nelder_mead(f, x0, step, opts.bounds.as_ref(), sopts),
-            DirectSearchMethod::HookeJeeves => {
-                hooke_jeeves(f, x0, step, opts.bounds.as_ref(), sopts)
-            }
-        }
-    };
-    // Per-pose signed distances and their central-difference Jacobian at `p`.
-    let resid_at = |p: &DVector<f64>| {
-        let (x_wb, x_ea) = poses_from_params(x_wb0, x_ea0, free, p);
-        DVector::from_vec(signed_distances(x_we, &x_ea, &x_wb, &distance))
-    };
-    let jacobian_at = |p: &DVector<f64>| {
-        let mut jac = DMatrix::zeros(x_we.len(), n);
-        for (k, d) in free.iter().enumerate() {
-            let h = if d.is_rotation() {
-                opts.fd_step_rad
-            } else {
-                opts.fd_step_m
-            };
-            let mut xp = p.clone();
-            let mut xm = p.clone();
-            xp[k] += h;
-            xm[k] -= h;
-            let col = (resid_at(&xp) - resid_at(&xm)) / (2.0 * h);
-            jac.set_column(k, &col);
-        }
-        jac
-    };
     let x0 = DVector::zeros(n);
-    let mut polished = false;
-    let mut report = match opts.coarse_poses {
-        Some(k) if k > n && k < x_we.len() => {
+    let coarse = opts.coarse_poses.filter(|&k| k > n && k < x_we.len());
+    let mut report = match coarse {
+        Some(k) => {
             let subset: Vec<Pose> = (0..k).map(|i| x_we[i * x_we.len() / k]).collect();
             let coarse_opts = DirectSearchOptions {
                 x_tolerance: opts.coarse_tolerance.max(opts.search.x_tolerance),
@@ -352,55 +304,16 @@ where
                 f_tolerance: f64::INFINITY,
                 ..opts.search
             };
-            search(&subset, &x0, &step, &coarse_opts)?
+            fit.search(&subset, &x0, &step, &coarse_opts)?
         }
-        _ => search(x_we, &x0, &step, &opts.search)?,
+        None => fit.search(x_we, &x0, &step, &opts.search)?,
     };
-    let mut r = resid_at(&report.x);
-    let mut jac = jacobian_at(&report.x);
+    let mut r = fit.residuals(&report.x);
+    let mut jac = fit.jacobian(&report.x);
     let mut full_evaluations = 1 + 2 * n;
-    if report.x.len() == n && opts.coarse_poses.is_some_and(|k| k > n && k < x_we.len()) {
-        polished = true;
-        for _ in 0..opts.polish_iterations {
-            // Gauss-Newton step J dx = -r by SVD (rank is checked below for the covariance).
-            let Ok(dx) = jac.clone().svd(true, true).solve(&(-&r), 1e-12) else {
-                break;
-            };
-            let ss = r.norm_squared();
-            let mut t = 1.0;
-            let mut improved = false;
-            for _ in 0..5 {
-                let mut x = &report.x + &dx * t;
-                if let Some(b) = &opts.bounds {
-                    b.clamp(&mut x);
-                }
-                let rn = resid_at(&x);
-                full_evaluations += 1;
-                if rn.iter().all(|v| v.is_finite()) && rn.norm_squared() < ss {
-                    report.x = x;
-                    r = rn;
-                    improved = true;
-                    break;
-                }
-                t *= 0.5;
-            }
-            if !improved {
-                break;
-            }
-            jac = jacobian_at(&report.x);
-            full_evaluations += 2 * n;
-            report.iterations += 1;
-            if (&dx * t).amax() < 1e-9 {
-                break;
-            }
-        }
-        report.f = mesh_cost(
-            x_we,
-            &poses_from_params(x_wb0, x_ea0, free, &report.x).1,
-            &poses_from_params(x_wb0, x_ea0, free, &report.x).0,
-            &distance,
-            opts.cost,
-        );
+    let polished = report.x.len() == n && coarse.is_some();
+    if polished {
+        full_evaluations += fit.polish(&mut report, &mut r, &mut jac);
     }
     report.evaluations += full_evaluations;
     if let Some(i) = r.iter().position(|v| !v.is_finite()) {
@@ -436,6 +349,147 @@ where
         cost: report.f,
         evaluations: report.evaluations,
     })
+}
+
+/// The free DOFs (some, none twice) and the poses (more than DOFs, finite) of a mesh fit.
+fn check_fit_inputs(x_we: &[Pose], free: &[PoseDof]) -> Result<(), EstimateError> {
+    let n = free.len();
+    if n == 0 {
+        return Err(EstimateError::Invalid("no free DOFs".into()));
+    }
+    for (i, d) in free.iter().enumerate() {
+        if free[..i].contains(d) {
+            return Err(EstimateError::Invalid(format!(
+                "DOF {} is listed twice",
+                d.name()
+            )));
+        }
+    }
+    if x_we.len() <= n {
+        return Err(EstimateError::TooFewData {
+            what: "end-effector poses",
+            got: x_we.len(),
+            need: n + 1,
+        });
+    }
+    for (index, x) in x_we.iter().enumerate() {
+        if !x.to_homogeneous().iter().all(|v| v.is_finite()) {
+            return Err(EstimateError::NonFinite {
+                what: "end-effector pose",
+                index,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// One mesh fit's data and settings: the cost, the per-pose distances and their Jacobian as
+/// functions of the free DOFs' corrections `p`.
+struct MeshProblem<'a, D> {
+    x_we: &'a [Pose],
+    x_ea0: &'a Pose,
+    x_wb0: &'a Pose,
+    free: &'a [PoseDof],
+    distance: &'a D,
+    opts: &'a MeshFitOptions,
+}
+
+impl<D> MeshProblem<'_, D>
+where
+    D: Fn(&Pose, &Pose) -> f64 + Sync,
+{
+    /// The direct search of Fig. 18 over `poses` from `x0`.
+    fn search(
+        &self,
+        poses: &[Pose],
+        x0: &DVector<f64>,
+        step: &DVector<f64>,
+        sopts: &DirectSearchOptions,
+    ) -> Result<DirectSearchReport, EstimateError> {
+        let f = |p: &DVector<f64>| {
+            let (x_wb, x_ea) = poses_from_params(self.x_wb0, self.x_ea0, self.free, p);
+            mesh_cost(poses, &x_ea, &x_wb, self.distance, self.opts.cost)
+        };
+        let bounds = self.opts.bounds.as_ref();
+        match self.opts.method {
+            DirectSearchMethod::NelderMead => nelder_mead(f, x0, step, bounds, sopts),
+            DirectSearchMethod::HookeJeeves => hooke_jeeves(f, x0, step, bounds, sopts),
+        }
+    }
+
+    /// Per-pose signed distances over all poses at `p`.
+    fn residuals(&self, p: &DVector<f64>) -> DVector<f64> {
+        let (x_wb, x_ea) = poses_from_params(self.x_wb0, self.x_ea0, self.free, p);
+        DVector::from_vec(signed_distances(self.x_we, &x_ea, &x_wb, self.distance))
+    }
+
+    /// The residuals' central-difference Jacobian at `p`.
+    fn jacobian(&self, p: &DVector<f64>) -> DMatrix<f64> {
+        let mut jac = DMatrix::zeros(self.x_we.len(), self.free.len());
+        for (k, d) in self.free.iter().enumerate() {
+            let h = if d.is_rotation() {
+                self.opts.fd_step_rad
+            } else {
+                self.opts.fd_step_m
+            };
+            let mut xp = p.clone();
+            let mut xm = p.clone();
+            xp[k] += h;
+            xm[k] -= h;
+            let col = (self.residuals(&xp) - self.residuals(&xm)) / (2.0 * h);
+            jac.set_column(k, &col);
+        }
+        jac
+    }
+
+    /// Gauss-Newton on all poses from a coarse search's optimum, with step halving; updates
+    /// the report (point, iterations, cost over all poses), the residuals and the Jacobian
+    /// there, and returns the evaluations of the per-pose distances it spent.
+    fn polish(
+        &self,
+        report: &mut DirectSearchReport,
+        r: &mut DVector<f64>,
+        jac: &mut DMatrix<f64>,
+    ) -> usize {
+        let n = self.free.len();
+        let mut evaluations = 0;
+        for _ in 0..self.opts.polish_iterations {
+            // Gauss-Newton step J dx = -r by SVD (rank is checked later for the covariance).
+            let Ok(dx) = jac.clone().svd(true, true).solve(&(-&*r), 1e-12) else {
+                break;
+            };
+            let ss = r.norm_squared();
+            let mut t = 1.0;
+            let mut improved = false;
+            for _ in 0..5 {
+                let mut x = &report.x + &dx * t;
+                if let Some(b) = &self.opts.bounds {
+                    b.clamp(&mut x);
+                }
+                let rn = self.residuals(&x);
+                evaluations += 1;
+                if rn.iter().all(|v| v.is_finite()) && rn.norm_squared() < ss {
+                    report.x = x;
+                    *r = rn;
+                    improved = true;
+                    break;
+                }
+                t *= 0.5;
+            }
+            if !improved {
+                break;
+            }
+            *jac = self.jacobian(&report.x);
+            evaluations += 2 * n;
+            report.iterations += 1;
+            if (&dx * t).amax() < 1e-9 {
+                break;
+            }
+        }
+        let (x_wb, x_ea) = poses_from_params(self.x_wb0, self.x_ea0, self.free, &report.x);
+        report.f = mesh_cost(self.x_we, &x_ea, &x_wb, self.distance, self.opts.cost);
+        evaluations
+    }
 }
 
 /// [`fit_mesh`] with the signed MTD between two convex meshes (Fig. 18, Fig. 19) as the
