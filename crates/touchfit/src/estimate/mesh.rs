@@ -285,14 +285,14 @@ where
         opts,
     };
     let n = free.len();
-    let step = match &opts.step {
-        Some(s) => s.clone(),
-        None => DVector::from_iterator(
+    let step = opts.step.clone().unwrap_or_else(|| {
+        // 5 mm along a translation, 0.02 rad about a rotation.
+        DVector::from_iterator(
             n,
             free.iter()
                 .map(|d| if d.is_rotation() { 0.02 } else { 0.005 }),
-        ),
-    };
+        )
+    });
     let x0 = DVector::zeros(n);
     let coarse = opts.coarse_poses.filter(|&k| k > n && k < x_we.len());
     let mut report = match coarse {
@@ -325,14 +325,6 @@ where
     let names: Vec<String> = free.iter().map(|d| d.name().to_string()).collect();
     let (covariance, rms) = least_squares_covariance(&jac, &r, &names)?;
     let (x_wb, x_ea) = poses_from_params(x_wb0, x_ea0, free, &report.x);
-    let method = match (opts.method, polished) {
-        (DirectSearchMethod::NelderMead, false) => "nelder-mead",
-        (DirectSearchMethod::HookeJeeves, false) => "hooke-jeeves",
-        (DirectSearchMethod::NelderMead, true) => "nelder-mead (subset) + gauss-newton (all poses)",
-        (DirectSearchMethod::HookeJeeves, true) => {
-            "hooke-jeeves (subset) + gauss-newton (all poses)"
-        }
-    };
     Ok(MeshFit {
         x_wb,
         x_ea,
@@ -344,11 +336,23 @@ where
             residuals: x_we.len(),
             iterations: report.iterations,
             converged: report.converged,
-            method: method.into(),
+            method: method_name(opts.method, polished).into(),
         },
         cost: report.f,
         evaluations: report.evaluations,
     })
+}
+
+/// The estimate's method: the search, and the polish when there was one.
+fn method_name(method: DirectSearchMethod, polished: bool) -> &'static str {
+    match (method, polished) {
+        (DirectSearchMethod::NelderMead, false) => "nelder-mead",
+        (DirectSearchMethod::HookeJeeves, false) => "hooke-jeeves",
+        (DirectSearchMethod::NelderMead, true) => "nelder-mead (subset) + gauss-newton (all poses)",
+        (DirectSearchMethod::HookeJeeves, true) => {
+            "hooke-jeeves (subset) + gauss-newton (all poses)"
+        }
+    }
 }
 
 /// The free DOFs (some, none twice) and the poses (more than DOFs, finite) of a mesh fit.

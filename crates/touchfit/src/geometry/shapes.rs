@@ -85,11 +85,8 @@ fn default_slabs() -> usize {
     18
 }
 
-/// The cradle as convex pieces (in its own frame, see [`ShapeSpec::Cradle`]): a base slab
-/// under the groove, `slabs` tangent slabs on each side whose inner faces are tangent to the
-/// groove circle (so the groove is circumscribed, never narrower than `slot_radius`), and
-/// the back wall.
-pub fn cradle_pieces(c: &CradleSpec, name: &str) -> Result<Vec<ConvexMesh>, GeometryError> {
+/// The cradle's dimensions: positive, with room for the side walls, the floor and the groove.
+fn check_cradle(c: &CradleSpec, name: &str) -> Result<(), GeometryError> {
     let bad = |reason: String| GeometryError::BadShape {
         shape: name.to_string(),
         reason,
@@ -122,6 +119,15 @@ pub fn cradle_pieces(c: &CradleSpec, name: &str) -> Result<Vec<ConvexMesh>, Geom
             c.slabs
         )));
     }
+    Ok(())
+}
+
+/// The cradle as convex pieces (in its own frame, see [`ShapeSpec::Cradle`]): a base slab
+/// under the groove, `slabs` tangent slabs on each side whose inner faces are tangent to the
+/// groove circle (so the groove is circumscribed, never narrower than `slot_radius`), and
+/// the back wall.
+pub fn cradle_pieces(c: &CradleSpec, name: &str) -> Result<Vec<ConvexMesh>, GeometryError> {
+    check_cradle(c, name)?;
     // Built with the bottom at y = 0, then shifted down by the height so that the top face
     // is y = 0 (the frame origin).
     let (w2, h, l2) = (c.width / 2.0, c.height, c.length / 2.0);
