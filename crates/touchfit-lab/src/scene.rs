@@ -4,7 +4,7 @@
 use nalgebra::{Translation3, Vector3};
 use touchfit::math::Pose;
 use touchfit::task::{ShapeSpec, Task, Truth};
-use touchfit_sim::{HeldPart, PartShape, Scene, SensorModel, StaticPart, Table};
+use touchfit_sim::{FixedPart, HeldPart, PartShape, Scene, SensorModel, Table};
 
 /// The simulator scene of `task` with B at `x_wb_true`, friction and encoder figures from
 /// `truth`, and the sensor noise seeded with `seed`.
@@ -24,7 +24,7 @@ pub fn scene_for(task: &Task, truth: &Truth, x_wb_true: &Pose, seed: u64) -> (Sc
         x_ea: task.x_ea * x_aac,
         mass: task.held.mass,
     });
-    scene.parts = vec![StaticPart {
+    scene.parts = vec![FixedPart {
         name: task.fixed.name.clone(),
         shape: fixed_shape,
         x_wb: *x_wb_true,

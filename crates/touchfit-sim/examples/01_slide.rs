@@ -14,7 +14,7 @@ use touchfit::{
     model::ArmModel,
     robot::Robot,
 };
-use touchfit_sim::{HeldPart, PartShape, Scene, SimRobot, StaticPart};
+use touchfit_sim::{FixedPart, HeldPart, PartShape, Scene, SimRobot};
 
 const FACE_Z: f64 = -0.25;
 const PEG: f64 = 0.10;
@@ -57,7 +57,7 @@ fn main() {
         x_ea: Pose::translation(0.0, 0.0, PEG / 2.0),
         mass: 0.0,
     });
-    scene.parts.push(StaticPart {
+    scene.parts.push(FixedPart {
         name: "block".into(),
         shape: PartShape::Cuboid {
             half_extents: [0.1, 0.15, 0.05],

@@ -1,6 +1,6 @@
 //! Building the simulated world from a [`Scene`], stage by stage: check the settings, make
 //! the physics world, build the arm multibody (links, joints, link colliders), add the held
-//! part, the static parts and the table, then set the multibody's contacts, initial
+//! part, the fixed parts and the table, then set the multibody's contacts, initial
 //! configuration, damping and armature.
 //!
 //! The stages insert bodies and colliders in a fixed order (root, then per link its body,
@@ -301,7 +301,7 @@ fn add_held(
     Ok(Some((ch, hp.x_ea)))
 }
 
-/// The static parts B as fixed colliders at their true poses `x_wb`.
+/// The fixed parts B as fixed colliders at their true poses `x_wb`.
 fn add_parts(
     world: &mut PhysicsWorld,
     scene: &Scene,

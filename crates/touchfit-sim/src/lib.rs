@@ -35,7 +35,7 @@ mod truth;
 pub use error::SimError;
 pub use robot::SimRobot;
 pub use scene::{
-    default_armature, HeldPart, LinkShapes, PartShape, PhysicsSettings, Scene, SensorModel,
-    StaticPart, Table,
+    default_armature, FixedPart, HeldPart, LinkShapes, PartShape, PhysicsSettings, Scene,
+    SensorModel, Table,
 };
 pub use truth::{ArmBody, ContactTruth, Obstacle, SimTruth};

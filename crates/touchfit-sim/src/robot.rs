@@ -1,5 +1,5 @@
 //! The simulated WAM: a reduced-coordinate rapier multibody driven by explicit joint
-//! torques, holding part A, among static parts on a table.
+//! torques, holding part A, among fixed parts on a table.
 //!
 //! Settings that matter (measured, see the project's rapier notes): contact recycling off
 //! (stale contacts hovered 12 mm above a slot), contact skin 0 on every collider (skins add a
@@ -59,7 +59,7 @@ impl std::fmt::Debug for SimRobot {
 
 impl SimRobot {
     /// Builds the world of `scene`: the arm at `scene.q0` at rest, the held part, the
-    /// static parts at their true poses and the table (the stages are in the build module).
+    /// fixed parts at their true poses and the table (the stages are in the build module).
     pub fn new(scene: &Scene) -> Result<SimRobot, SimError> {
         let built = build(scene)?;
         let s = &scene.sensor;

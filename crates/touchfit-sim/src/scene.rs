@@ -1,7 +1,7 @@
 //! Scene descriptions: data only, serde-friendly, so that a task-file loader can build them.
 //!
 //! A [`Scene`] says everything the simulator needs and nothing it computes: the arm model,
-//! the held part A (shape and its pose `x_ea` on the tool plate), the static parts B with
+//! the held part A (shape and its pose `x_ea` on the tool plate), the fixed parts B with
 //! their *true* poses `x_wb`, the table, friction, the encoder model and the physics settings.
 //! [`crate::SimRobot::new`] turns it into a running simulation.
 //!
@@ -92,7 +92,7 @@ pub struct HeldPart {
 
 /// A clamped part on the table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StaticPart {
+pub struct FixedPart {
     /// A name for reports.
     pub name: String,
     /// Geometry in the part frame B.
@@ -157,7 +157,7 @@ pub struct PhysicsSettings {
     /// crate (tracking, force estimate, slide contact error, cradle seat) came out the same
     /// with 4, and each iteration recomputes the multibody's mass matrix, the dominant cost.
     pub solver_iterations: usize,
-    /// Natural frequency of the contact constraint against static parts (Hz); higher means
+    /// Natural frequency of the contact constraint against fixed parts (Hz); higher means
     /// less penetration (about 0.03 mm at 60 Hz and 20 N, 0.007 mm at 120 Hz).
     pub contact_natural_frequency: f64,
     /// Gravity along -z (m/s^2).
@@ -220,9 +220,9 @@ pub struct Scene {
     pub links: LinkShapes,
     /// The part held by the arm, if any.
     pub held: Option<HeldPart>,
-    /// Static parts on the table, with their true poses.
+    /// Fixed parts on the table, with their true poses.
     #[serde(default)]
-    pub parts: Vec<StaticPart>,
+    pub parts: Vec<FixedPart>,
     /// The table, if any.
     pub table: Option<Table>,
     /// Coulomb friction coefficient between every pair of surfaces.
@@ -266,7 +266,7 @@ mod tests {
     #[test]
     fn scene_round_trips_through_json() {
         let mut s = Scene::wam_free(Joints::from([0.1, 0.2, 0.3, 1.4, 0.5, 0.6, 0.7]));
-        s.parts.push(StaticPart {
+        s.parts.push(FixedPart {
             name: "cradle".into(),
             shape: PartShape::from_pieces(
                 &touchfit::geometry::cradle_pieces(

@@ -19,7 +19,7 @@ pub enum ArmBody {
 /// The environment side of a contact.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Obstacle {
-    /// The static part with this index in the scene's `parts`.
+    /// The fixed part with this index in the scene's `parts`.
     Part(usize),
     /// The table.
     Table,
@@ -60,14 +60,14 @@ pub struct SimTruth {
     pub x_we: Pose,
     /// True pose of the held part, if any (`x_we * x_ea`).
     pub x_wa: Option<Pose>,
-    /// Static parts: name and true pose `x_wb`.
+    /// Fixed parts: name and true pose `x_wb`.
     pub parts: Vec<(String, Pose)>,
     /// Contact points carrying force.
     pub contacts: Vec<ContactTruth>,
 }
 
 impl SimTruth {
-    /// Total force the static part `part` exerts on the held part (N).
+    /// Total force the fixed part `part` exerts on the held part (N).
     #[must_use]
     pub fn held_force_from(&self, part: usize) -> Vector3<f64> {
         self.contacts
@@ -77,7 +77,7 @@ impl SimTruth {
             .sum()
     }
 
-    /// The contacts between the held part and static part `part`.
+    /// The contacts between the held part and fixed part `part`.
     pub fn held_contacts_with(&self, part: usize) -> impl Iterator<Item = &ContactTruth> {
         self.contacts
             .iter()

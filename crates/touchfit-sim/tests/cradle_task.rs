@@ -14,7 +14,7 @@ use common::*;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use std::path::Path;
 use touchfit::{control::JointController, math::Pose, task::Task};
-use touchfit_sim::{HeldPart, PartShape, Scene, SimRobot, StaticPart};
+use touchfit_sim::{FixedPart, HeldPart, PartShape, Scene, SimRobot};
 
 /// World z of B's top face (its origin), as in the ball-in-groove check.
 const TOP: f64 = -0.24;
@@ -25,10 +25,10 @@ fn task() -> Task {
 
 /// B at (x, 0, top) with the Eq. 65 orientation (x across = world x, y up = world z, the
 /// groove along world -y), as one compound of the task's pieces (the shape `scene_for` gives).
-fn cradle(task: &Task, x: f64, top: f64) -> StaticPart {
+fn cradle(task: &Task, x: f64, top: f64) -> FixedPart {
     let r = Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0);
     let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
-    StaticPart {
+    FixedPart {
         name: task.fixed.name.clone(),
         shape: PartShape::Compound {
             pieces: task
@@ -52,7 +52,7 @@ fn cradle(task: &Task, x: f64, top: f64) -> StaticPart {
 /// Runs the tool (pointing down) along the straight line a -> b in `duration` and holds;
 /// returns the last tick.
 fn push_down(
-    part: StaticPart,
+    part: FixedPart,
     a: Vector3<f64>,
     b: Vector3<f64>,
     duration: f64,

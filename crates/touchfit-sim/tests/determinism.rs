@@ -5,7 +5,7 @@ mod common;
 use common::*;
 use nalgebra::Vector3;
 use touchfit::{control::JointController, math::Pose};
-use touchfit_sim::{PartShape, Scene, SimRobot, StaticPart};
+use touchfit_sim::{FixedPart, PartShape, Scene, SimRobot};
 
 fn log_bits(seed: u64) -> Vec<u64> {
     let model = touchfit::model::ArmModel::wam();
@@ -20,7 +20,7 @@ fn log_bits(seed: u64) -> Vec<u64> {
     scene.sensor.velocity_noise = 1e-3;
     scene.sensor.seed = seed;
     scene.physics.substeps = 2;
-    scene.parts.push(StaticPart {
+    scene.parts.push(FixedPart {
         name: "block".into(),
         shape: PartShape::Cuboid {
             half_extents: [0.1, 0.15, 0.05],

@@ -8,7 +8,7 @@ mod common;
 use common::*;
 use nalgebra::Vector3;
 use touchfit::{control::JointController, math::Pose};
-use touchfit_sim::{PartShape, Scene, SimRobot, StaticPart};
+use touchfit_sim::{FixedPart, PartShape, Scene, SimRobot};
 
 /// Top face of the block (world z).
 const FACE_Z: f64 = -0.25;
@@ -22,7 +22,7 @@ fn scene_and_path(depth_into_face: f64) -> (Scene, Vec<touchfit::math::Joints>) 
     let knots = line_knots(&model, a, b, 0.001, &q0);
     let mut scene = Scene::wam_free(q0);
     scene.held = Some(peg());
-    scene.parts.push(StaticPart {
+    scene.parts.push(FixedPart {
         name: "block".into(),
         shape: PartShape::Cuboid {
             half_extents: [0.1, 0.15, 0.05],

@@ -12,7 +12,7 @@ use touchfit::{
     math::{Joints, Pose},
     robot::Robot,
 };
-use touchfit_sim::{HeldPart, PartShape, Scene, SimError, SimRobot, StaticPart};
+use touchfit_sim::{FixedPart, HeldPart, PartShape, Scene, SimError, SimRobot};
 
 #[test]
 fn encoder_readings_are_quantised_around_the_truth() {
@@ -39,7 +39,7 @@ fn bad_input_is_named() {
     assert!(e.to_string().contains("q0[3]"), "{e}");
 
     let mut scene = Scene::wam_free(Joints::zeros());
-    scene.parts.push(StaticPart {
+    scene.parts.push(FixedPart {
         name: "flat".into(),
         shape: PartShape::ConvexHull {
             points: vec![
@@ -61,7 +61,7 @@ fn bad_input_is_named() {
         pieces: vec![(Pose::identity(), PartShape::Ball { radius: 0.1 })],
     };
     let mut scene = Scene::wam_free(Joints::zeros());
-    scene.parts.push(StaticPart {
+    scene.parts.push(FixedPart {
         name: "nested".into(),
         shape: PartShape::Compound {
             pieces: vec![(Pose::identity(), inner)],
@@ -82,7 +82,7 @@ fn bad_input_is_named() {
 /// Presses a held part straight down at (0.4, 0) with the tool down, planned `overlap`
 /// below `nominal_z` for the tool plate; returns the final true tool-plate height and the
 /// number of contact points with part 0.
-fn press(held: HeldPart, part: StaticPart, tool_z_start: f64, tool_z_goal: f64) -> (f64, usize) {
+fn press(held: HeldPart, part: FixedPart, tool_z_start: f64, tool_z_goal: f64) -> (f64, usize) {
     let model = touchfit::model::ArmModel::wam();
     let a = Vector3::new(0.4, 0.0, tool_z_start);
     let b = Vector3::new(0.4, 0.0, tool_z_goal);
@@ -125,7 +125,7 @@ fn ball_seats_in_the_cradle_groove() {
         1.0, 0.0, 0.0, //
         0.0, 1.0, 0.0,
     ));
-    let cradle = StaticPart {
+    let cradle = FixedPart {
         name: "cradle".into(),
         shape: PartShape::from_pieces(&cradle_pieces(&spec, "cradle").unwrap()),
         x_wb: Pose::from_parts(nalgebra::Translation3::new(0.4, 0.0, top), turn),
@@ -187,7 +187,7 @@ fn convex_hull_block_behaves_like_the_box() {
     let goal = face - 0.01 + PEG_LENGTH;
     let boxed = press(
         peg(),
-        StaticPart {
+        FixedPart {
             name: "box".into(),
             shape: PartShape::Cuboid { half_extents: h },
             x_wb: at,
@@ -197,7 +197,7 @@ fn convex_hull_block_behaves_like_the_box() {
     );
     let hull = press(
         peg(),
-        StaticPart {
+        FixedPart {
             name: "hull".into(),
             shape: PartShape::ConvexHull { points: corners },
             x_wb: at,

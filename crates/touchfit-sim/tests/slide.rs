@@ -7,7 +7,7 @@ mod common;
 use common::*;
 use nalgebra::Vector3;
 use touchfit::{control::JointController, kinematics::fk, math::Pose};
-use touchfit_sim::{PartShape, Scene, SimRobot, StaticPart};
+use touchfit_sim::{FixedPart, PartShape, Scene, SimRobot};
 
 const FACE_Z: f64 = -0.25;
 
@@ -24,7 +24,7 @@ fn slides_along_a_face_keeping_contact() {
     knots.extend(line_knots(&model, b, c, 0.001, &last).into_iter().skip(1));
     let mut scene = Scene::wam_free(q0);
     scene.held = Some(peg());
-    scene.parts.push(StaticPart {
+    scene.parts.push(FixedPart {
         name: "block".into(),
         shape: PartShape::Cuboid {
             half_extents: [0.1, 0.15, 0.05],

@@ -15,7 +15,7 @@ use touchfit::{
     model::ArmModel,
     robot::Robot,
 };
-use touchfit_sim::{HeldPart, PartShape, Scene, SimRobot, StaticPart};
+use touchfit_sim::{FixedPart, HeldPart, PartShape, Scene, SimRobot};
 
 const FACE_Z: f64 = -0.25;
 const PEG: f64 = 0.10;
@@ -56,7 +56,7 @@ fn cases() -> Vec<Case> {
         x_ea: Pose::translation(0.0, 0.0, PEG / 2.0),
         mass: 0.0,
     };
-    let block = StaticPart {
+    let block = FixedPart {
         name: "block".into(),
         shape: PartShape::Cuboid {
             half_extents: [0.1, 0.15, 0.05],
@@ -94,7 +94,7 @@ fn cases() -> Vec<Case> {
     ));
     let mut cradle = slide.clone();
     cradle.physics.substeps = 1;
-    cradle.parts = vec![StaticPart {
+    cradle.parts = vec![FixedPart {
         name: "cradle".into(),
         shape: PartShape::from_pieces(&cradle_pieces(&spec, "cradle").expect("valid cradle")),
         x_wb: Pose::from_parts(nalgebra::Translation3::new(0.4, 0.0, FACE_Z), turn),
