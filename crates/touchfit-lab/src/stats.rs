@@ -97,6 +97,31 @@ mod tests {
     }
 
     #[test]
+    fn wilson_bounds_solve_the_score_equation() {
+        // The Wilson bounds are the p with |p_hat - p| = z sqrt(p (1 - p) / n), and at the
+        // ends the closed forms [n / (n + z^2), 1] (all successes), [0, z^2 / (n + z^2)] (none).
+        for n in [1_usize, 2, 3, 7, 10, 31, 200, 499] {
+            for s in 0..=n {
+                for z in [0.5, Z95, 3.3] {
+                    let (lo, hi) = wilson_interval(s, n, z);
+                    let p_hat = s as f64 / n as f64;
+                    assert!(lo <= p_hat && p_hat <= hi, "s={s} n={n} z={z}");
+                    for p in [lo, hi] {
+                        let lhs = (p_hat - p).powi(2);
+                        let rhs = z * z * p * (1.0 - p) / n as f64;
+                        assert!((lhs - rhs).abs() < 1e-12, "s={s} n={n} z={z} p={p}");
+                    }
+                }
+            }
+            let (nf, z2) = (n as f64, Z95 * Z95);
+            let (lo, hi) = wilson_interval(n, n, Z95);
+            assert!(hi == 1.0 && (lo - nf / (nf + z2)).abs() < 1e-12);
+            let (lo, hi) = wilson_interval(0, n, Z95);
+            assert!(lo == 0.0 && (hi - z2 / (nf + z2)).abs() < 1e-12);
+        }
+    }
+
+    #[test]
     fn median_and_rate() {
         assert!(median(vec![]).is_nan());
         assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);

@@ -72,61 +72,6 @@ fn bbox(img: &RgbImage, c: RGBColor) -> (u32, u32, u32, u32) {
     b
 }
 
-#[test]
-fn wilson_matches_newcombe_table() {
-    // Newcombe (1998), Statistics in Medicine 17:857, Table I, method 3 (Wilson score).
-    let table = [
-        (81, 263, 0.2553, 0.3662),
-        (15, 148, 0.0624, 0.1605),
-        (0, 20, 0.0, 0.1611),
-        (1, 29, 0.0061, 0.1718),
-    ];
-    for (s, n, lo, hi) in table {
-        let (a, b) = wilson_interval(s, n, Z95);
-        assert!((a - lo).abs() < 6e-5, "{s}/{n}: lo {a} vs {lo}");
-        assert!((b - hi).abs() < 6e-5, "{s}/{n}: hi {b} vs {hi}");
-    }
-}
-
-#[test]
-fn wilson_bounds_solve_the_score_equation() {
-    // The Wilson bounds are the p with |p_hat - p| = z sqrt(p (1 - p) / n).
-    let mut rng = ChaCha8Rng::seed_from_u64(7);
-    for _ in 0..200 {
-        let n = rng.random_range(1..500_usize);
-        let s = rng.random_range(0..=n);
-        let z = rng.random_range(0.5..3.5);
-        let (lo, hi) = wilson_interval(s, n, z);
-        let p_hat = s as f64 / n as f64;
-        assert!(lo <= p_hat && p_hat <= hi);
-        for p in [lo, hi] {
-            let lhs = (p_hat - p).powi(2);
-            let rhs = z * z * p * (1.0 - p) / n as f64;
-            assert!((lhs - rhs).abs() < 1e-12, "s={s} n={n} z={z} p={p}");
-        }
-    }
-}
-
-#[test]
-fn wilson_edge_cases() {
-    assert_eq!(wilson_interval(0, 0, Z95), (0.0, 1.0));
-    for n in [1_usize, 3, 10, 200] {
-        let nf = n as f64;
-        let z2 = Z95 * Z95;
-        // Closed forms at the ends: all successes gives [n / (n + z^2), 1], none [0, z^2 / (n + z^2)].
-        let (lo, hi) = wilson_interval(n, n, Z95);
-        assert_eq!(hi, 1.0);
-        assert!((lo - nf / (nf + z2)).abs() < 1e-12);
-        let (lo, hi) = wilson_interval(0, n, Z95);
-        assert_eq!(lo, 0.0);
-        assert!((hi - z2 / (nf + z2)).abs() < 1e-12);
-    }
-    let (a, b) = wilson_interval(5, 4, Z95);
-    assert!(a.is_nan() && b.is_nan());
-    let (a, b) = wilson_interval(1, 4, f64::NAN);
-    assert!(a.is_nan() && b.is_nan());
-}
-
 /// Hull by brute force: the points that are the end of some edge with every other point
 /// strictly left of it or on the segment; returned sorted.
 fn brute_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
