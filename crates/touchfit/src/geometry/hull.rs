@@ -75,8 +75,56 @@ pub(crate) fn quickhull(p: &[Vector3<f64>], eps: f64, flat_tol: f64) -> Result<H
     if p.len() < 4 {
         return Err(HullFailure::TooFew);
     }
-    // Initial simplex: the farthest pair among the axis extremes, then the point farthest
-    // from their line, then the one farthest from their plane.
+    let [i0, i1, i2, i3] = initial_simplex(p, flat_tol)?;
+    let mut faces: Vec<HFace> = vec![
+        make_face(p, [i0, i1, i2]),
+        make_face(p, [i0, i3, i1]),
+        make_face(p, [i1, i3, i2]),
+        make_face(p, [i2, i3, i0]),
+    ];
+    link_all(&mut faces)?;
+
+    // Conflict lists.
+    for (i, q) in p.iter().enumerate() {
+        if i == i0 || i == i1 || i == i2 || i == i3 {
+            continue;
+        }
+        assign(&mut faces, &[0, 1, 2, 3], i, q, eps);
+    }
+
+    let mut stack: Vec<usize> = (0..4).collect();
+    let mut visible: Vec<usize> = Vec::new();
+    let mut horizon: Vec<(usize, usize, usize)> = Vec::new(); // (a, b, face beyond)
+    while let Some(fi) = stack.pop() {
+        if !faces[fi].alive || faces[fi].outside.is_empty() {
+            continue;
+        }
+        let eye = farthest_conflict(&faces[fi], p);
+        visible_region(&faces, fi, &p[eye], eps, &mut visible, &mut horizon);
+        let first = faces.len();
+        add_cone(&mut faces, p, &horizon, eye)?;
+        // Retire the visible faces and hand their conflict points to the new ones.
+        let new_ids: Vec<usize> = (first..faces.len()).collect();
+        for &f in &visible {
+            faces[f].alive = false;
+            let pts = std::mem::take(&mut faces[f].outside);
+            for i in pts {
+                if i != eye {
+                    assign(&mut faces, &new_ids, i, &p[i], eps);
+                }
+            }
+        }
+        stack.extend(new_ids);
+    }
+    Ok(Hull {
+        triangles: faces.iter().filter(|f| f.alive).map(|f| f.v).collect(),
+    })
+}
+
+/// The initial simplex, oriented so that its first face looks away from the fourth point:
+/// the farthest pair among the axis extremes, then the point farthest from their line,
+/// then the one farthest from their plane.
+fn initial_simplex(p: &[Vector3<f64>], flat_tol: f64) -> Result<[usize; 4], HullFailure> {
     let mut ext = [0usize; 6];
     for (i, q) in p.iter().enumerate() {
         for k in 0..3 {
@@ -127,121 +175,104 @@ pub(crate) fn quickhull(p: &[Vector3<f64>], eps: f64, flat_tol: f64) -> Result<H
     if best <= flat_tol {
         return Err(HullFailure::Coplanar);
     }
-    // Orient so that the first face looks away from i3.
-    let (i1, i2) = if n.dot(&(p[i3] - p[i0])) > 0.0 {
-        (i2, i1)
+    if n.dot(&(p[i3] - p[i0])) > 0.0 {
+        Ok([i0, i2, i1, i3])
     } else {
-        (i1, i2)
-    };
-    let mut faces: Vec<HFace> = vec![
-        make_face(p, [i0, i1, i2]),
-        make_face(p, [i0, i3, i1]),
-        make_face(p, [i1, i3, i2]),
-        make_face(p, [i2, i3, i0]),
-    ];
-    link_all(&mut faces)?;
-
-    // Conflict lists.
-    for (i, q) in p.iter().enumerate() {
-        if i == i0 || i == i1 || i == i2 || i == i3 {
-            continue;
-        }
-        assign(&mut faces, &[0, 1, 2, 3], i, q, eps);
+        Ok([i0, i1, i2, i3])
     }
+}
 
-    let mut stack: Vec<usize> = (0..4).collect();
-    let mut visible: Vec<usize> = Vec::new();
-    let mut horizon: Vec<(usize, usize, usize)> = Vec::new(); // (a, b, face beyond)
-    while let Some(fi) = stack.pop() {
-        if !faces[fi].alive || faces[fi].outside.is_empty() {
-            continue;
+/// The conflict point of `f` farthest above it (the first of equals).
+fn farthest_conflict(f: &HFace, p: &[Vector3<f64>]) -> usize {
+    let (mut eye, mut best) = (usize::MAX, f64::NEG_INFINITY);
+    for &i in &f.outside {
+        let d = dist(f, &p[i]);
+        if d > best {
+            best = d;
+            eye = i;
         }
-        // The farthest conflict point of this face.
-        let (mut eye, mut best) = (usize::MAX, f64::NEG_INFINITY);
-        for &i in &faces[fi].outside {
-            let d = dist(&faces[fi], &p[i]);
-            if d > best {
-                best = d;
-                eye = i;
-            }
-        }
-        let e = p[eye];
-        // Visible region by search from fi; horizon edges in visit order.
-        visible.clear();
-        horizon.clear();
-        let mut mark: HashMap<usize, bool> = HashMap::new();
-        mark.insert(fi, true);
-        visible.push(fi);
-        let mut k = 0;
-        while k < visible.len() {
-            let f = visible[k];
-            k += 1;
-            for j in 0..3 {
-                let g = faces[f].nbr[j];
-                let vis = match mark.get(&g) {
-                    Some(&v) => v,
-                    None => {
-                        let v = dist(&faces[g], &e) > eps;
-                        mark.insert(g, v);
-                        if v {
-                            visible.push(g);
-                        }
-                        v
+    }
+    eye
+}
+
+/// The faces visible from `e` (more than `eps` below it), by search from `fi`, and the
+/// horizon edges `(a, b, face beyond)` in visit order.
+fn visible_region(
+    faces: &[HFace],
+    fi: usize,
+    e: &Vector3<f64>,
+    eps: f64,
+    visible: &mut Vec<usize>,
+    horizon: &mut Vec<(usize, usize, usize)>,
+) {
+    visible.clear();
+    horizon.clear();
+    let mut mark: HashMap<usize, bool> = HashMap::new();
+    mark.insert(fi, true);
+    visible.push(fi);
+    let mut k = 0;
+    while k < visible.len() {
+        let f = visible[k];
+        k += 1;
+        for j in 0..3 {
+            let g = faces[f].nbr[j];
+            let vis = match mark.get(&g) {
+                Some(&v) => v,
+                None => {
+                    let v = dist(&faces[g], e) > eps;
+                    mark.insert(g, v);
+                    if v {
+                        visible.push(g);
                     }
-                };
-                if !vis {
-                    horizon.push((faces[f].v[j], faces[f].v[(j + 1) % 3], g));
+                    v
                 }
+            };
+            if !vis {
+                horizon.push((faces[f].v[j], faces[f].v[(j + 1) % 3], g));
             }
         }
-        // New faces (a, b, eye) over the horizon.
-        let first = faces.len();
-        let mut by_start: HashMap<usize, usize> = HashMap::with_capacity(horizon.len());
-        let mut by_end: HashMap<usize, usize> = HashMap::with_capacity(horizon.len());
-        for &(a, b, g) in &horizon {
-            let ni = faces.len();
-            let mut f = make_face(p, [a, b, eye]);
-            f.nbr[0] = g;
-            // The face beyond points back at us across edge (b, a).
-            let gj = (0..3)
-                .find(|&j| faces[g].v[j] == b && faces[g].v[(j + 1) % 3] == a)
-                .ok_or_else(|| HullFailure::Topology("horizon edge without its twin".into()))?;
-            faces[g].nbr[gj] = ni;
-            if by_start.insert(a, ni).is_some() || by_end.insert(b, ni).is_some() {
-                return Err(HullFailure::Topology(
-                    "the horizon is not a simple loop".into(),
-                ));
-            }
-            faces.push(f);
-        }
-        for ni in first..faces.len() {
-            let [_, b, _] = faces[ni].v;
-            let a = faces[ni].v[0];
-            let next = *by_start
-                .get(&b)
-                .ok_or_else(|| HullFailure::Topology("open horizon".into()))?;
-            let prev = *by_end
-                .get(&a)
-                .ok_or_else(|| HullFailure::Topology("open horizon".into()))?;
-            faces[ni].nbr[1] = next;
-            faces[ni].nbr[2] = prev;
-        }
-        // Retire the visible faces and hand their conflict points to the new ones.
-        let new_ids: Vec<usize> = (first..faces.len()).collect();
-        for &f in &visible {
-            faces[f].alive = false;
-            let pts = std::mem::take(&mut faces[f].outside);
-            for i in pts {
-                if i != eye {
-                    assign(&mut faces, &new_ids, i, &p[i], eps);
-                }
-            }
-        }
-        stack.extend(new_ids);
     }
-    Ok(Hull {
-        triangles: faces.iter().filter(|f| f.alive).map(|f| f.v).collect(),
-    })
+}
+
+/// New faces `(a, b, eye)` over the horizon, appended to `faces` and linked to the faces
+/// beyond the horizon and to each other.
+fn add_cone(
+    faces: &mut Vec<HFace>,
+    p: &[Vector3<f64>],
+    horizon: &[(usize, usize, usize)],
+    eye: usize,
+) -> Result<(), HullFailure> {
+    let first = faces.len();
+    let mut by_start: HashMap<usize, usize> = HashMap::with_capacity(horizon.len());
+    let mut by_end: HashMap<usize, usize> = HashMap::with_capacity(horizon.len());
+    for &(a, b, g) in horizon {
+        let ni = faces.len();
+        let mut f = make_face(p, [a, b, eye]);
+        f.nbr[0] = g;
+        // The face beyond points back at us across edge (b, a).
+        let gj = (0..3)
+            .find(|&j| faces[g].v[j] == b && faces[g].v[(j + 1) % 3] == a)
+            .ok_or_else(|| HullFailure::Topology("horizon edge without its twin".into()))?;
+        faces[g].nbr[gj] = ni;
+        if by_start.insert(a, ni).is_some() || by_end.insert(b, ni).is_some() {
+            return Err(HullFailure::Topology(
+                "the horizon is not a simple loop".into(),
+            ));
+        }
+        faces.push(f);
+    }
+    for ni in first..faces.len() {
+        let [a, b, _] = faces[ni].v;
+        let next = *by_start
+            .get(&b)
+            .ok_or_else(|| HullFailure::Topology("open horizon".into()))?;
+        let prev = *by_end
+            .get(&a)
+            .ok_or_else(|| HullFailure::Topology("open horizon".into()))?;
+        faces[ni].nbr[1] = next;
+        faces[ni].nbr[2] = prev;
+    }
+    Ok(())
 }
 
 fn assign(faces: &mut [HFace], candidates: &[usize], i: usize, q: &Vector3<f64>, eps: f64) {
