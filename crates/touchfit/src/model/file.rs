@@ -12,6 +12,7 @@
 //!   optionally `inertial_frame_rot_x` (rad) when the inertial data are given in the DH frame
 //!   turned about its x axis.
 
+use super::urdf::UrdfError;
 use super::{rotate_inertia_about_x, ArmModel, ControlDefaults, DhRow, LinkInertia};
 use crate::math::{Joints, DOF};
 use nalgebra::{Matrix3, Vector3};
@@ -45,6 +46,15 @@ pub enum ModelError {
         field: String,
         /// What is wrong.
         message: String,
+    },
+    /// A URDF document that is not a serial 7-DOF arm touchfit can read.
+    #[error("URDF arm model {origin}: {error}")]
+    Urdf {
+        /// File name or other origin.
+        origin: String,
+        /// What is wrong, naming the joint or link.
+        #[source]
+        error: UrdfError,
     },
     /// A joint value outside its limits.
     #[error("joint {joint} = {value} is outside its limits [{min}, {max}]")]

@@ -3,15 +3,20 @@
 //!
 //! An [`ArmModel`] is data only: every algorithm takes `&ArmModel` plus whatever state it
 //! needs. The Barrett WAM ships with the crate ([`ArmModel::wam`]); another 7-DOF arm is a
-//! TOML file with the same fields ([`ArmModel::from_toml_str`]).
+//! TOML file with the same fields ([`ArmModel::from_toml_str`]) or a URDF file
+//! ([`ArmModel::from_urdf_str`], converted to the DH table; [`ArmModel::to_urdf`] writes one).
 
 mod file;
+mod urdf;
+mod urdf_export;
 
 use crate::math::{Joints, DOF};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use std::path::Path;
 
 pub use file::ModelError;
+pub use urdf::{UrdfError, DH_TOL};
+pub use urdf_export::UrdfExportOptions;
 
 /// The WAM model file, embedded so that [`ArmModel::wam`] needs no file system.
 pub const WAM7_TOML: &str = include_str!("../../data/wam7.toml");
@@ -117,6 +122,59 @@ impl ArmModel {
             message: e.to_string(),
         })?;
         Self::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// Parses a model from URDF text (a serial chain with 7 revolute joints; see
+    /// docs/urdf.md for what is read and how); `origin` names the source in errors.
+    ///
+    /// The chain is converted to the standard DH table of Eq. 14 with the root link's frame
+    /// as the world frame and the chain's last link as the tool plate; the link inertias are
+    /// moved into the DH frames. URDF has no controller gains: those of the WAM are kept,
+    /// and both torque-limit sets become the joints' `<limit effort>`.
+    ///
+    /// # Example
+    /// ```
+    /// use touchfit::model::{ArmModel, UrdfExportOptions};
+    /// let wam = ArmModel::wam();
+    /// let opts = UrdfExportOptions { link_radii: [0.05; 7], velocity_limits: None };
+    /// let back = ArmModel::from_urdf_str(&wam.to_urdf(&opts), "wam.urdf").unwrap();
+    /// // The same DH table to rounding: l1 = 0.55 comes back through products of frames.
+    /// assert!((back.dh[2].d - 0.55).abs() < 1e-15);
+    /// assert_eq!(back.dh[3].alpha, wam.dh[3].alpha);
+    /// ```
+    pub fn from_urdf_str(text: &str, origin: &str) -> Result<ArmModel, ModelError> {
+        urdf::parse(text, origin)
+    }
+
+    /// Reads a model from a URDF file ([`ArmModel::from_urdf_str`]).
+    pub fn from_urdf(path: impl AsRef<Path>) -> Result<ArmModel, ModelError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::from_urdf_str(&text, &path.display().to_string())
+    }
+
+    /// Reads a model file: URDF if its name ends in `.urdf` (any case), TOML otherwise.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<ArmModel, ModelError> {
+        let path = path.as_ref();
+        let is_urdf = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
+        if is_urdf {
+            Self::from_urdf(path)
+        } else {
+            Self::from_toml_file(path)
+        }
+    }
+
+    /// The model as a URDF document: links, joints (origins from the DH rows), limits,
+    /// damping, inertias, the tool plate on a fixed joint, and collision shapes of the radii
+    /// in `opts` (the simulator's capsules as cylinders and spheres). See docs/urdf.md.
+    #[must_use]
+    pub fn to_urdf(&self, opts: &UrdfExportOptions) -> String {
+        urdf_export::write(self, opts)
     }
 
     /// Whether every joint is inside its limits (inclusive).
