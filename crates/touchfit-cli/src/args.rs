@@ -32,10 +32,11 @@ pub fn parse_joints(text: &str, what: &str) -> Result<Joints> {
     Ok(Joints::from_row_slice(&parse_numbers(text, DOF, what)?))
 }
 
-/// The arm model: the WAM unless a model file is given.
+/// The arm model: the WAM unless a model file is given (URDF if it ends in `.urdf`, TOML
+/// otherwise).
 pub fn load_model(path: Option<&PathBuf>) -> Result<ArmModel> {
     match path {
-        Some(p) => Ok(ArmModel::from_toml_file(p)?),
+        Some(p) => Ok(ArmModel::from_file(p)?),
         None => Ok(ArmModel::wam()),
     }
 }

@@ -44,6 +44,8 @@ enum Command {
     Sweep(cmd::sweep::SweepArgs),
     /// Speed figures measured side by side in one run (medians and ratios).
     Bench(bench::BenchArgs),
+    /// The arm model: export it as URDF, or check a model file (URDF or TOML).
+    Model(cmd::model::ModelArgs),
     /// Render the report figures from synthetic data (smoke test of plotting and fonts).
     #[command(hide = true)]
     PlotsSelftest(cmd::plots_selftest::PlotsSelftestArgs),
@@ -89,6 +91,7 @@ fn main() -> ExitCode {
         Command::Run(a) => cmd::run::run(&a),
         Command::Sweep(a) => cmd::sweep::run(&a),
         Command::Bench(a) => bench::run(&a),
+        Command::Model(a) => cmd::model::run(&a),
         Command::PlotsSelftest(a) => cmd::plots_selftest::run(&a),
     };
     match result {

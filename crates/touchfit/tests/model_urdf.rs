@@ -50,7 +50,11 @@ fn exported_wam_reads_back_to_the_same_fk_and_gravity() {
                 .max((a[i].p - b[i].p).abs().max())
                 .max((a[i].r - b[i].r).abs().max());
         }
-        g_max = g_max.max((gravity_torques(&d0, &q) - gravity_torques(&d1, &q)).abs().max());
+        g_max = g_max.max(
+            (gravity_torques(&d0, &q) - gravity_torques(&d1, &q))
+                .abs()
+                .max(),
+        );
     }
     println!("round trip over 1000 configurations: FK {fk_max:.3e}, gravity {g_max:.3e} N m");
     assert!(fk_max < 1e-12, "FK differs by {fk_max:e}");
@@ -71,7 +75,10 @@ fn export_with_velocities_is_urdf_1_0_and_reads_back() {
     // Equal to rounding (the DH lengths come back through the frames' products: d5 reads
     // 0.30000000000000004), and the exact zeros and twists exactly.
     for (a, b) in back.dh.iter().zip(&wam.dh) {
-        assert!((a.d - b.d).abs() < 1e-15 && (a.a - b.a).abs() < 1e-15, "{a:?} {b:?}");
+        assert!(
+            (a.d - b.d).abs() < 1e-15 && (a.a - b.a).abs() < 1e-15,
+            "{a:?} {b:?}"
+        );
         assert_eq!((a.alpha, a.theta_offset), (b.alpha, b.theta_offset));
         assert_eq!(a.a == 0.0, b.a == 0.0);
         assert_eq!(a.d == 0.0, b.d == 0.0);
@@ -228,9 +235,15 @@ fn hand_written_urdf_reads_to_its_own_kinematics() {
     // = z1, so theta_offset = +pi/2), a2 = -0.3 along x2, d2 = 0, no twist.
     let h = std::f64::consts::FRAC_PI_2;
     assert!((m.dh[0].d - 0.35).abs() < 1e-15, "{:?}", m.dh[0]);
-    assert_eq!((m.dh[0].a, m.dh[0].alpha, m.dh[0].theta_offset), (0.0, -h, 0.0));
+    assert_eq!(
+        (m.dh[0].a, m.dh[0].alpha, m.dh[0].theta_offset),
+        (0.0, -h, 0.0)
+    );
     assert!((m.dh[1].a + 0.3).abs() < 1e-15, "{:?}", m.dh[1]);
-    assert_eq!((m.dh[1].d, m.dh[1].alpha, m.dh[1].theta_offset), (0.0, 0.0, h));
+    assert_eq!(
+        (m.dh[1].d, m.dh[1].alpha, m.dh[1].theta_offset),
+        (0.0, 0.0, h)
+    );
     // Not the WAM's structure: the analytic IK refuses it, naming what differs.
     let e = WamIk::new(&m).unwrap_err().to_string();
     assert!(e.contains("arm7_test") && e.contains("joint 2"), "{e}");
@@ -280,7 +293,10 @@ fn hand_written_urdf_reads_to_its_own_kinematics() {
     }
     println!("hand-written URDF: tool {tool_max:.3e}, axes {axis_max:.3e}, gravity {g_max:.3e}");
     assert!(tool_max < 1e-12, "tool frame differs by {tool_max:e}");
-    assert!(axis_max < 1e-12, "DH z axes miss the joint axes by {axis_max:e}");
+    assert!(
+        axis_max < 1e-12,
+        "DH z axes miss the joint axes by {axis_max:e}"
+    );
     assert!(g_max < 1e-9, "gravity torques differ by {g_max:e}");
 }
 
@@ -327,8 +343,16 @@ fn export_collision_shapes_follow_the_link_frames() {
             r: rodrigues(&Vector3::from(joint.axis.xyz.0), q[i]),
             p: Vector3::zeros(),
         });
-        let link = robot.links.iter().find(|l| l.name == joint.child.link).unwrap();
-        let start = if i == 0 { Vector3::zeros() } else { dh[i - 1].p };
+        let link = robot
+            .links
+            .iter()
+            .find(|l| l.name == joint.child.link)
+            .unwrap();
+        let start = if i == 0 {
+            Vector3::zeros()
+        } else {
+            dh[i - 1].p
+        };
         let cylinders: Vec<_> = link
             .collision
             .iter()

@@ -6,6 +6,7 @@ pub mod fit;
 pub mod fk;
 pub mod ik;
 pub mod kinematics_demo;
+pub mod model;
 pub mod mtd;
 pub mod plots_selftest;
 pub mod run;

@@ -726,10 +726,16 @@ mod tests {
 
     #[test]
     fn a_prismatic_joint_is_named() {
-        let e = err(&edit("name=\"j3\" type=\"revolute\"", "name=\"j3\" type=\"prismatic\""));
+        let e = err(&edit(
+            "name=\"j3\" type=\"revolute\"",
+            "name=\"j3\" type=\"prismatic\"",
+        ));
         assert_eq!(e, UrdfError::Prismatic { joint: "j3".into() });
         assert!(e.to_string().contains("`j3`"), "{e}");
-        let e = err(&edit("name=\"j5\" type=\"revolute\"", "name=\"j5\" type=\"floating\""));
+        let e = err(&edit(
+            "name=\"j5\" type=\"revolute\"",
+            "name=\"j5\" type=\"floating\"",
+        ));
         assert!(matches!(e, UrdfError::UnsupportedJoint { ref joint, .. } if joint == "j5"));
     }
 
@@ -750,7 +756,10 @@ mod tests {
 
     #[test]
     fn six_joints_are_counted_and_named() {
-        let e = err(&edit("name=\"j7\" type=\"continuous\"", "name=\"j7\" type=\"fixed\""));
+        let e = err(&edit(
+            "name=\"j7\" type=\"continuous\"",
+            "name=\"j7\" type=\"fixed\"",
+        ));
         match &e {
             UrdfError::DofCount { found, joints } => {
                 assert_eq!(*found, 6);
@@ -788,7 +797,10 @@ mod tests {
             "<origin xyz=\"0 0 0.05\" rpy=\"0 0 0.5\"/>",
             "<origin xyz=\"0 0 0.05\" rpy=\"0 0.3 0.5\"/>",
         ));
-        assert!(matches!(e, UrdfError::NotDh { ref joint, .. } if joint == "j7"), "{e:?}");
+        assert!(
+            matches!(e, UrdfError::NotDh { ref joint, .. } if joint == "j7"),
+            "{e:?}"
+        );
         assert!(e.to_string().contains("`tool`"), "{e}");
         // A tool frame whose x axis passes beside joint 7's axis.
         let e = err(&edit(
@@ -797,10 +809,23 @@ mod tests {
         ));
         assert!(e.to_string().contains("misses"), "{e}");
         // Joint 1 off the root's z axis.
-        let e = err(&edit("<origin xyz=\"0 0 0.1\" rpy=\"0 0 0\"/>", "<origin xyz=\"0.1 0 0.1\" rpy=\"0 0 0\"/>"));
-        assert!(matches!(e, UrdfError::NotDh { ref joint, .. } if joint == "j1"), "{e:?}");
+        let e = err(&edit(
+            "<origin xyz=\"0 0 0.1\" rpy=\"0 0 0\"/>",
+            "<origin xyz=\"0.1 0 0.1\" rpy=\"0 0 0\"/>",
+        ));
+        assert!(
+            matches!(e, UrdfError::NotDh { ref joint, .. } if joint == "j1"),
+            "{e:?}"
+        );
         // Moving joint 1 along its own axis is fine: only the line matters.
-        assert!(parse(&edit("<origin xyz=\"0 0 0.1\" rpy=\"0 0 0\"/>", "<origin xyz=\"0 0 0.3\" rpy=\"0 0 0\"/>"), "x").is_ok());
+        assert!(parse(
+            &edit(
+                "<origin xyz=\"0 0 0.1\" rpy=\"0 0 0\"/>",
+                "<origin xyz=\"0 0 0.3\" rpy=\"0 0 0\"/>"
+            ),
+            "x"
+        )
+        .is_ok());
     }
 
     #[test]
@@ -809,9 +834,15 @@ mod tests {
             "<limit lower=\"-3.1\" upper=\"3.1\" effort=\"3\" velocity=\"5\"/>",
             "<limit effort=\"3\" velocity=\"5\"/>",
         ));
-        assert!(matches!(e, UrdfError::Limits { ref joint, .. } if joint == "j7"), "{e:?}");
+        assert!(
+            matches!(e, UrdfError::Limits { ref joint, .. } if joint == "j7"),
+            "{e:?}"
+        );
         let e = err(&edit("effort=\"20\"", "effort=\"0\""));
-        assert!(matches!(e, UrdfError::Limits { ref joint, .. } if joint == "j4"), "{e:?}");
+        assert!(
+            matches!(e, UrdfError::Limits { ref joint, .. } if joint == "j4"),
+            "{e:?}"
+        );
         let e = err(&edit("<child link=\"l5\"/>", "<child link=\"l55\"/>"));
         assert_eq!(
             e,
@@ -821,8 +852,14 @@ mod tests {
             }
         );
         let e = err(&edit("<axis xyz=\"1 0 0\"/>", "<axis xyz=\"0 0 0\"/>"));
-        assert!(matches!(e, UrdfError::BadAxis { ref joint, .. } if joint == "j5"), "{e:?}");
+        assert!(
+            matches!(e, UrdfError::BadAxis { ref joint, .. } if joint == "j5"),
+            "{e:?}"
+        );
         let e = err(&ARM.replace("</robot>", "<link name=\"stray\"/></robot>"));
-        assert!(matches!(e, UrdfError::Roots { ref links } if links.len() == 2), "{e:?}");
+        assert!(
+            matches!(e, UrdfError::Roots { ref links } if links.len() == 2),
+            "{e:?}"
+        );
     }
 }
