@@ -121,10 +121,15 @@ fn rodrigues(axis: &Vector3<f64>, t: f64) -> Matrix3<f64> {
 /// The hand-written arm of tests/data/arm7_test.urdf, as tables: per joint (origin xyz,
 /// rpy, axis), per link (inertial origin xyz, rpy, mass, inertia), then the fixed mount
 /// and tool joints and the tool link's inertial.
+/// A joint: origin xyz, origin rpy, axis.
+type JointRow = ([f64; 3], [f64; 3], [f64; 3]);
+/// An inertial: origin xyz, origin rpy, mass, ixx ixy ixz iyy iyz izz.
+type InertialRow = ([f64; 3], [f64; 3], f64, [f64; 6]);
+
 struct TestArm {
     mount: Tf,
-    joints: [([f64; 3], [f64; 3], [f64; 3]); DOF],
-    inertials: [([f64; 3], [f64; 3], f64, [f64; 6]); DOF],
+    joints: [JointRow; DOF],
+    inertials: [InertialRow; DOF],
     tool: Tf,
     tool_inertial: ([f64; 3], f64),
 }

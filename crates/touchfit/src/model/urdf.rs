@@ -609,11 +609,15 @@ fn point_inertia(m: f64, r: &Vector3<f64>) -> Matrix3<f64> {
     m * (Matrix3::identity() * r.norm_squared() - r * r.transpose())
 }
 
+/// One link's inertial data in the root frame at q = 0: mass, centre of mass, and tensor
+/// about the centre of mass.
+type WorldInertia = (f64, Vector3<f64>, Matrix3<f64>);
+
 /// Each moving body's inertial data (its link and the links fixed to it, merged in the root
 /// frame at q = 0) in its DH frame.
 fn link_inertias(chain: &Chain<'_>, frames: &[Rt; DOF]) -> Result<[LinkInertia; DOF], UrdfError> {
-    // Per body: (mass, mass-weighted com, inertias about the root origin's axes with coms).
-    let mut parts: Vec<Vec<(f64, Vector3<f64>, Matrix3<f64>)>> = vec![Vec::new(); DOF + 1];
+    // Per body (0 = the base), its links' inertial data.
+    let mut parts: Vec<Vec<WorldInertia>> = vec![Vec::new(); DOF + 1];
     for (link, x_w, body) in &chain.links {
         let inertial = &link.inertial;
         let mass = inertial.mass.value;
