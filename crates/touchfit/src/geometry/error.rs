@@ -61,7 +61,7 @@ pub enum GeometryError {
         message: String,
     },
     /// A mesh file with no vertices or no faces.
-    #[error("mesh {mesh}: the file is empty (no {missing})")]
+    #[error("mesh {mesh}: the file has no {missing}")]
     Empty {
         /// The mesh (file name).
         mesh: String,
@@ -111,6 +111,35 @@ pub enum GeometryError {
         mesh: String,
         /// "collinear" or "coplanar".
         shape: &'static str,
+    },
+    /// The faces do not form a closed surface (a missing face, an edge used by more than
+    /// two faces, a vertex no face uses).
+    #[error("mesh {mesh}: not a closed surface: {reason}")]
+    NotClosed {
+        /// The mesh.
+        mesh: String,
+        /// Which edge or vertex shows it.
+        reason: String,
+    },
+    /// A number too large to compute with (its squares would overflow).
+    #[error("mesh {mesh}: {what} is {value:e}, beyond the representable {max:e}")]
+    OutOfRange {
+        /// The mesh.
+        mesh: String,
+        /// Which quantity.
+        what: &'static str,
+        /// Its value.
+        value: f64,
+        /// The bound.
+        max: f64,
+    },
+    /// A mesh file with vertices but no faces.
+    #[error("mesh {mesh}: {vertices} vertices but no faces: a solid needs its surface")]
+    NoFaces {
+        /// The mesh (file name).
+        mesh: String,
+        /// How many vertices it has.
+        vertices: usize,
     },
     /// The mesh is not convex.
     #[error("mesh {mesh}: not convex: {reason}")]

@@ -25,8 +25,13 @@ fn unit_direction(
     what: &'static str,
 ) -> Result<Unit<Vector3<f64>>, GeometryError> {
     let n = v.norm();
-    if n.is_finite() && n > 0.0 {
+    if n.is_finite() && n > 1e-150 {
         Ok(Unit::new_unchecked(v / n))
+    } else if v.iter().all(|c| c.is_finite()) && v.amax() > 0.0 {
+        // Normalise before squaring: the norm of [1e308, 0, 0] overflows (and that of
+        // [1e-200, 0, 0] underflows); scaled by its largest entry first it does not.
+        let s = v / v.amax();
+        Ok(Unit::new_unchecked(s / s.norm()))
     } else {
         Err(GeometryError::BadDirection {
             what,

@@ -11,8 +11,44 @@ use nalgebra::Point3;
 use std::collections::HashMap;
 use std::path::Path;
 
+/// Largest mesh file [`read_mesh`] reads (bytes): 256 MiB, some 5 million vertices of OBJ
+/// text, far more than a contact model needs.
+pub const MAX_MESH_FILE_BYTES: u64 = 256 << 20;
+
+/// Reads a file that must be a regular file of at most `max_bytes` bytes. A device such as
+/// `/dev/zero`, a FIFO or a directory is refused before anything is read (reading
+/// `/dev/zero` never ends), and a file that grows past the limit while it is read is
+/// refused too. The error is the operating system's, or `InvalidInput` saying which limit.
+pub fn read_regular_file(path: &Path, max_bytes: u64) -> std::io::Result<Vec<u8>> {
+    use std::io::{Error, ErrorKind, Read};
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(Error::new(
+            ErrorKind::InvalidInput,
+            "not a regular file (a directory, device or pipe)",
+        ));
+    }
+    let too_big = |n: u64| {
+        Error::new(
+            ErrorKind::InvalidInput,
+            format!("the file has {n} bytes or more, at most {max_bytes} are read"),
+        )
+    };
+    if meta.len() > max_bytes {
+        return Err(too_big(meta.len()));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    std::fs::File::open(path)?
+        .take(max_bytes + 1)
+        .read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(too_big(bytes.len() as u64));
+    }
+    Ok(bytes)
+}
+
 /// Reads a convex mesh from an `.obj` or `.stl` file (by extension, case-insensitive);
-/// the mesh is named after the file.
+/// the mesh is named after the file. Only regular files up to [`MAX_MESH_FILE_BYTES`].
 pub fn read_mesh(path: impl AsRef<Path>) -> Result<ConvexMesh, GeometryError> {
     let path = path.as_ref();
     let name = path.display().to_string();
@@ -20,17 +56,26 @@ pub fn read_mesh(path: impl AsRef<Path>) -> Result<ConvexMesh, GeometryError> {
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
-    let bytes = std::fs::read(path).map_err(|e| GeometryError::Io {
+    if !matches!(ext.as_deref(), Some("obj" | "stl")) {
+        return Err(GeometryError::UnknownFormat { mesh: name });
+    }
+    let bytes = read_regular_file(path, MAX_MESH_FILE_BYTES).map_err(|e| GeometryError::Io {
         mesh: name.clone(),
         message: e.to_string(),
     })?;
     match ext.as_deref() {
         Some("obj") => {
-            let text = String::from_utf8_lossy(&bytes);
-            parse_obj(&name, &text)
+            let text = std::str::from_utf8(&bytes).map_err(|e| GeometryError::Parse {
+                mesh: name.clone(),
+                line: 1 + bytes[..e.valid_up_to()]
+                    .iter()
+                    .filter(|&&b| b == b'\n')
+                    .count(),
+                message: "not UTF-8 text (an OBJ file is text)".into(),
+            })?;
+            parse_obj(&name, text)
         }
-        Some("stl") => parse_stl(&name, &bytes),
-        _ => Err(GeometryError::UnknownFormat { mesh: name }),
+        _ => parse_stl(&name, &bytes),
     }
 }
 
@@ -57,6 +102,12 @@ pub fn parse_obj(name: &str, text: &str) -> Result<ConvexMesh, GeometryError> {
         return Err(GeometryError::Empty {
             mesh: name.to_string(),
             missing: "vertices",
+        });
+    }
+    if faces.is_empty() {
+        return Err(GeometryError::NoFaces {
+            mesh: name.to_string(),
+            vertices: vertices.len(),
         });
     }
     ConvexMesh::from_polyhedron(name, &vertices, &faces)
@@ -129,16 +180,27 @@ fn obj_face<'a>(
     Ok(f)
 }
 
-/// Parses STL (binary, or ASCII when the data starts with `solid` and is not a binary
-/// file of consistent length) into a convex mesh named `name`.
+/// Parses STL into a convex mesh named `name`: binary when the triangle count in the
+/// header matches the length exactly (84 + 50 n bytes), ASCII when the data starts with
+/// `solid` and is text (binary STL headers may start with `solid` too, but their count
+/// field holds NUL bytes). A binary file longer or shorter than its count says is an error:
+/// reading only the announced triangles would drop the rest silently.
 pub fn parse_stl(name: &str, bytes: &[u8]) -> Result<ConvexMesh, GeometryError> {
     let is_binary_len = bytes.len() >= 84 && {
-        let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
-        bytes.len() == 84 + 50 * n
+        let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64;
+        bytes.len() as u64 == 84 + 50 * n
     };
-    let looks_ascii = bytes.trim_ascii_start().starts_with(b"solid");
+    let looks_ascii = bytes.trim_ascii_start().starts_with(b"solid") && !bytes.contains(&0);
     let tris = if looks_ascii && !is_binary_len {
-        stl_ascii(name, &String::from_utf8_lossy(bytes))?
+        let text = std::str::from_utf8(bytes).map_err(|e| GeometryError::Parse {
+            mesh: name.to_string(),
+            line: 1 + bytes[..e.valid_up_to()]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count(),
+            message: "ASCII STL that is not UTF-8 text".into(),
+        })?;
+        stl_ascii(name, text)?
     } else {
         stl_binary(name, bytes)?
     };
@@ -168,6 +230,11 @@ pub fn parse_stl(name: &str, bytes: &[u8]) -> Result<ConvexMesh, GeometryError> 
 }
 
 fn stl_binary(name: &str, bytes: &[u8]) -> Result<Vec<[Point3<f64>; 3]>, GeometryError> {
+    let perr = |message: String| GeometryError::Parse {
+        mesh: name.to_string(),
+        line: 0,
+        message,
+    };
     if bytes.is_empty() {
         return Err(GeometryError::Empty {
             mesh: name.to_string(),
@@ -175,29 +242,29 @@ fn stl_binary(name: &str, bytes: &[u8]) -> Result<Vec<[Point3<f64>; 3]>, Geometr
         });
     }
     if bytes.len() < 84 {
-        return Err(GeometryError::Parse {
-            mesh: name.to_string(),
-            line: 0,
-            message: format!(
-                "binary STL shorter than its 84-byte header ({} bytes)",
-                bytes.len()
-            ),
-        });
+        return Err(perr(format!(
+            "binary STL shorter than its 84-byte header ({} bytes)",
+            bytes.len()
+        )));
     }
-    let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
-    if bytes.len() < 84 + 50 * n {
-        return Err(GeometryError::Parse {
-            mesh: name.to_string(),
-            line: 0,
-            message: format!(
-                "binary STL announces {n} triangles ({} bytes) but has {} bytes",
-                84 + 50 * n,
-                bytes.len()
-            ),
-        });
+    let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64;
+    let expected = 84 + 50 * n;
+    if bytes.len() as u64 != expected {
+        let held = (bytes.len() - 84) / 50;
+        let rest = (bytes.len() - 84) % 50;
+        return Err(perr(format!(
+            "binary STL header announces {n} triangles ({expected} bytes) but the file has {} \
+             bytes ({held} whole triangles{})",
+            bytes.len(),
+            if rest > 0 {
+                format!(" and {rest} bytes more")
+            } else {
+                String::new()
+            }
+        )));
     }
     let f = |o: usize| f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]);
-    Ok((0..n)
+    Ok((0..n as usize)
         .map(|t| {
             let base = 84 + 50 * t + 12; // skip the stored normal
             let p = |k: usize| {
@@ -209,6 +276,23 @@ fn stl_binary(name: &str, bytes: &[u8]) -> Result<Vec<[Point3<f64>; 3]>, Geometr
         .collect())
 }
 
+/// Where an ASCII STL reader is in the grammar
+/// `solid [name] { facet normal x y z / outer loop / vertex x y z (x3) / endloop / endfacet }
+/// endsolid [name]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum StlState {
+    /// Before `solid`, or after `endsolid` (another solid may follow).
+    Outside,
+    /// Inside a solid, between facets.
+    Solid,
+    /// After `facet normal`, expecting `outer loop`.
+    Facet,
+    /// Inside `outer loop`, reading vertices.
+    Loop,
+    /// After `endloop`, expecting `endfacet`.
+    EndLoop,
+}
+
 fn stl_ascii(name: &str, text: &str) -> Result<Vec<[Point3<f64>; 3]>, GeometryError> {
     let perr = |line: usize, message: String| GeometryError::Parse {
         mesh: name.to_string(),
@@ -217,16 +301,41 @@ fn stl_ascii(name: &str, text: &str) -> Result<Vec<[Point3<f64>; 3]>, GeometryEr
     };
     let mut tris = Vec::new();
     let mut current: Vec<Point3<f64>> = Vec::new();
-    let mut in_facet = 0usize;
+    let mut state = StlState::Outside;
+    let mut facet_line = 0usize;
+    let mut last_line = 0usize;
     for (ln, raw) in text.lines().enumerate() {
         let line = ln + 1;
         let mut it = raw.split_whitespace();
-        match it.next() {
-            Some("facet") => {
+        let Some(word) = it.next() else {
+            continue;
+        };
+        last_line = line;
+        let unexpected = |what: &str| {
+            perr(
+                line,
+                format!("unexpected `{word}` {what} (state: {state:?})"),
+            )
+        };
+        state = match (state, word) {
+            (StlState::Outside, "solid") => StlState::Solid,
+            (StlState::Solid, "endsolid") => StlState::Outside,
+            (StlState::Solid, "facet") => {
+                let nums: Vec<&str> = it.collect();
+                if nums.first() != Some(&"normal") || nums.len() != 4 {
+                    return Err(perr(line, "expected `facet normal nx ny nz`".into()));
+                }
                 current.clear();
-                in_facet = line;
+                facet_line = line;
+                StlState::Facet
             }
-            Some("vertex") => {
+            (StlState::Facet, "outer") => {
+                if it.next() != Some("loop") {
+                    return Err(perr(line, "expected `outer loop`".into()));
+                }
+                StlState::Loop
+            }
+            (StlState::Loop, "vertex") => {
                 let nums: Vec<&str> = it.collect();
                 if nums.len() != 3 {
                     return Err(perr(
@@ -243,20 +352,40 @@ fn stl_ascii(name: &str, text: &str) -> Result<Vec<[Point3<f64>; 3]>, GeometryEr
                         )
                     })?;
                 }
+                if current.len() == 3 {
+                    return Err(perr(line, "a facet has more than 3 vertices".into()));
+                }
                 current.push(Point3::new(c[0], c[1], c[2]));
+                StlState::Loop
             }
-            Some("endfacet") => {
+            (StlState::Loop, "endloop") => StlState::EndLoop,
+            (StlState::EndLoop, "endfacet") => {
                 if current.len() != 3 {
                     return Err(perr(
-                        in_facet,
+                        facet_line,
                         format!("a facet needs 3 vertices, found {}", current.len()),
                     ));
                 }
                 tris.push([current[0], current[1], current[2]]);
                 current.clear();
+                StlState::Solid
             }
-            _ => {}
-        }
+            (StlState::Outside, _) => return Err(unexpected("outside a solid")),
+            _ => return Err(unexpected("here")),
+        };
+    }
+    if state != StlState::Outside {
+        return Err(perr(
+            last_line,
+            format!(
+                "the file ends inside a {} (truncated? an ASCII STL ends with `endsolid`)",
+                if state == StlState::Solid {
+                    "solid"
+                } else {
+                    "facet"
+                }
+            ),
+        ));
     }
     Ok(tris)
 }
@@ -411,13 +540,7 @@ mod tests {
         assert!(matches!(e, GeometryError::Parse { line: 2, .. }), "{e}");
         let e = parse_obj("x.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n").unwrap_err();
         assert!(
-            matches!(
-                e,
-                GeometryError::Empty {
-                    missing: "faces",
-                    ..
-                }
-            ),
+            matches!(e, GeometryError::NoFaces { vertices: 4, .. }),
             "{e}"
         );
         let nan = CUBE_OBJ.replace("v 1 1 1", "v 1 nan 1");
@@ -445,6 +568,67 @@ mod tests {
         let e = parse_stl("a.stl", b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nendloop\nendfacet\n")
             .unwrap_err();
         assert!(matches!(e, GeometryError::Parse { line: 2, .. }), "{e}");
+        let e = read_mesh("/dev/zero.stl").unwrap_err();
+        assert!(matches!(e, GeometryError::Io { .. }), "{e}");
+    }
+
+    fn octahedron() -> ConvexMesh {
+        let p: Vec<Point3<f64>> = [
+            [1.0, 0.0, 0.0],
+            [-1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, -1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, -1.0],
+        ]
+        .iter()
+        .map(|c| Point3::from(*c))
+        .collect();
+        ConvexMesh::from_points("oct", &p).unwrap()
+    }
+
+    /// Issue 18: a binary STL whose header count disagrees with its length, an ASCII STL
+    /// cut short, an OBJ with a face missing: each is an error, not a smaller mesh.
+    #[test]
+    fn counts_truncation_and_holes_are_errors() {
+        let m = octahedron();
+        let mut b = mesh_to_stl_binary(&m);
+        assert_eq!(parse_stl("ok.stl", &b).unwrap().vertices().len(), 6);
+        b[80] = 2; // header says 2, the file holds 8
+        let e = parse_stl("count.stl", &b).unwrap_err().to_string();
+        assert!(
+            e.contains("announces 2 triangles") && e.contains("8 whole"),
+            "{e}"
+        );
+        let ascii = mesh_to_stl_ascii(&m);
+        let no_end = ascii.rfind("endsolid").unwrap();
+        let mid_number = ascii.rfind("vertex").unwrap() + 12;
+        for cut in [no_end, mid_number, ascii.len() / 2, ascii.len() / 3 + 7] {
+            let e = parse_stl("cut.stl", ascii[..cut].as_bytes()).unwrap_err();
+            assert!(
+                matches!(e, GeometryError::Parse { .. }),
+                "cut at {cut}: {e}"
+            );
+        }
+        let obj = mesh_to_obj(&m);
+        // The issue's case: one vertex and the faces around it removed (an open surface
+        // whose hull would close the hole with other faces).
+        let uses_1 = |l: &str| l.starts_with("f ") && l.split_whitespace().any(|t| t == "1");
+        let open: String = obj
+            .lines()
+            .filter(|l| !uses_1(l))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let e = parse_obj("open.obj", &open).unwrap_err();
+        assert!(matches!(e, GeometryError::NotClosed { .. }), "{e}");
+        let dropped_face: String = {
+            let mut lines: Vec<&str> = obj.lines().collect();
+            let last_f = lines.iter().rposition(|l| l.starts_with("f ")).unwrap();
+            lines.remove(last_f);
+            lines.iter().map(|l| format!("{l}\n")).collect()
+        };
+        let e = parse_obj("hole.obj", &dropped_face).unwrap_err();
+        assert!(matches!(e, GeometryError::NotClosed { .. }), "{e}");
         let e = read_mesh("/nonexistent/dir/m.obj").unwrap_err();
         assert!(matches!(e, GeometryError::Io { .. }), "{e}");
     }

@@ -6,12 +6,19 @@ use super::error::GeometryError;
 use super::hull::{quickhull, HullFailure};
 use crate::math::Pose;
 use nalgebra::{Point3, Unit, Vector3};
+use std::collections::HashMap;
 
 /// Relative tolerance (times the mesh's size) below which two vertices coincide, a vertex
 /// counts as on a face plane, or the point set counts as flat. Meshes from CAD files are
 /// usually written with 6-9 significant digits; 1e-9 accepts them and still rejects any
 /// visible dent.
 pub const MESH_RELATIVE_TOLERANCE: f64 = 1e-9;
+
+/// Largest vertex coordinate of a mesh (m). Distances between meshes are computed from
+/// squared lengths and products of coordinates; beyond about 1e154 those overflow to
+/// infinity (an MTD at 1e155 m once came out as 0, touching). 1e100 m leaves room for the
+/// placements on top and is far beyond any physical part.
+pub const MAX_MESH_COORDINATE: f64 = 1e100;
 
 /// Relative tolerance (times the coordinate magnitude) of the hull construction itself:
 /// points closer than this to a hull face plane count as on it.
@@ -51,28 +58,73 @@ fn check_points(name: &str, points: &[Point3<f64>]) -> Result<f64, GeometryError
         });
     }
     let size = bbox_diagonal(points);
-    // Duplicates: sort by x and compare within a sliding window.
-    let tol = MESH_RELATIVE_TOLERANCE * size;
-    let mut order: Vec<usize> = (0..points.len()).collect();
-    order.sort_by(|&a, &b| points[a].x.total_cmp(&points[b].x));
-    for (k, &i) in order.iter().enumerate() {
-        for &j in &order[k + 1..] {
-            if points[j].x - points[i].x > tol {
-                break;
-            }
-            if (points[j] - points[i]).norm() <= tol {
-                let (first, second) = (i.min(j), i.max(j));
-                let q = points[first];
-                return Err(GeometryError::DuplicatePoints {
-                    mesh: name.to_string(),
-                    first,
-                    second,
-                    value: [q.x, q.y, q.z],
-                });
+    if !size.is_finite() {
+        // The coordinates are finite but their spread overflows (beyond 1e308 m).
+        return Err(GeometryError::OutOfRange {
+            mesh: name.to_string(),
+            what: "the bounding box diagonal",
+            value: size,
+            max: MAX_MESH_COORDINATE,
+        });
+    }
+    if let Some(q) = points
+        .iter()
+        .find(|q| q.coords.amax() > MAX_MESH_COORDINATE)
+    {
+        return Err(GeometryError::OutOfRange {
+            mesh: name.to_string(),
+            what: "a vertex coordinate",
+            value: q.coords.amax(),
+            max: MAX_MESH_COORDINATE,
+        });
+    }
+    duplicates(name, points, MESH_RELATIVE_TOLERANCE * size)?;
+    Ok(size)
+}
+
+/// Two points within `tol` of each other: a hash grid of cell size `tol` (or the whole
+/// spread when `tol` is 0), each point compared with the points in its own and the 26
+/// neighbouring cells, O(V) expected. (Sorting by x alone, as before, was O(V^2) for a
+/// mesh with many vertices in one plane x = const, such as the rings of a cylinder.)
+fn duplicates(name: &str, points: &[Point3<f64>], tol: f64) -> Result<(), GeometryError> {
+    let cell = if tol > 0.0 { tol } else { f64::MIN_POSITIVE };
+    let key = |q: &Point3<f64>| -> [i64; 3] {
+        // `as` saturates: far cells merge at the extremes, which only costs comparisons.
+        [
+            (q.x / cell).floor() as i64,
+            (q.y / cell).floor() as i64,
+            (q.z / cell).floor() as i64,
+        ]
+    };
+    let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::with_capacity(points.len());
+    for (j, q) in points.iter().enumerate() {
+        let k = key(q);
+        for dx in -1i64..=1 {
+            for dy in -1i64..=1 {
+                for dz in -1i64..=1 {
+                    let nk = [
+                        k[0].saturating_add(dx),
+                        k[1].saturating_add(dy),
+                        k[2].saturating_add(dz),
+                    ];
+                    let Some(bucket) = grid.get(&nk) else {
+                        continue;
+                    };
+                    if let Some(&i) = bucket.iter().find(|&&i| (points[i] - q).norm() <= tol) {
+                        let p = points[i];
+                        return Err(GeometryError::DuplicatePoints {
+                            mesh: name.to_string(),
+                            first: i,
+                            second: j,
+                            value: [p.x, p.y, p.z],
+                        });
+                    }
+                }
             }
         }
+        grid.entry(k).or_default().push(j);
     }
-    Ok(size)
+    Ok(())
 }
 
 fn bbox_diagonal(points: &[Point3<f64>]) -> f64 {
@@ -165,10 +217,16 @@ impl ConvexMesh {
     }
 
     /// A convex polyhedron given by vertices and polygonal faces (as read from a mesh
-    /// file). Besides the checks of [`ConvexMesh::from_points`] it verifies convexity:
-    /// every vertex must be on the boundary of the convex hull (not inside it), and every
-    /// face's plane must support the mesh (all vertices on one side of it). The faces'
-    /// winding does not matter; the mesh keeps the hull's outward triangles.
+    /// file). Besides the checks of [`ConvexMesh::from_points`] it verifies that the faces
+    /// form a closed surface (every edge shared by exactly two faces, every vertex on a
+    /// face) and that it is convex: every face is planar and its plane supports the convex
+    /// hull of the vertices (no vertex beyond it). A vertex on a supporting face plane is on
+    /// the hull's boundary, so no vertex lies inside. The faces' winding does not matter;
+    /// the mesh keeps the hull's outward triangles.
+    ///
+    /// Cost: the hull, then per face a walk on the hull's vertex graph from one of the
+    /// face's corners, which for a convex mesh stops at once: O(V log V) in all, where
+    /// comparing every vertex with every face plane took minutes for 179k vertices.
     pub fn from_polyhedron(
         name: impl Into<String>,
         vertices: &[Point3<f64>],
@@ -176,9 +234,9 @@ impl ConvexMesh {
     ) -> Result<ConvexMesh, GeometryError> {
         let name = name.into();
         check_faces(&name, vertices, faces)?;
+        check_closed(&name, vertices.len(), faces)?;
         let mesh = Self::from_points(name.clone(), vertices)?;
         let tol = MESH_RELATIVE_TOLERANCE * mesh.size;
-        check_vertices_on_hull(&mesh, vertices, tol)?;
         check_face_planes(&mesh, vertices, faces, tol)?;
         Ok(mesh)
     }
@@ -319,84 +377,160 @@ fn check_faces(
     Ok(())
 }
 
-/// Every vertex on the hull boundary: some hull plane of `mesh` passes through it (within
-/// `tol`).
-fn check_vertices_on_hull(
-    mesh: &ConvexMesh,
-    vertices: &[Point3<f64>],
-    tol: f64,
-) -> Result<(), GeometryError> {
-    for (i, v) in vertices.iter().enumerate() {
-        let outermost = mesh
-            .planes
-            .iter()
-            .map(|(n, off)| n.dot(&v.coords) - off)
-            .fold(f64::NEG_INFINITY, f64::max);
-        if outermost < -tol {
-            return Err(GeometryError::NotConvex {
-                mesh: mesh.name.clone(),
-                reason: format!(
-                    "vertex {} lies {:.3e} inside the convex hull of the vertices",
-                    i + 1,
-                    -outermost
-                ),
-            });
+/// The faces form a closed surface: every edge (unordered pair of consecutive corners)
+/// belongs to exactly two faces, and every vertex to at least one. An open surface (a
+/// missing face) would otherwise be accepted, its hull closing the hole silently.
+fn check_closed(name: &str, n_vertices: usize, faces: &[Vec<usize>]) -> Result<(), GeometryError> {
+    let mut edges: HashMap<(usize, usize), (u32, usize)> = HashMap::new();
+    let mut used = vec![false; n_vertices];
+    for (fi, f) in faces.iter().enumerate() {
+        for k in 0..f.len() {
+            let (a, b) = (f[k], f[(k + 1) % f.len()]);
+            used[a] = true;
+            if a == b {
+                return Err(GeometryError::BadFace {
+                    mesh: name.to_string(),
+                    face: fi,
+                    reason: format!("vertex {} repeats on consecutive corners", a + 1),
+                });
+            }
+            let e = edges.entry((a.min(b), a.max(b))).or_insert((0, fi));
+            e.0 += 1;
         }
+    }
+    if let Some(v) = used.iter().position(|u| !u) {
+        return Err(GeometryError::NotClosed {
+            mesh: name.to_string(),
+            reason: format!("vertex {} belongs to no face", v + 1),
+        });
+    }
+    // Report the first bad edge in file order, so that the message is reproducible.
+    if let Some(((a, b), (count, face))) = edges
+        .iter()
+        .filter(|(_, (c, _))| *c != 2)
+        .min_by_key(|(e, (_, f))| (*f, **e))
+    {
+        return Err(GeometryError::NotClosed {
+            mesh: name.to_string(),
+            reason: format!(
+                "the edge between vertices {} and {} (face {}) belongs to {count} face(s), \
+                 a closed surface needs 2",
+                a + 1,
+                b + 1,
+                face + 1
+            ),
+        });
     }
     Ok(())
 }
 
-/// Every face plane supports the mesh (Newell normal, either orientation): no vertices
-/// farther than `tol` on both sides.
+/// Every face is planar and its plane (Newell normal, turned away from the interior)
+/// supports the hull: the hull's highest vertex along the normal is no more than `tol`
+/// above the plane. The highest vertex is found by walking uphill on the hull's vertex
+/// graph from a corner of the face: on a convex polytope a vertex with no higher
+/// neighbour is the highest of all, and for a supporting face the walk ends where it
+/// starts.
 fn check_face_planes(
     mesh: &ConvexMesh,
     vertices: &[Point3<f64>],
     faces: &[Vec<usize>],
     tol: f64,
 ) -> Result<(), GeometryError> {
+    let hv = &mesh.vertices;
+    // Hull vertex of each input vertex (the hull keeps copies of the extreme points).
+    let index: HashMap<[u64; 3], usize> = hv
+        .iter()
+        .enumerate()
+        .map(|(i, p)| ([p.x.to_bits(), p.y.to_bits(), p.z.to_bits()], i))
+        .collect();
+    let hull_of = |i: usize| {
+        let p = vertices[i];
+        index
+            .get(&[p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
+            .copied()
+    };
+    let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); hv.len()];
+    for t in &mesh.triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            if !neighbours[a].contains(&b) {
+                neighbours[a].push(b);
+                neighbours[b].push(a);
+            }
+        }
+    }
+    let interior = hv.iter().fold(Vector3::zeros(), |s, p| s + p.coords) / hv.len() as f64;
+    let size = mesh.size;
+    let mut last_top = 0;
     for (fi, f) in faces.iter().enumerate() {
         let mut n = Vector3::zeros();
         let mut c = Vector3::zeros();
         for k in 0..f.len() {
-            let a = vertices[f[k]].coords;
-            let b = vertices[f[(k + 1) % f.len()]].coords;
+            // Relative to the first corner: no cancellation for meshes far from the origin.
+            let a = vertices[f[k]] - vertices[f[0]];
+            let b = vertices[f[(k + 1) % f.len()]] - vertices[f[0]];
             n += a.cross(&b);
-            c += a;
+            c += vertices[f[k]].coords;
         }
         c /= f.len() as f64;
+        // Normalise before comparing areas: squaring `size` overflows for huge meshes.
         let len = n.norm();
-        if len <= 1e-12 * mesh.size * mesh.size {
+        if !(len / size > 1e-12 * size) {
             return Err(GeometryError::BadFace {
                 mesh: mesh.name.clone(),
                 face: fi,
                 reason: "degenerate face (zero area)".to_string(),
             });
         }
-        let n = n / len;
-        let (mut lo, mut hi) = (0.0f64, 0.0f64);
-        let (mut ilo, mut ihi) = (0, 0);
-        for (i, v) in vertices.iter().enumerate() {
-            let d = n.dot(&(v.coords - c));
-            if d < lo {
-                lo = d;
-                ilo = i;
-            }
-            if d > hi {
-                hi = d;
-                ihi = i;
-            }
+        let mut n = n / len;
+        if n.dot(&(c - interior)) < 0.0 {
+            n = -n;
         }
-        if lo < -tol && hi > tol {
+        let off = n.dot(&c);
+        if let Some((k, d)) = f
+            .iter()
+            .map(|&i| n.dot(&vertices[i].coords) - off)
+            .enumerate()
+            .find(|(_, d)| d.abs() > tol)
+        {
             return Err(GeometryError::NotConvex {
                 mesh: mesh.name.clone(),
                 reason: format!(
-                    "the plane of face {} has vertices on both sides \
-                     (vertex {} at {:.3e}, vertex {} at {:.3e})",
+                    "face {} is not planar (its corner vertex {} is {:.3e} off its plane)",
                     fi + 1,
-                    ilo + 1,
-                    lo,
-                    ihi + 1,
-                    hi
+                    f[k] + 1,
+                    d
+                ),
+            });
+        }
+        let mut top = f.iter().find_map(|&i| hull_of(i)).unwrap_or(last_top);
+        let mut height = n.dot(&hv[top].coords);
+        loop {
+            let up = neighbours[top]
+                .iter()
+                .map(|&j| (j, n.dot(&hv[j].coords)))
+                .filter(|&(_, h)| h > height)
+                .max_by(|a, b| a.1.total_cmp(&b.1));
+            match up {
+                Some((j, h)) => {
+                    top = j;
+                    height = h;
+                }
+                None => break,
+            }
+        }
+        last_top = top;
+        if height - off > tol {
+            let p = hv[top];
+            return Err(GeometryError::NotConvex {
+                mesh: mesh.name.clone(),
+                reason: format!(
+                    "the plane of face {} does not support the mesh: vertex {} ({:?}) is {:.3e} \
+                     beyond it",
+                    fi + 1,
+                    vertices.iter().position(|v| *v == p).map_or(0, |i| i + 1),
+                    [p.x, p.y, p.z],
+                    height - off
                 ),
             });
         }
@@ -522,7 +656,29 @@ mod tests {
         let mut roof = v.clone();
         roof.push(Point3::new(0.5, 0.5, 1.5));
         let e = ConvexMesh::from_polyhedron("roof.obj", &roof, &f).unwrap_err();
+        assert!(matches!(e, GeometryError::NotClosed { .. }), "{e}");
+        // A closed surface with an inward dent: the top face replaced by four triangles
+        // meeting at an apex below it. Every face is planar, but the triangles' planes
+        // have the far top corners beyond them.
+        let mut dent = v.clone();
+        dent.push(Point3::new(0.5, 0.5, 0.7));
+        let mut df = f.clone();
+        df.remove(1);
+        df.extend([vec![4, 5, 8], vec![5, 7, 8], vec![7, 6, 8], vec![6, 4, 8]]);
+        let e = ConvexMesh::from_polyhedron("dent.obj", &dent, &df).unwrap_err();
         assert!(matches!(e, GeometryError::NotConvex { .. }), "{e}");
+        // The same faces with the apex above: a closed convex mesh.
+        dent[8] = Point3::new(0.5, 0.5, 1.3);
+        assert_eq!(
+            ConvexMesh::from_polyhedron("tent.obj", &dent, &df)
+                .unwrap()
+                .vertices()
+                .len(),
+            9
+        );
+        // A face missing: an open surface.
+        let e = ConvexMesh::from_polyhedron("open.obj", &v, &f[1..]).unwrap_err();
+        assert!(matches!(e, GeometryError::NotClosed { .. }), "{e}");
         // Index out of range and too-short face.
         let mut bad = f.clone();
         bad[0] = vec![0, 1, 99];

@@ -21,8 +21,11 @@ pub use features::{
     circle_plane_residual, point_plane_signed_distance, CircleEdge, CirclePlaneDistance, Cylinder,
     Face, Plane, Segment, SegmentPlaneDistance, Vertex,
 };
-pub use io::{mesh_to_obj, mesh_to_stl_ascii, mesh_to_stl_binary, parse_obj, parse_stl, read_mesh};
-pub use mesh::{ConvexMesh, MESH_RELATIVE_TOLERANCE};
+pub use io::{
+    mesh_to_obj, mesh_to_stl_ascii, mesh_to_stl_binary, parse_obj, parse_stl, read_mesh,
+    read_regular_file, MAX_MESH_FILE_BYTES,
+};
+pub use mesh::{ConvexMesh, MAX_MESH_COORDINATE, MESH_RELATIVE_TOLERANCE};
 pub use mtd_exact::{minkowski_difference_points, mtd_exact, Mtd, MtdFeature};
 pub use mtd_fast::{mtd, mtd_fast, FallbackReason, MtdFast, MtdFastReport, MtdMethod, MtdResult};
 pub use shapes::{cradle_pieces, cuboid, cylinder_prism, CradleSpec, CYLINDER_PRISM_SIDES};
