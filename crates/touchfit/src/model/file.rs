@@ -15,7 +15,51 @@
 use super::{rotate_inertia_about_x, ArmModel, ControlDefaults, DhRow, LinkInertia};
 use crate::math::{Joints, DOF};
 use nalgebra::{Matrix3, Vector3};
-use serde::Deserialize;
+use serde::{Deserialize, Deserializer};
+
+/// Serde helpers for fixed-length number lists in input files: the TOML deserializer fills
+/// a `[f64; N]` from the first N entries and ignores the rest, so an 8-entry joint list
+/// would be truncated silently. These read the whole list and reject any other length.
+pub(crate) mod exact {
+    use super::{Deserialize, Deserializer};
+    use serde::de::Error;
+
+    fn to_array<E: Error, const N: usize>(v: Vec<f64>) -> Result<[f64; N], E> {
+        let n = v.len();
+        <[f64; N]>::try_from(v)
+            .map_err(|_| E::invalid_length(n, &format!("a list of exactly {N} numbers").as_str()))
+    }
+
+    /// Exactly `N` numbers.
+    pub(crate) fn array<'de, D: Deserializer<'de>, const N: usize>(
+        d: D,
+    ) -> Result<[f64; N], D::Error> {
+        to_array(Vec::<f64>::deserialize(d)?)
+    }
+
+    /// Exactly `N` numbers when present (use with `#[serde(default)]`).
+    pub(crate) fn option<'de, D: Deserializer<'de>, const N: usize>(
+        d: D,
+    ) -> Result<Option<[f64; N]>, D::Error> {
+        Option::<Vec<f64>>::deserialize(d)?
+            .map(to_array)
+            .transpose()
+    }
+
+    /// Exactly `R` rows of exactly `C` numbers.
+    pub(crate) fn matrix<'de, D: Deserializer<'de>, const R: usize, const C: usize>(
+        d: D,
+    ) -> Result<[[f64; C]; R], D::Error> {
+        let rows = Vec::<Vec<f64>>::deserialize(d)?;
+        let n = rows.len();
+        let rows = rows
+            .into_iter()
+            .map(to_array::<D::Error, C>)
+            .collect::<Result<Vec<_>, _>>()?;
+        <[[f64; C]; R]>::try_from(rows)
+            .map_err(|_| D::Error::invalid_length(n, &format!("exactly {R} rows").as_str()))
+    }
+}
 
 /// Problems loading or using an arm model.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -74,8 +118,11 @@ struct FileModel {
 #[serde(deny_unknown_fields)]
 struct FileKinematics {
     dh: Vec<Vec<f64>>,
+    #[serde(deserialize_with = "exact::array")]
     joint_min: [f64; DOF],
+    #[serde(deserialize_with = "exact::array")]
     joint_max: [f64; DOF],
+    #[serde(deserialize_with = "exact::array")]
     home: [f64; DOF],
     #[allow(dead_code)]
     d7_libbarrett: Option<f64>,
@@ -84,18 +131,24 @@ struct FileKinematics {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FileControl {
+    #[serde(deserialize_with = "exact::array")]
     torque_limits: [f64; DOF],
     control_rate_hz: f64,
     position_error_max_m: f64,
+    #[serde(deserialize_with = "exact::array")]
     kp: [f64; DOF],
+    #[serde(deserialize_with = "exact::array")]
     ki: [f64; DOF],
+    #[serde(deserialize_with = "exact::array")]
     kd: [f64; DOF],
+    #[serde(deserialize_with = "exact::array")]
     torque_limits_libbarrett: [f64; DOF],
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FileDynamics {
+    #[serde(deserialize_with = "exact::array")]
     joint_damping: [f64; DOF],
 }
 
@@ -103,7 +156,9 @@ struct FileDynamics {
 #[serde(deny_unknown_fields)]
 struct FileLink {
     mass: f64,
+    #[serde(deserialize_with = "exact::array")]
     com: [f64; 3],
+    #[serde(deserialize_with = "exact::matrix")]
     inertia: [[f64; 3]; 3],
     inertial_frame_rot_x: Option<f64>,
 }

@@ -6,6 +6,7 @@
 //! TOML file with the same fields ([`ArmModel::from_toml_str`]).
 
 mod file;
+pub(crate) use file::exact;
 
 use crate::math::{Joints, DOF};
 use nalgebra::{Matrix3, Rotation3, Vector3};

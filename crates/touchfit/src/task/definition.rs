@@ -1,10 +1,11 @@
 //! The validated task: parts with their features and convex pieces, the steps, the goal.
 
+use super::bounds;
 use super::error::TaskError;
 use super::scenarios::Truth;
 use super::schema::{EstimatorKind, MotionSpec, ShapeSpec, StepKind, TableSpec, TaskFile};
 use super::validate::validate;
-use crate::geometry::{CircleEdge, ConvexMesh, Plane, Segment};
+use crate::geometry::{read_regular_file, CircleEdge, ConvexMesh, Plane, Segment};
 use crate::math::{Joints, Pose};
 use crate::model::ArmModel;
 use nalgebra::{Point3, Vector3};
@@ -185,9 +186,18 @@ impl LoadedTask {
     /// Reads and validates a task file; relative paths inside are resolved against its folder.
     pub fn from_file(path: impl AsRef<Path>) -> Result<LoadedTask, TaskError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| TaskError::Io {
+        let io = |message: String| TaskError::Io {
             path: path.display().to_string(),
-            message: e.to_string(),
+            message,
+        };
+        // A regular file of bounded size: `/dev/zero` or a FIFO would never end.
+        let bytes =
+            read_regular_file(path, bounds::MAX_TASK_FILE_BYTES).map_err(|e| io(e.to_string()))?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            io(format!(
+                "not UTF-8 text (invalid byte at offset {})",
+                e.utf8_error().valid_up_to()
+            ))
         })?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Self::from_toml_str(&text, &path.display().to_string(), &dir)

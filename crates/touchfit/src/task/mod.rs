@@ -1,6 +1,7 @@
 //! Tasks: the task file (schema, validation, the truth kept apart), the plan of each step in
 //! B's feature frames, and the executor, the outer loop of Fig. 10.
 
+pub mod bounds;
 mod definition;
 mod error;
 mod executor;

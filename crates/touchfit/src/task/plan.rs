@@ -8,6 +8,7 @@
 //! the features would overlap by the step's overshoot (Fig. 21, Fig. 25); slides first move to
 //! the planned penetration depth and then slide along the feature (Fig. 22).
 
+use super::bounds;
 use super::{Feature, Step, StepKind, Task};
 use crate::geometry::Plane;
 use crate::math::Pose;
@@ -39,6 +40,27 @@ pub enum PlanError {
         /// What is missing.
         message: String,
     },
+    /// The planned step needs more Cartesian knots than allowed (its travel over the
+    /// task's `knot_spacing` / `knot_angle`).
+    #[error("step `{step}`: the plan needs {knots} knots, at most {max} are allowed (raise motion.knot_spacing or motion.knot_angle, or shorten the step)")]
+    TooManyKnots {
+        /// Step name.
+        step: String,
+        /// Knots the plan would have.
+        knots: usize,
+        /// The bound.
+        max: usize,
+    },
+    /// The planned step would last longer than allowed at its speed limits.
+    #[error("step `{step}`: the plan lasts {seconds:.3e} s at the speed limits, at most {max} s are allowed (raise motion.max_linear_speed, motion.max_angular_speed or speed_scale, or shorten the step)")]
+    TooLong {
+        /// Step name.
+        step: String,
+        /// Planned duration (s).
+        seconds: f64,
+        /// The bound (s).
+        max: f64,
+    },
     /// The path could not be built.
     #[error("step `{step}`: {source}")]
     Path {
@@ -56,6 +78,8 @@ impl PlanError {
         match self {
             PlanError::FeaturePair { step, .. }
             | PlanError::Incomplete { step, .. }
+            | PlanError::TooManyKnots { step, .. }
+            | PlanError::TooLong { step, .. }
             | PlanError::Path { step, .. } => step,
         }
     }
@@ -132,14 +156,46 @@ fn pair(task: &Task, step: &Step, x_ba: &Pose) -> Result<(Feature, Plane), PlanE
 
 /// Straight knots from `a` to `b` (linear position, slerp rotation) within `limits`,
 /// appended to `out` without repeating `a` when `out` already ends there.
-fn push_straight(out: &mut Vec<Pose>, a: &Pose, b: &Pose, limits: &StepLimits) {
+///
+/// The knot count and the duration at the step's speed limits are checked before anything
+/// is allocated: a tiny `knot_angle` or a huge travel would otherwise ask for more knots
+/// than memory holds ([`bounds::MAX_STEP_KNOTS`], [`bounds::MAX_STEP_SECONDS`]).
+fn push_straight(
+    out: &mut Vec<Pose>,
+    a: &Pose,
+    b: &Pose,
+    limits: &StepLimits,
+    task: &Task,
+    step: &Step,
+) -> Result<(), PlanError> {
     let n = segment_count(a, b, limits);
+    let knots = out.len() + n;
+    if knots > bounds::MAX_STEP_KNOTS {
+        return Err(PlanError::TooManyKnots {
+            step: step.name.clone(),
+            knots,
+            max: bounds::MAX_STEP_KNOTS,
+        });
+    }
+    let travel = (b.translation.vector - a.translation.vector).norm();
+    let turn = a.rotation.angle_to(&b.rotation);
+    let seconds = (travel / (task.motion.max_linear_speed * step.speed_scale))
+        .max(turn / (task.motion.max_angular_speed * step.speed_scale));
+    if !(seconds <= bounds::MAX_STEP_SECONDS) {
+        return Err(PlanError::TooLong {
+            step: step.name.clone(),
+            seconds,
+            max: bounds::MAX_STEP_SECONDS,
+        });
+    }
     if out.is_empty() {
         out.push(*a);
     }
+    out.reserve(n);
     for i in 1..=n {
         out.push(interpolate_pose(a, b, i as f64 / n as f64));
     }
+    Ok(())
 }
 
 fn translated(x: &Pose, d: &Vector3<f64>) -> Pose {
@@ -170,7 +226,7 @@ pub fn plan_step(
     match step.kind {
         StepKind::Approach | StepKind::Rotate | StepKind::Lift | StepKind::Place => {
             let target = step.target.ok_or_else(|| incomplete("no target"))?;
-            push_straight(&mut knots, &x_ba_now, &target, &limits);
+            push_straight(&mut knots, &x_ba_now, &target, &limits, task, step)?;
         }
         StepKind::Guarded | StepKind::Insert | StepKind::SlideToStop => {
             let d = step.direction.ok_or_else(|| incomplete("no direction"))?;
@@ -186,7 +242,7 @@ pub fn plan_step(
             let to_contact = (s0 / -dn).max(0.0);
             let travel = to_contact + step.overshoot;
             let end = translated(&x_ba_now, &(d * travel));
-            push_straight(&mut knots, &x_ba_now, &end, &limits);
+            push_straight(&mut knots, &x_ba_now, &end, &limits, task, step)?;
             contact = Some(PlannedContact {
                 start_distance: s0,
                 to_contact,
@@ -202,10 +258,10 @@ pub fn plan_step(
             // First into the planned penetration along the plane normal, then along the plane.
             let n = plane.normal.into_inner();
             let pressed = translated(&x_ba_now, &(-n * (s0 + step.penetration)));
-            push_straight(&mut knots, &x_ba_now, &pressed, &limits);
+            push_straight(&mut knots, &x_ba_now, &pressed, &limits, task, step)?;
             let end = translated(&pressed, &(d * length));
             let last = *knots.last().expect("push_straight adds knots");
-            push_straight(&mut knots, &last, &end, &limits);
+            push_straight(&mut knots, &last, &end, &limits, task, step)?;
         }
     }
     let x_ae = task.x_ea.inverse();

@@ -2,9 +2,10 @@
 //! scenarios a demo runs, with what a reference reported for them. Only the simulator and
 //! scoring receive it (see [`LoadedTask`](super::LoadedTask)).
 
+use super::bounds;
 use super::error::TaskError;
 use super::schema::TruthSpecFile;
-use super::validate::Bad;
+use super::validate::{within, Bad};
 use crate::math::Pose;
 
 /// The simulator's truth.
@@ -49,16 +50,18 @@ pub struct Reported {
 
 /// Validates the `[truth]` section.
 pub(super) fn truth(t: &TruthSpecFile, bad: Bad<'_>) -> Result<Truth, TaskError> {
-    let non_negative = |v: f64, field: &str| {
-        if v.is_finite() && v >= 0.0 {
-            Ok(v)
-        } else {
-            Err(bad(field.into(), "must be a non-negative number".into()))
-        }
-    };
-    non_negative(t.friction, "truth.friction")?;
-    non_negative(t.encoder_noise_rad, "truth.encoder_noise_rad")?;
-    non_negative(t.encoder_resolution_rad, "truth.encoder_resolution_rad")?;
+    within(
+        t.friction,
+        (0.0, bounds::MAX_FRICTION),
+        "",
+        "truth.friction",
+        bad,
+    )?;
+    let encoder = (0.0, bounds::MAX_ENCODER_RAD);
+    let f = "truth.encoder_noise_rad";
+    within(t.encoder_noise_rad, encoder, "rad", f, bad)?;
+    let f = "truth.encoder_resolution_rad";
+    within(t.encoder_resolution_rad, encoder, "rad", f, bad)?;
     let mut scenarios: Vec<Scenario> = Vec::with_capacity(t.scenarios.len());
     for (k, sc) in t.scenarios.iter().enumerate() {
         let at = |what: &str| format!("truth.scenarios[{k}] (`{}`).{what}", sc.name);

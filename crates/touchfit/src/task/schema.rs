@@ -4,9 +4,11 @@
 //! default. The public types here are also part of the validated task (kinds of step,
 //! speeds, the table); the file-only types are private to the task module.
 
+use super::bounds;
 use super::error::TaskError;
 use crate::geometry::CradleSpec;
 use crate::math::{pose_from_row_major, pose_from_translation_axis_angle, Pose, DOF};
+use crate::model::exact;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -18,10 +20,10 @@ use std::path::PathBuf;
 #[serde(deny_unknown_fields)]
 pub struct PoseSpec {
     /// Translation (m).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "exact::option")]
     pub translation: Option<[f64; 3]>,
     /// Axis-angle rotation vector (rad).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "exact::option")]
     pub rotation: Option<[f64; 3]>,
     /// A full 4x4 homogeneous matrix, row-major.
     #[serde(default)]
@@ -34,25 +36,48 @@ impl PoseSpec {
         field: &str,
         bad: &dyn Fn(String, String) -> TaskError,
     ) -> Result<Pose, TaskError> {
-        match (&self.matrix, &self.translation, &self.rotation) {
+        let pose = match (&self.matrix, &self.translation, &self.rotation) {
             (Some(m), None, None) => pose_from_row_major(m, 1e-3)
-                .map_err(|e| bad(format!("{field}.matrix"), e.to_string())),
+                .map_err(|e| bad(format!("{field}.matrix"), e.to_string()))?,
             (None, t, r) => {
                 let t = t.unwrap_or([0.0; 3]);
                 let r = r.unwrap_or([0.0; 3]);
                 if t.iter().chain(r.iter()).any(|v| !v.is_finite()) {
                     return Err(bad(field.to_string(), "not a finite number".into()));
                 }
-                Ok(pose_from_translation_axis_angle(
-                    &Vector3::from(t),
-                    &Vector3::from(r),
+                let r = Vector3::from(r);
+                // An axis-angle vector beyond two turns is a typo, not a rotation.
+                let max_angle = 4.0 * std::f64::consts::PI;
+                if r.amax() > max_angle || r.norm() > max_angle {
+                    return Err(bad(
+                        format!("{field}.rotation"),
+                        format!(
+                            "the rotation angle must be at most 4 pi rad, found {}",
+                            r.norm()
+                        ),
+                    ));
+                }
+                pose_from_translation_axis_angle(&Vector3::from(t), &r)
+            }
+            _ => {
+                return Err(bad(
+                    field.to_string(),
+                    "give either `matrix` or `translation`/`rotation`, not both".into(),
                 ))
             }
-            _ => Err(bad(
-                field.to_string(),
-                "give either `matrix` or `translation`/`rotation`, not both".into(),
-            )),
+        };
+        let t = pose.translation.vector;
+        if let Some(i) = t.iter().position(|v| v.abs() > bounds::MAX_COORDINATE_M) {
+            return Err(bad(
+                format!("{field}.translation[{i}]"),
+                format!(
+                    "must be within +-{} m, found {}",
+                    bounds::MAX_COORDINATE_M,
+                    t[i]
+                ),
+            ));
         }
+        Ok(pose)
     }
 }
 
@@ -63,15 +88,19 @@ pub enum FeatureSpec {
     /// A face's plane: a point on it and its outward normal.
     Plane {
         /// A point on the plane (m).
+        #[serde(deserialize_with = "exact::array")]
         point: [f64; 3],
         /// Outward normal (normalised on load).
+        #[serde(deserialize_with = "exact::array")]
         normal: [f64; 3],
     },
     /// A circular edge: centre, disk normal, radius.
     Circle {
         /// Centre (m).
+        #[serde(deserialize_with = "exact::array")]
         centre: [f64; 3],
         /// Disk normal.
+        #[serde(deserialize_with = "exact::array")]
         normal: [f64; 3],
         /// Radius (m).
         radius: f64,
@@ -79,13 +108,16 @@ pub enum FeatureSpec {
     /// A straight edge or an axis, from `a` to `b`.
     Segment {
         /// First end (m).
+        #[serde(deserialize_with = "exact::array")]
         a: [f64; 3],
         /// Second end (m).
+        #[serde(deserialize_with = "exact::array")]
         b: [f64; 3],
     },
     /// A vertex (a single contact point).
     Point {
         /// The point (m).
+        #[serde(deserialize_with = "exact::array")]
         point: [f64; 3],
     },
 }
@@ -104,9 +136,11 @@ pub enum ShapeSpec {
     /// A box centred at `centre` with the given half extents.
     Cuboid {
         /// Half extents (m).
+        #[serde(deserialize_with = "exact::array")]
         half_extents: [f64; 3],
         /// Centre (m), default the origin.
         #[serde(default)]
+        #[serde(deserialize_with = "exact::array")]
         centre: [f64; 3],
     },
     /// A convex mesh from an OBJ or STL file (path relative to the task file).
@@ -131,7 +165,9 @@ pub enum ShapeSpec {
 #[serde(deny_unknown_fields)]
 pub(super) struct ArmSpecFile {
     pub(super) model: String,
+    #[serde(deserialize_with = "exact::array")]
     pub(super) start_joints: [f64; DOF],
+    #[serde(default, deserialize_with = "exact::option")]
     pub(super) torque_limits: Option<[f64; DOF]>,
 }
 
@@ -181,7 +217,7 @@ pub struct TableSpec {
 #[serde(deny_unknown_fields)]
 pub(super) struct TruthSpecFile {
     pub(super) x_wb: PoseSpec,
-    #[serde(default = "default_friction")]
+    /// Required: a friction coefficient is a physical quantity, not something to default.
     pub(super) friction: f64,
     #[serde(default)]
     pub(super) encoder_noise_rad: f64,
@@ -209,10 +245,6 @@ pub(super) struct ScenarioSpecFile {
 pub(super) struct ReportedSpecFile {
     pub(super) nominal: bool,
     pub(super) estimation: bool,
-}
-
-pub(super) fn default_friction() -> f64 {
-    0.3
 }
 
 /// The kinds of step.
@@ -276,7 +308,7 @@ pub(super) struct StepSpecFile {
     pub(super) kind: StepKind,
     #[serde(default)]
     pub(super) target: Option<PoseSpec>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "exact::option")]
     pub(super) direction: Option<[f64; 3]>,
     #[serde(default)]
     pub(super) length: Option<f64>,

@@ -2,6 +2,7 @@
 //! every feature name known, every step with what its kind needs, each error naming its
 //! place (`steps[3].feature_b`).
 
+use super::bounds;
 use super::definition::{AssemblyGoal, Feature, LoadedTask, Part, Step, Task};
 use super::error::TaskError;
 use super::scenarios;
@@ -22,14 +23,50 @@ use std::path::Path;
 /// Makes the error for a field: `bad(field, message)`.
 pub(super) type Bad<'a> = &'a dyn Fn(String, String) -> TaskError;
 
-fn positive(v: f64, field: &str, bad: Bad<'_>) -> Result<f64, TaskError> {
-    if v.is_finite() && v > 0.0 {
+/// Positive, finite and at most `max` (`unit` names the unit in the message).
+pub(super) fn positive_at_most(
+    v: f64,
+    max: f64,
+    unit: &str,
+    field: &str,
+    bad: Bad<'_>,
+) -> Result<f64, TaskError> {
+    if v.is_finite() && v > 0.0 && v <= max {
         Ok(v)
     } else {
         Err(bad(
             field.to_string(),
-            format!("must be a positive number, found {v}"),
+            format!("must be in (0, {max}] {unit}, found {v}"),
         ))
+    }
+}
+
+/// Finite and in `[lo, hi]`.
+pub(super) fn within(
+    v: f64,
+    (lo, hi): (f64, f64),
+    unit: &str,
+    field: &str,
+    bad: Bad<'_>,
+) -> Result<f64, TaskError> {
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(bad(
+            field.to_string(),
+            format!("must be in [{lo}, {hi}] {unit}, found {v}"),
+        ))
+    }
+}
+
+/// A point or vector: every entry finite and at most `max` in magnitude.
+fn bounded_vector(v: &[f64; 3], max: f64, field: &str, bad: Bad<'_>) -> Result<(), TaskError> {
+    match v.iter().position(|x| !(x.is_finite() && x.abs() <= max)) {
+        Some(i) => Err(bad(
+            format!("{field}[{i}]"),
+            format!("must be a finite number within +-{max} m, found {}", v[i]),
+        )),
+        None => Ok(()),
     }
 }
 
@@ -43,16 +80,34 @@ pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTa
     let bad: Bad<'_> = &bad;
     let (arm, start_joints, torque_limits) = arm(&f.arm, origin, dir, bad)?;
     motion(&f.motion, bad)?;
-    if !f.table.height.is_finite() {
-        return Err(bad("table.height".into(), "not a finite number".into()));
-    }
+    within(
+        f.table.height,
+        (-bounds::MAX_COORDINATE_M, bounds::MAX_COORDINATE_M),
+        "m",
+        "table.height",
+        bad,
+    )?;
     let (held, x_ea) = held_part(&f.held, dir, bad)?;
     let (fixed, x_wb_nominal) = fixed_part(&f.fixed, dir, bad)?;
+    stands_on_table(
+        &fixed,
+        &x_wb_nominal,
+        f.table.height,
+        "static.x_wb_nominal",
+        bad,
+    )?;
     let truth = f
         .truth
         .as_ref()
         .map(|t| scenarios::truth(t, bad))
         .transpose()?;
+    if let Some(t) = &truth {
+        stands_on_table(&fixed, &t.x_wb, f.table.height, "truth.x_wb", bad)?;
+        for (k, sc) in t.scenarios.iter().enumerate() {
+            let field = format!("truth.scenarios[{k}] (`{}`).x_wb", sc.name);
+            stands_on_table(&fixed, &sc.x_wb, f.table.height, &field, bad)?;
+        }
+    }
     let goal = f.goal.as_ref().map(|g| goal(g, bad)).transpose()?;
     let steps = steps(&f.steps, &held, &fixed, bad)?;
     Ok(LoadedTask {
@@ -73,6 +128,41 @@ pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTa
         },
         truth,
     })
+}
+
+/// B stands on the table: the lowest point of its pieces at pose `x_wb` is at the table's
+/// height (within [`bounds::TABLE_CONTACT_TOLERANCE_M`]), neither floating above it nor
+/// sunk into it.
+fn stands_on_table(
+    fixed: &Part,
+    x_wb: &Pose,
+    table_height: f64,
+    field: &str,
+    bad: Bad<'_>,
+) -> Result<(), TaskError> {
+    let lowest = fixed
+        .pieces
+        .iter()
+        .flat_map(|m| m.vertices().iter().map(|v| (x_wb * v).z))
+        .fold(f64::INFINITY, f64::min);
+    let gap = lowest - table_height;
+    if gap.abs() > bounds::TABLE_CONTACT_TOLERANCE_M {
+        let how = if gap > 0.0 {
+            "floats above"
+        } else {
+            "sinks into"
+        };
+        return Err(bad(
+            field.to_string(),
+            format!(
+                "the static part {how} the table: its lowest point is at z = {lowest:.6} m, \
+                 the table (table.height) at {table_height} m ({:.1} mm apart; at most {} mm)",
+                gap.abs() * 1e3,
+                bounds::TABLE_CONTACT_TOLERANCE_M * 1e3
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn arm(
@@ -100,11 +190,14 @@ fn arm(
         .map_err(|e| bad("arm.start_joints".into(), e.to_string()))?;
     let torque_limits = match a.torque_limits {
         Some(t) => {
-            if let Some(i) = t.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
-                return Err(bad(
-                    format!("arm.torque_limits[{i}]"),
-                    "must be a positive number".into(),
-                ));
+            for (i, v) in t.iter().enumerate() {
+                positive_at_most(
+                    *v,
+                    bounds::MAX_TORQUE_LIMIT_NM,
+                    "N m",
+                    &format!("arm.torque_limits[{i}]"),
+                    bad,
+                )?;
             }
             Joints::from_row_slice(&t)
         }
@@ -114,12 +207,34 @@ fn arm(
 }
 
 fn motion(m: &MotionSpec, bad: Bad<'_>) -> Result<(), TaskError> {
-    positive(m.max_linear_speed, "motion.max_linear_speed", bad)?;
-    positive(m.max_angular_speed, "motion.max_angular_speed", bad)?;
-    positive(m.max_joint_speed, "motion.max_joint_speed", bad)?;
-    positive(m.knot_spacing, "motion.knot_spacing", bad)?;
-    positive(m.knot_angle, "motion.knot_angle", bad)?;
-    positive(m.position_error_max_m, "motion.position_error_max_m", bad)?;
+    use bounds::{ANGULAR_SPEED_RAD_S, KNOT_ANGLE_RAD, KNOT_SPACING_M, LINEAR_SPEED_M_S};
+    let f = "motion.max_linear_speed";
+    within(m.max_linear_speed, LINEAR_SPEED_M_S, "m/s", f, bad)?;
+    let f = "motion.max_angular_speed";
+    within(m.max_angular_speed, ANGULAR_SPEED_RAD_S, "rad/s", f, bad)?;
+    let f = "motion.max_joint_speed";
+    within(m.max_joint_speed, ANGULAR_SPEED_RAD_S, "rad/s", f, bad)?;
+    within(
+        m.knot_spacing,
+        KNOT_SPACING_M,
+        "m",
+        "motion.knot_spacing",
+        bad,
+    )?;
+    within(
+        m.knot_angle,
+        KNOT_ANGLE_RAD,
+        "rad",
+        "motion.knot_angle",
+        bad,
+    )?;
+    positive_at_most(
+        m.position_error_max_m,
+        bounds::MAX_POSITION_ERROR_M,
+        "m",
+        "motion.position_error_max_m",
+        bad,
+    )?;
     Ok(())
 }
 
@@ -168,9 +283,21 @@ fn fixed_part(p: &PartSpecFile, dir: &Path, bad: Bad<'_>) -> Result<(Part, Pose)
 fn goal(g: &GoalSpecFile, bad: Bad<'_>) -> Result<AssemblyGoal, TaskError> {
     Ok(AssemblyGoal {
         x_ba: g.x_ba.to_pose("goal.x_ba", bad)?,
-        position_tolerance: positive(g.position_tolerance, "goal.position_tolerance", bad)?,
-        axis_tolerance: positive(g.axis_tolerance_deg, "goal.axis_tolerance_deg", bad)?
-            .to_radians(),
+        position_tolerance: positive_at_most(
+            g.position_tolerance,
+            bounds::MAX_GOAL_POSITION_TOLERANCE_M,
+            "m",
+            "goal.position_tolerance",
+            bad,
+        )?,
+        axis_tolerance: positive_at_most(
+            g.axis_tolerance_deg,
+            180.0,
+            "deg",
+            "goal.axis_tolerance_deg",
+            bad,
+        )?
+        .to_radians(),
     })
 }
 
@@ -180,9 +307,29 @@ fn part(p: &PartSpecFile, section: &str, dir: &Path, bad: Bad<'_>) -> Result<Par
         let field = format!("{section}.features.{name}");
         features.insert(name.clone(), feature(spec, &field, bad)?);
     }
-    let mass = match p.mass {
-        Some(m) => positive(m, &format!("{section}.mass"), bad)?,
-        None => 0.0,
+    // The held part's mass loads the arm (gravity model, simulated plant): it must be
+    // given, never defaulted to 0. The static part is clamped; a mass there would be unused.
+    let mass = match (section, p.mass) {
+        ("held", Some(m)) => positive_at_most(
+            m,
+            bounds::MAX_HELD_MASS_KG,
+            "kg",
+            &format!("{section}.mass"),
+            bad,
+        )?,
+        ("held", None) => {
+            return Err(bad(
+                format!("{section}.mass"),
+                "the mass of the held part (kg) is required".into(),
+            ))
+        }
+        (_, Some(_)) => {
+            return Err(bad(
+                format!("{section}.mass"),
+                "the static part is clamped: its mass is not used, remove it".into(),
+            ))
+        }
+        (_, None) => 0.0,
     };
     let (shape, pieces) = shape_pieces(&p.shape, &p.name, &format!("{section}.shape"), dir, bad)?;
     Ok(Part {
@@ -196,6 +343,22 @@ fn part(p: &PartSpecFile, section: &str, dir: &Path, bad: Bad<'_>) -> Result<Par
 
 fn feature(spec: &FeatureSpec, field: &str, bad: Bad<'_>) -> Result<Feature, TaskError> {
     let geo = |e: GeometryError| bad(field.to_string(), e.to_string());
+    let max = bounds::MAX_COORDINATE_M;
+    match spec {
+        FeatureSpec::Plane { point, .. } => {
+            bounded_vector(point, max, &format!("{field}.point"), bad)?
+        }
+        FeatureSpec::Circle { centre, radius, .. } => {
+            bounded_vector(centre, max, &format!("{field}.centre"), bad)?;
+            let f = format!("{field}.radius");
+            positive_at_most(*radius, bounds::MAX_PART_SIZE_M, "m", &f, bad)?;
+        }
+        FeatureSpec::Segment { a, b } => {
+            bounded_vector(a, max, &format!("{field}.a"), bad)?;
+            bounded_vector(b, max, &format!("{field}.b"), bad)?;
+        }
+        FeatureSpec::Point { point } => bounded_vector(point, max, &format!("{field}.point"), bad)?,
+    }
     Ok(match spec {
         FeatureSpec::Plane { point, normal } => {
             Feature::Plane(Plane::new(Point3::from(*point), Vector3::from(*normal)).map_err(geo)?)
@@ -230,8 +393,9 @@ fn shape_pieces(
     let geo = |e: GeometryError| bad(field.to_string(), e.to_string());
     match s {
         ShapeSpec::Cylinder { radius, length } => {
-            positive(*radius, &format!("{field}.radius"), bad)?;
-            positive(*length, &format!("{field}.length"), bad)?;
+            let max = bounds::MAX_PART_SIZE_M;
+            positive_at_most(*radius, max, "m", &format!("{field}.radius"), bad)?;
+            positive_at_most(*length, max, "m", &format!("{field}.length"), bad)?;
             let prism = cylinder_prism(part_name, *radius, *length).map_err(geo)?;
             Ok((s.clone(), vec![prism]))
         }
@@ -240,8 +404,15 @@ fn shape_pieces(
             centre,
         } => {
             for (i, h) in half_extents.iter().enumerate() {
-                positive(*h, &format!("{field}.half_extents[{i}]"), bad)?;
+                let f = format!("{field}.half_extents[{i}]");
+                positive_at_most(*h, bounds::MAX_PART_SIZE_M, "m", &f, bad)?;
             }
+            bounded_vector(
+                centre,
+                bounds::MAX_COORDINATE_M,
+                &format!("{field}.centre"),
+                bad,
+            )?;
             let block = cuboid(part_name, half_extents, centre).map_err(geo)?;
             Ok((s.clone(), vec![block]))
         }
@@ -266,7 +437,19 @@ fn shape_pieces(
             }
             Ok((ShapeSpec::Compound { files: paths }, pieces))
         }
-        ShapeSpec::Cradle(c) => Ok((s.clone(), cradle_pieces(c, part_name).map_err(geo)?)),
+        ShapeSpec::Cradle(c) => {
+            for (name, v) in [
+                ("width", c.width),
+                ("height", c.height),
+                ("length", c.length),
+                ("slot_radius", c.slot_radius),
+                ("back_wall", c.back_wall),
+            ] {
+                let f = format!("{field}.{name}");
+                positive_at_most(v, bounds::MAX_PART_SIZE_M, "m", &f, bad)?;
+            }
+            Ok((s.clone(), cradle_pieces(c, part_name).map_err(geo)?))
+        }
     }
 }
 
@@ -282,6 +465,16 @@ fn steps(
 ) -> Result<Vec<Step>, TaskError> {
     if specs.is_empty() {
         return Err(bad("steps".into(), "a task needs at least one step".into()));
+    }
+    if specs.len() > bounds::MAX_STEPS {
+        return Err(bad(
+            "steps".into(),
+            format!(
+                "{} steps, at most {} are allowed",
+                specs.len(),
+                bounds::MAX_STEPS
+            ),
+        ));
     }
     let mut steps = Vec::with_capacity(specs.len());
     let mut names = BTreeSet::new();
@@ -345,23 +538,31 @@ fn step(
         }
         None => None,
     };
-    let optional_positive =
-        |v: Option<f64>, what: &str| v.map(|v| positive(v, &at(what), bad)).transpose();
-    let length = optional_positive(s.length, "length")?;
-    let overshoot = optional_positive(s.overshoot, "overshoot")?.unwrap_or(0.0);
-    let penetration = optional_positive(s.penetration, "penetration")?.unwrap_or(0.0);
+    let optional_positive = |v: Option<f64>, max: f64, unit: &str, what: &str| {
+        v.map(|v| positive_at_most(v, max, unit, &at(what), bad))
+            .transpose()
+    };
+    let travel = bounds::MAX_TRAVEL_M;
+    let length = optional_positive(s.length, travel, "m", "length")?;
+    let overshoot = optional_positive(s.overshoot, travel, "m", "overshoot")?.unwrap_or(0.0);
+    let penetration = optional_positive(s.penetration, travel, "m", "penetration")?.unwrap_or(0.0);
     let speed_scale = match s.speed_scale {
-        Some(v) if !(v.is_finite() && v > 0.0 && v <= 1.0) => {
-            return Err(bad(
-                at("speed_scale"),
-                format!("must be in (0, 1], found {v}"),
-            ));
-        }
-        Some(v) => v,
+        Some(v) => within(
+            v,
+            (bounds::MIN_SPEED_SCALE, 1.0),
+            "",
+            &at("speed_scale"),
+            bad,
+        )?,
         None => 1.0,
     };
-    let stop_error = optional_positive(s.stop_error, "stop_error")?;
-    let stop_force = optional_positive(s.stop_force, "stop_force")?;
+    let stop_error = optional_positive(
+        s.stop_error,
+        bounds::MAX_POSITION_ERROR_M,
+        "m",
+        "stop_error",
+    )?;
+    let stop_force = optional_positive(s.stop_force, bounds::MAX_STOP_FORCE_N, "N", "stop_force")?;
     let step = Step {
         name: s.name.clone(),
         kind: s.kind,
@@ -531,11 +732,19 @@ mod tests {
         let e = load(
             &CRADLE
                 .replacen("start_joints = [", "start_joints = [9.0, ", 1)
-                .replacen(", 0.0]\ntorque", "]\ntorque", 1),
+                .replacen(", -0.712]\n", "]\n", 1),
         )
         .unwrap_err()
         .to_string();
         assert!(e.contains("arm.start_joints"), "{e}");
+        // Issue 18: an eighth joint was dropped silently; every length is exact.
+        let e = load(&CRADLE.replacen(", -0.712]\n", ", -0.712, 0.5]\n", 1))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("start_joints") && e.contains("invalid length 8"),
+            "{e}"
+        );
     }
 
     #[test]
