@@ -80,7 +80,18 @@ pub struct Estimate {
 }
 
 impl Estimate {
-    /// Standard deviation per parameter: the square roots of the covariance diagonal.
+    /// Whether the data determine the standard deviations: a least-squares fit with as many
+    /// residuals as parameters (zero residual degrees of freedom, e.g. a plane through
+    /// exactly 3 points) fits exactly and says nothing about the noise; its covariance is
+    /// then NaN rather than a made-up number. Every other covariance is finite (the fits
+    /// return an error otherwise).
+    #[must_use]
+    pub fn sigma_determined(&self) -> bool {
+        self.covariance.iter().all(|v| v.is_finite())
+    }
+
+    /// Standard deviation per parameter: the square roots of the covariance diagonal; NaN
+    /// when not [determined](Estimate::sigma_determined).
     #[must_use]
     pub fn sigma(&self) -> DVector<f64> {
         DVector::from_iterator(
@@ -197,6 +208,11 @@ fn describe_direction(v: &DVector<f64>, names: &[String]) -> String {
 }
 
 /// `s^2 (J^T J)^-1` with `s^2 = |r|^2 / (m - n)`; also returns the RMS of `r`.
+///
+/// With `m == n` (no residual degrees of freedom) `s^2` is undetermined and the covariance
+/// is NaN (see [`Estimate::sigma_determined`]); it used to divide by 1 instead and report
+/// rounding noise (5e-12 m) as the fit's sigma. A covariance that overflows or is NaN for
+/// any other reason is an error.
 pub fn least_squares_covariance(
     jac: &DMatrix<f64>,
     residuals: &DVector<f64>,
@@ -205,9 +221,22 @@ pub fn least_squares_covariance(
     let (m, n) = jac.shape();
     let inv = inverse_normal_matrix(jac, names)?;
     let ss = residuals.norm_squared();
-    let dof = m.saturating_sub(n).max(1) as f64;
     let rms = (ss / residuals.len().max(1) as f64).sqrt();
-    Ok((inv * (ss / dof), rms))
+    if m == n {
+        return Ok((DMatrix::from_element(n, n, f64::NAN), rms));
+    }
+    let cov = inv * (ss / (m - n) as f64);
+    if let Some(k) = cov.iter().position(|v| !v.is_finite()) {
+        return Err(EstimateError::Solver {
+            method: "covariance",
+            reason: format!(
+                "the covariance entry ({}, {}) is not finite (residual sum of squares {ss:e})",
+                names.get(k % n).map_or("?", String::as_str),
+                names.get(k / n).map_or("?", String::as_str)
+            ),
+        });
+    }
+    Ok((cov, rms))
 }
 
 /// Checks that every vector is finite.
@@ -238,6 +267,28 @@ mod tests {
         let inv = inverse_normal_matrix(&j, &names(&["c", "m"])).unwrap();
         let direct = (j.transpose() * &j).try_inverse().unwrap();
         assert!((inv - direct).norm() < 1e-12);
+    }
+
+    /// Issue 18: three residuals for three parameters fit exactly; the sigma is
+    /// undetermined (NaN), not the rounding noise divided by one.
+    #[test]
+    fn zero_residual_dof_leaves_sigma_undetermined() {
+        let j = DMatrix::from_row_slice(3, 3, &[1.0, 0.0, 0.0, 0.0, 2.0, 0.0, 1.0, 1.0, 1.0]);
+        let r = DVector::from_row_slice(&[1e-12, -2e-12, 3e-13]);
+        let (cov, rms) = least_squares_covariance(&j, &r, &names(&["a", "b", "c"])).unwrap();
+        assert!(cov.iter().all(|v| v.is_nan()), "{cov}");
+        assert!(rms > 0.0);
+        // One more residual: a finite covariance.
+        let j4 = j.insert_row(3, 0.0);
+        let mut j4 = j4;
+        j4[(3, 0)] = 1.0;
+        let r4 = DVector::from_row_slice(&[1e-3, -2e-3, 3e-4, 1e-3]);
+        let (cov, _) = least_squares_covariance(&j4, &r4, &names(&["a", "b", "c"])).unwrap();
+        assert!(cov.iter().all(|v| v.is_finite()));
+        // Residuals that overflow when squared: an error, not an infinite sigma.
+        let big = DVector::from_row_slice(&[1e200, 1e200, 1e200, 1e200]);
+        let e = least_squares_covariance(&j4, &big, &names(&["a", "b", "c"])).unwrap_err();
+        assert!(matches!(e, EstimateError::Solver { .. }), "{e}");
     }
 
     #[test]

@@ -36,13 +36,33 @@ impl FacePlane {
         normal: &Vector3<f64>,
         point_b: &Vector3<f64>,
     ) -> Result<Self, EstimateError> {
-        let n = normal
+        if !normal.iter().chain(point_b.iter()).all(|v| v.is_finite()) {
+            return Err(EstimateError::Invalid(format!(
+                "face normal {:?} and point {:?} must be finite",
+                normal.as_slice(),
+                point_b.as_slice()
+            )));
+        }
+        // Normalise before squaring: |[1e308, 0, 0]|^2 overflows, and dividing by the
+        // infinite norm gave a zero normal (and a fitted turn of 0 deg). Vectors of
+        // ordinary length are normalised directly, bit for bit as before.
+        let len = normal.norm();
+        let scaled = if len.is_finite() && len > 1e-150 {
+            *normal
+        } else {
+            normal / normal.amax()
+        };
+        let n = scaled
             .try_normalize(1e-12)
             .ok_or_else(|| EstimateError::Invalid("face normal has zero length".into()))?;
-        Ok(FacePlane {
-            normal: n,
-            offset: n.dot(point_b),
-        })
+        let offset = n.dot(point_b);
+        if !offset.is_finite() {
+            return Err(EstimateError::Invalid(format!(
+                "face point {:?} is too far out to compute with",
+                point_b.as_slice()
+            )));
+        }
+        Ok(FacePlane { normal: n, offset })
     }
 
     /// Signed distance (m) of the world point `p_w` from the face when B is at `x_wb`
