@@ -21,6 +21,23 @@ pub trait ImplicitSurface: Sync {
     fn value(&self, x: &Vector3<f64>) -> f64;
     /// `dS/dx` at `x`.
     fn gradient(&self, x: &Vector3<f64>) -> Vector3<f64>;
+    /// Checks the surface's parameters (radii positive and finite); [`fit_surface`] calls
+    /// it first, so that a negative radius is an error rather than a fit to a surface
+    /// that does not exist.
+    fn check(&self) -> Result<(), EstimateError> {
+        Ok(())
+    }
+}
+
+/// A radius that must be positive and finite.
+fn positive_radius(what: &str, r: f64) -> Result<(), EstimateError> {
+    if r.is_finite() && r > 0.0 {
+        Ok(())
+    } else {
+        Err(EstimateError::Invalid(format!(
+            "{what} must be a positive number (m), found {r}"
+        )))
+    }
 }
 
 /// A sphere of `radius` about the frame origin; `S` is the signed distance.
@@ -36,6 +53,9 @@ impl ImplicitSurface for SphereSurface {
     }
     fn gradient(&self, x: &Vector3<f64>) -> Vector3<f64> {
         x / x.norm()
+    }
+    fn check(&self) -> Result<(), EstimateError> {
+        positive_radius("sphere radius", self.radius)
     }
 }
 
@@ -54,6 +74,9 @@ impl ImplicitSurface for CylinderSurface {
     fn gradient(&self, x: &Vector3<f64>) -> Vector3<f64> {
         let r = x.xy().norm();
         Vector3::new(x.x / r, x.y / r, 0.0)
+    }
+    fn check(&self) -> Result<(), EstimateError> {
+        positive_radius("cylinder radius", self.radius)
     }
 }
 
@@ -74,6 +97,12 @@ impl ImplicitSurface for EllipsoidSurface {
     fn gradient(&self, x: &Vector3<f64>) -> Vector3<f64> {
         let r2 = self.radii.component_mul(&self.radii);
         x.component_div(&r2) * self.radii.min()
+    }
+    fn check(&self) -> Result<(), EstimateError> {
+        for (k, r) in self.radii.iter().enumerate() {
+            positive_radius(&format!("ellipsoid radii[{k}]"), *r)?;
+        }
+        Ok(())
     }
 }
 
@@ -116,6 +145,7 @@ pub fn fit_surface(
     axis_b: &Vector3<f64>,
     opts: &LmOptions,
 ) -> Result<SurfaceFit, EstimateError> {
+    surface.check()?;
     if points_w.len() < 4 {
         return Err(EstimateError::TooFewData {
             what: "contact points",
