@@ -127,8 +127,7 @@ pub fn parse_path_file(text: &str) -> Result<PathFile> {
 pub fn run(a: &ConvertArgs) -> Result<()> {
     let model = load_model(a.model.as_ref())?;
     let ik = WamIk::new(&model)?;
-    let text = std::fs::read_to_string(&a.path)
-        .with_context(|| format!("cannot read {}", a.path.display()))?;
+    let text = crate::args::read_input_text(&a.path)?;
     let file = parse_path_file(&text).with_context(|| a.path.display().to_string())?;
     let path = CartesianPath::from_knots(file.knots)?;
     let goal = match file.goal_joints {

@@ -24,7 +24,7 @@ pub struct DemoArgs {
     #[arg(long, default_value = "out/demo")]
     pub out: PathBuf,
     /// Simulations run at once (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::args::count_in::<1, 256>)]
     pub jobs: Option<usize>,
     /// Seed of the simulator's sensor noise (default: the task's truth.seed).
     #[arg(long)]

@@ -524,8 +524,7 @@ fn mesh_fit(f: &FitFile, base: &Path) -> Result<FitOutput> {
 
 /// Runs the command.
 pub fn run(a: &FitArgs) -> Result<()> {
-    let text = std::fs::read_to_string(&a.data)
-        .with_context(|| format!("reading {}", a.data.display()))?;
+    let text = crate::args::read_input_text(&a.data)?;
     let value: Value = serde_json::from_str(&text)
         .with_context(|| format!("{} is not valid JSON", a.data.display()))?;
     let base = a.data.parent().map(Path::to_path_buf).unwrap_or_default();

@@ -50,7 +50,7 @@ pub struct IkArgs {
     #[arg(long, value_enum, default_value = "exhaustive")]
     pub search: SearchArg,
     /// Grid step over theta3 (rad).
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = 0.01, value_parser = crate::args::theta3_step)]
     pub step: f64,
     /// Arm model file (TOML); the WAM by default.
     #[arg(long)]

@@ -18,7 +18,7 @@ use touchfit::{
 #[derive(Debug, Args)]
 pub struct KinematicsDemoArgs {
     /// Repetitions of each path conversion for the timing medians.
-    #[arg(long, default_value_t = 15)]
+    #[arg(long, default_value_t = 15, value_parser = crate::args::count_in::<1, 1000>)]
     pub reps: usize,
 }
 

@@ -20,7 +20,7 @@ pub struct SweepArgs {
     /// The task file (TOML), e.g. tasks/cradle.toml.
     pub task: PathBuf,
     /// Number of trials (each runs with and without estimation).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::args::count_in::<1, 1_000_000>)]
     pub trials: usize,
     /// Largest offset of B from its nominal position in the table plane (m).
     #[arg(long, default_value_t = 0.07)]
@@ -32,7 +32,7 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Simulations at once (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::args::count_in::<1, 256>)]
     pub jobs: Option<usize>,
     /// Output folder: sweep.csv (trial by trial), sweep.json, success.png.
     #[arg(long, default_value = "out/sweep")]
@@ -41,7 +41,7 @@ pub struct SweepArgs {
     #[arg(long)]
     pub resume: bool,
     /// Number of bins over offset and over angle in the summary.
-    #[arg(long, default_value_t = 7)]
+    #[arg(long, default_value_t = 7, value_parser = crate::args::count_in::<1, 1000>)]
     pub bins: usize,
 }
 

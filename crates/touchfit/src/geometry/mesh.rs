@@ -234,8 +234,10 @@ impl ConvexMesh {
     ) -> Result<ConvexMesh, GeometryError> {
         let name = name.into();
         check_faces(&name, vertices, faces)?;
-        check_closed(&name, vertices.len(), faces)?;
+        // Points first: a repeated vertex (a file that gives each face its own copies) is
+        // named as such rather than as the open edges it causes.
         let mesh = Self::from_points(name.clone(), vertices)?;
+        check_closed(&name, vertices.len(), faces)?;
         let tol = MESH_RELATIVE_TOLERANCE * mesh.size;
         check_face_planes(&mesh, vertices, faces, tol)?;
         Ok(mesh)

@@ -23,7 +23,7 @@ pub use features::{
 };
 pub use io::{
     mesh_to_obj, mesh_to_stl_ascii, mesh_to_stl_binary, parse_obj, parse_stl, read_mesh,
-    read_regular_file, MAX_MESH_FILE_BYTES,
+    MAX_MESH_FILE_BYTES,
 };
 pub use mesh::{ConvexMesh, MAX_MESH_COORDINATE, MESH_RELATIVE_TOLERANCE};
 pub use mtd_exact::{minkowski_difference_points, mtd_exact, Mtd, MtdFeature};

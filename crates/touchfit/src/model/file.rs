@@ -17,6 +17,41 @@ use crate::math::{Joints, DOF};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Deserializer};
 
+/// Reads a file that must be a regular file of at most `max_bytes` bytes. A device such as
+/// `/dev/zero`, a FIFO or a directory is refused before anything is read (reading
+/// `/dev/zero` never ends), and a file that grows past the limit while it is read is
+/// refused too. The error is the operating system's, or `InvalidInput` saying which limit.
+pub fn read_regular_file(path: &std::path::Path, max_bytes: u64) -> std::io::Result<Vec<u8>> {
+    use std::io::{Error, ErrorKind, Read};
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(Error::new(
+            ErrorKind::InvalidInput,
+            "not a regular file (a directory, device or pipe)",
+        ));
+    }
+    let too_big = |n: u64| {
+        Error::new(
+            ErrorKind::InvalidInput,
+            format!("the file has {n} bytes or more, at most {max_bytes} are read"),
+        )
+    };
+    if meta.len() > max_bytes {
+        return Err(too_big(meta.len()));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    std::fs::File::open(path)?
+        .take(max_bytes + 1)
+        .read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(too_big(bytes.len() as u64));
+    }
+    Ok(bytes)
+}
+
+/// Largest arm model file (bytes).
+pub const MAX_MODEL_FILE_BYTES: u64 = 16 << 20;
+
 /// Serde helpers for fixed-length number lists in input files: the TOML deserializer fills
 /// a `[f64; N]` from the first N entries and ignores the rest, so an 8-entry joint list
 /// would be truncated silently. These read the whole list and reject any other length.

@@ -7,6 +7,7 @@
 
 mod file;
 pub(crate) use file::exact;
+pub use file::{read_regular_file, MAX_MODEL_FILE_BYTES};
 
 use crate::math::{Joints, DOF};
 use nalgebra::{Matrix3, Rotation3, Vector3};
@@ -113,10 +114,12 @@ impl ArmModel {
     /// Reads a model from a TOML file.
     pub fn from_toml_file(path: impl AsRef<Path>) -> Result<ArmModel, ModelError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+        let io = |message: String| ModelError::Io {
             path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+            message,
+        };
+        let bytes = read_regular_file(path, MAX_MODEL_FILE_BYTES).map_err(|e| io(e.to_string()))?;
+        let text = String::from_utf8(bytes).map_err(|_| io("not UTF-8 text".into()))?;
         Self::from_toml_str(&text, &path.display().to_string())
     }
 
