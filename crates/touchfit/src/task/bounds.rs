@@ -26,11 +26,21 @@ pub const LINEAR_SPEED_M_S: (f64, f64) = (1e-3, 3.0);
 /// Range of `motion.max_angular_speed` and `motion.max_joint_speed` (rad/s).
 pub const ANGULAR_SPEED_RAD_S: (f64, f64) = (1e-3, 10.0);
 
-/// Range of `motion.knot_spacing` (m): 10 um to 10 cm.
-pub const KNOT_SPACING_M: (f64, f64) = (1e-5, 0.1);
+/// Range of `motion.knot_spacing` (m): 0.1 mm to 10 cm. At the lower end a step of
+/// [`MAX_TRAVEL_M`] has exactly [`MAX_STEP_KNOTS`] knots.
+pub const KNOT_SPACING_M: (f64, f64) = (MAX_TRAVEL_M / MAX_STEP_KNOTS as f64, 0.1);
 
-/// Range of `motion.knot_angle` (rad): 1e-5 rad to about 29 deg.
-pub const KNOT_ANGLE_RAD: (f64, f64) = (1e-5, 0.5);
+/// Range of `motion.knot_angle` (rad): from a half turn in [`MAX_STEP_KNOTS`] knots
+/// (1.6e-4 rad) to about 29 deg.
+pub const KNOT_ANGLE_RAD: (f64, f64) = (std::f64::consts::PI / MAX_STEP_KNOTS as f64, 0.5);
+
+/// Slowest Cartesian speed of a step, `max_linear_speed * speed_scale` (m/s): a step of
+/// [`MAX_TRAVEL_M`] then lasts [`MAX_STEP_SECONDS`].
+pub const MIN_STEP_LINEAR_SPEED_M_S: f64 = MAX_TRAVEL_M / MAX_STEP_SECONDS;
+
+/// Slowest angular speed of a step, `max_angular_speed * speed_scale` (rad/s): a half turn
+/// then lasts [`MAX_STEP_SECONDS`].
+pub const MIN_STEP_ANGULAR_SPEED_RAD_S: f64 = std::f64::consts::PI / MAX_STEP_SECONDS;
 
 /// Largest `motion.position_error_max_m` and `stop_error` (m): the Eq. 32 threshold.
 pub const MAX_POSITION_ERROR_M: f64 = 0.5;

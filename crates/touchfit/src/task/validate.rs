@@ -109,7 +109,7 @@ pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTa
         }
     }
     let goal = f.goal.as_ref().map(|g| goal(g, bad)).transpose()?;
-    let steps = steps(&f.steps, &held, &fixed, bad)?;
+    let steps = steps(&f.steps, &held, &fixed, &f.motion, bad)?;
     Ok(LoadedTask {
         task: Task {
             name: f.name,
@@ -461,6 +461,7 @@ fn steps(
     specs: &[StepSpecFile],
     held: &Part,
     fixed: &Part,
+    motion: &MotionSpec,
     bad: Bad<'_>,
 ) -> Result<Vec<Step>, TaskError> {
     if specs.is_empty() {
@@ -485,7 +486,7 @@ fn steps(
                 format!("step name `{}` is used twice", s.name),
             ));
         }
-        steps.push(step(i, s, held, fixed, bad)?);
+        steps.push(step(i, s, held, fixed, motion, bad)?);
     }
     Ok(steps)
 }
@@ -515,6 +516,7 @@ fn step(
     s: &StepSpecFile,
     held: &Part,
     fixed: &Part,
+    motion: &MotionSpec,
     bad: Bad<'_>,
 ) -> Result<Step, TaskError> {
     let at = |what: &str| format!("steps[{i}].{what}");
@@ -528,13 +530,20 @@ fn step(
     let direction = match s.direction {
         Some(d) => {
             let v = Vector3::from(d);
-            if !(v.iter().all(|x| x.is_finite()) && v.norm() > 1e-12) {
+            if !(v.iter().all(|x| x.is_finite()) && v.amax() > 1e-12) {
                 return Err(bad(
                     at("direction"),
                     "must be a finite non-zero vector".into(),
                 ));
             }
-            Some(v.normalize())
+            // Normalise before squaring: |[1e308, 0, 0]| overflows to infinity and the
+            // direction became zero. Ordinary vectors are normalised directly, as before.
+            let len = v.norm();
+            Some(if len.is_finite() {
+                v / len
+            } else {
+                (v / v.amax()).normalize()
+            })
         }
         None => None,
     };
@@ -556,6 +565,7 @@ fn step(
         )?,
         None => 1.0,
     };
+    step_speeds(motion, speed_scale, &at, bad)?;
     let stop_error = optional_positive(
         s.stop_error,
         bounds::MAX_POSITION_ERROR_M,
@@ -583,6 +593,45 @@ fn step(
     step_geometry(&step, fixed, &at, bad)?;
     step_estimator(&step, &at, bad)?;
     Ok(step)
+}
+
+/// The step's speeds, the task's limits times its `speed_scale`, are fast enough that no
+/// step of at most [`bounds::MAX_TRAVEL_M`] or a half turn lasts longer than
+/// [`bounds::MAX_STEP_SECONDS`] (`max_linear_speed = 1e-6` once made a run last hours).
+fn step_speeds(
+    m: &MotionSpec,
+    speed_scale: f64,
+    at: &dyn Fn(&str) -> String,
+    bad: Bad<'_>,
+) -> Result<(), TaskError> {
+    for (what, speed, min, unit) in [
+        (
+            "max_linear_speed",
+            m.max_linear_speed,
+            bounds::MIN_STEP_LINEAR_SPEED_M_S,
+            "m/s",
+        ),
+        (
+            "max_angular_speed",
+            m.max_angular_speed,
+            bounds::MIN_STEP_ANGULAR_SPEED_RAD_S,
+            "rad/s",
+        ),
+    ] {
+        if speed * speed_scale < min {
+            return Err(bad(
+                at("speed_scale"),
+                format!(
+                    "motion.{what} {speed} {unit} times speed_scale {speed_scale} is {:.3e} \
+                     {unit}, below the slowest allowed {min:.3e} {unit} (a step would last \
+                     over {} s)",
+                    speed * speed_scale,
+                    bounds::MAX_STEP_SECONDS
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// What each kind of step needs.
@@ -786,5 +835,73 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("stop_force"), "{e}");
+    }
+}
+
+/// Property tests of the task reader (issue 18 item 6): a task file with any span replaced
+/// by arbitrary text is read or rejected, never a panic; an edited number is either
+/// accepted or rejected with an error that names a field.
+#[cfg(test)]
+mod proptests {
+    use super::*;
+    use proptest::prelude::*;
+
+    const CRADLE: &str = include_str!("../../../../tasks/cradle.toml");
+
+    fn load(text: &str) -> Result<LoadedTask, TaskError> {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tasks");
+        LoadedTask::from_toml_str(text, "cradle.toml", &dir)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig {
+            cases: 64,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(18),
+            ..ProptestConfig::default()
+        })]
+
+        #[test]
+        fn spliced_task_text_never_panics(
+            at in 0..CRADLE.len(),
+            len in 0usize..40,
+            junk in "[ -~\n]{0,30}",
+        ) {
+            let (a, b) = (at, (at + len).min(CRADLE.len()));
+            if CRADLE.is_char_boundary(a) && CRADLE.is_char_boundary(b) {
+                let text = format!("{}{junk}{}", &CRADLE[..a], &CRADLE[b..]);
+                let _ = load(&text);
+            }
+        }
+
+        #[test]
+        fn a_changed_number_is_accepted_or_named(
+            k in 0usize..200,
+            v in prop_oneof![
+                Just(f64::NAN), Just(f64::INFINITY), Just(-1e308), Just(1e308), Just(0.0),
+                -10.0..10.0f64, -1e-300..1e-300f64,
+            ],
+        ) {
+            // The k-th `= <number>` of the file.
+            let mut spots = CRADLE.match_indices("= ").filter_map(|(i, _)| {
+                let rest = &CRADLE[i + 2..];
+                let end = rest.find(|c: char| c.is_whitespace()).unwrap_or(rest.len());
+                rest[..end].parse::<f64>().ok().map(|_| (i + 2, i + 2 + end))
+            });
+            if let Some((a, b)) = spots.nth(k % 40) {
+                // TOML spells the special values in lower case.
+                let lit = if v.is_nan() {
+                    "nan".to_string()
+                } else if v.is_infinite() {
+                    (if v > 0.0 { "inf" } else { "-inf" }).to_string()
+                } else {
+                    format!("{v:?}")
+                };
+                let text = format!("{}{lit}{}", &CRADLE[..a], &CRADLE[b..]);
+                if let Err(e) = load(&text) {
+                    let s = e.to_string();
+                    prop_assert!(s.contains("cradle.toml") && !s.contains('\n'), "{s}");
+                }
+            }
+        }
     }
 }
