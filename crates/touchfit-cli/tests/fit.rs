@@ -161,7 +161,7 @@ fn bad_inputs_fail_with_one_clear_line() {
         assert!(err.contains(expect), "{name}: {err}");
     }
     let (ok, _, err) = run(&["fit", "/nonexistent/fit.json"]);
-    assert!(!ok && err.contains("reading"), "{err}");
+    assert!(!ok && err.contains("cannot read"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
 
