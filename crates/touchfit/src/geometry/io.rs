@@ -573,7 +573,7 @@ mod tests {
         let no_end = ascii.rfind("endsolid").unwrap();
         let mid_number = ascii.rfind("vertex").unwrap() + 12;
         for cut in [no_end, mid_number, ascii.len() / 2, ascii.len() / 3 + 7] {
-            let e = parse_stl("cut.stl", ascii[..cut].as_bytes()).unwrap_err();
+            let e = parse_stl("cut.stl", &ascii.as_bytes()[..cut]).unwrap_err();
             assert!(
                 matches!(e, GeometryError::Parse { .. }),
                 "cut at {cut}: {e}"

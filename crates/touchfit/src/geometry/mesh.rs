@@ -477,7 +477,7 @@ fn check_face_planes(
         c /= f.len() as f64;
         // Normalise before comparing areas: squaring `size` overflows for huge meshes.
         let len = n.norm();
-        if !(len / size > 1e-12 * size) {
+        if !len.is_finite() || len / size <= 1e-12 * size {
             return Err(GeometryError::BadFace {
                 mesh: mesh.name.clone(),
                 face: fi,

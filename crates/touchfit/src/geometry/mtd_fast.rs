@@ -537,7 +537,10 @@ fn supporting_normals(r: &[Vector3<f64>], u: &Vector3<f64>, tol: f64) -> Vec<Vec
 pub(crate) fn check_placement(m: &ConvexMesh, x: &Pose) -> Result<(), GeometryError> {
     let t = x.translation.vector;
     let worst = t.amax();
-    if !(worst <= MAX_MESH_COORDINATE) || !x.rotation.coords.iter().all(|c| c.is_finite()) {
+    if worst.is_nan()
+        || worst > MAX_MESH_COORDINATE
+        || !x.rotation.coords.iter().all(|c| c.is_finite())
+    {
         return Err(GeometryError::OutOfRange {
             mesh: m.name().to_string(),
             what: "the placement's translation",

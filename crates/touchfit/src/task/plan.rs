@@ -181,7 +181,7 @@ fn push_straight(
     let turn = a.rotation.angle_to(&b.rotation);
     let seconds = (travel / (task.motion.max_linear_speed * step.speed_scale))
         .max(turn / (task.motion.max_angular_speed * step.speed_scale));
-    if !(seconds <= bounds::MAX_STEP_SECONDS) {
+    if seconds.is_nan() || seconds > bounds::MAX_STEP_SECONDS {
         return Err(PlanError::TooLong {
             step: step.name.clone(),
             seconds,
