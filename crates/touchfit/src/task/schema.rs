@@ -73,7 +73,7 @@ impl PoseSpec {
                 format!(
                     "must be within +-{} m, found {}",
                     bounds::MAX_COORDINATE_M,
-                    t[i]
+                    super::validate::num(t[i])
                 ),
             ));
         }

@@ -23,6 +23,16 @@ use std::path::Path;
 /// Makes the error for a field: `bad(field, message)`.
 pub(super) type Bad<'a> = &'a dyn Fn(String, String) -> TaskError;
 
+/// A number for a message: plain when of ordinary size, in exponent form otherwise
+/// (`1e308` rather than its 309 digits).
+pub(super) fn num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
+        format!("{v:.6e}").replace(".000000e", "e")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// Positive, finite and at most `max` (`unit` names the unit in the message).
 pub(super) fn positive_at_most(
     v: f64,
@@ -36,7 +46,7 @@ pub(super) fn positive_at_most(
     } else {
         Err(bad(
             field.to_string(),
-            format!("must be in (0, {max}] {unit}, found {v}"),
+            format!("must be in (0, {}] {unit}, found {}", num(max), num(v)),
         ))
     }
 }
@@ -54,7 +64,12 @@ pub(super) fn within(
     } else {
         Err(bad(
             field.to_string(),
-            format!("must be in [{lo}, {hi}] {unit}, found {v}"),
+            format!(
+                "must be in [{}, {}] {unit}, found {}",
+                num(lo),
+                num(hi),
+                num(v)
+            ),
         ))
     }
 }
@@ -64,7 +79,10 @@ fn bounded_vector(v: &[f64; 3], max: f64, field: &str, bad: Bad<'_>) -> Result<(
     match v.iter().position(|x| !(x.is_finite() && x.abs() <= max)) {
         Some(i) => Err(bad(
             format!("{field}[{i}]"),
-            format!("must be a finite number within +-{max} m, found {}", v[i]),
+            format!(
+                "must be a finite number within +-{max} m, found {}",
+                num(v[i])
+            ),
         )),
         None => Ok(()),
     }
@@ -794,6 +812,15 @@ mod tests {
             e.contains("start_joints") && e.contains("invalid length 8"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn numbers_in_messages_are_short() {
+        assert_eq!(num(1e308), "1e308");
+        assert_eq!(num(1e300), "1e300");
+        assert_eq!(num(0.03), "0.03");
+        assert_eq!(num(1.5e-6), "1.500000e-6");
+        assert_eq!(num(f64::NAN), "NaN");
     }
 
     #[test]
