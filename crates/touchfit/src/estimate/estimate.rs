@@ -96,7 +96,7 @@ impl Estimate {
     pub fn sigma(&self) -> DVector<f64> {
         DVector::from_iterator(
             self.params.len(),
-            (0..self.params.len()).map(|i| self.covariance[(i, i)].max(0.0).sqrt()),
+            (0..self.params.len()).map(|i| std_dev(self.covariance[(i, i)])),
         )
     }
 
@@ -104,7 +104,17 @@ impl Estimate {
     #[must_use]
     pub fn get(&self, name: &str) -> Option<(f64, f64)> {
         let i = self.names.iter().position(|n| n == name)?;
-        Some((self.params[i], self.covariance[(i, i)].max(0.0).sqrt()))
+        Some((self.params[i], std_dev(self.covariance[(i, i)])))
+    }
+}
+
+/// The square root of a variance, rounding noise below zero clamped to 0 and NaN kept
+/// (`f64::max` would turn an undetermined NaN variance into a sigma of 0).
+fn std_dev(variance: f64) -> f64 {
+    if variance.is_nan() {
+        f64::NAN
+    } else {
+        variance.max(0.0).sqrt()
     }
 }
 
@@ -278,6 +288,19 @@ mod tests {
         let (cov, rms) = least_squares_covariance(&j, &r, &names(&["a", "b", "c"])).unwrap();
         assert!(cov.iter().all(|v| v.is_nan()), "{cov}");
         assert!(rms > 0.0);
+        let e = Estimate {
+            names: names(&["a", "b", "c"]),
+            params: DVector::zeros(3),
+            covariance: cov,
+            rms,
+            residuals: 3,
+            iterations: 1,
+            converged: true,
+            method: "svd".into(),
+        };
+        assert!(!e.sigma_determined());
+        assert!(e.sigma().iter().all(|s| s.is_nan()), "{}", e.sigma());
+        assert!(e.get("b").unwrap().1.is_nan());
         // One more residual: a finite covariance.
         let j4 = j.insert_row(3, 0.0);
         let mut j4 = j4;
