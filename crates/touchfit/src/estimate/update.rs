@@ -181,6 +181,23 @@ pub fn update_from_plane_fit_free(
 
 #[cfg(test)]
 mod tests {
+    /// Issue 18: a normal of [1e308, 0, 0] overflowed to a zero normal (a 0 deg turn).
+    #[test]
+    fn huge_and_tiny_face_normals_are_normalised() {
+        let p = Vector3::new(0.1, 0.0, 0.0);
+        let unit = FacePlane::from_point(&Vector3::x(), &p).unwrap();
+        for n in [
+            Vector3::new(1e308, 0.0, 0.0),
+            Vector3::new(1e-310, 0.0, 0.0),
+        ] {
+            let f = FacePlane::from_point(&n, &p).unwrap();
+            assert_eq!(f.normal, unit.normal);
+            assert_eq!(f.offset, unit.offset);
+        }
+        assert!(FacePlane::from_point(&Vector3::new(f64::NAN, 0.0, 0.0), &p).is_err());
+        assert!(FacePlane::from_point(&Vector3::zeros(), &p).is_err());
+    }
+
     use super::*;
     use crate::estimate::plane::fit_plane_orthogonal;
     use crate::math::pose_from_row_major;
