@@ -9,6 +9,8 @@
 mod file;
 mod urdf;
 mod urdf_export;
+pub(crate) use file::exact;
+pub use file::{read_regular_file, MAX_MODEL_FILE_BYTES};
 
 use crate::math::{Joints, DOF};
 use nalgebra::{Matrix3, Rotation3, Vector3};
@@ -93,6 +95,16 @@ pub struct ArmModel {
     pub control: ControlDefaults,
 }
 
+/// A model file's text: a regular file of at most [`MAX_MODEL_FILE_BYTES`], UTF-8.
+fn read_model_text(path: &Path) -> Result<String, ModelError> {
+    let io = |message: String| ModelError::Io {
+        path: path.display().to_string(),
+        message,
+    };
+    let bytes = read_regular_file(path, MAX_MODEL_FILE_BYTES).map_err(|e| io(e.to_string()))?;
+    String::from_utf8(bytes).map_err(|_| io("not UTF-8 text".into()))
+}
+
 impl ArmModel {
     /// The 7-DOF Barrett WAM with wrist: Table 1, Table 2, libbarrett's "wam7w" inertias.
     ///
@@ -117,11 +129,7 @@ impl ArmModel {
     /// Reads a model from a TOML file.
     pub fn from_toml_file(path: impl AsRef<Path>) -> Result<ArmModel, ModelError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
-        Self::from_toml_str(&text, &path.display().to_string())
+        Self::from_toml_str(&read_model_text(path)?, &path.display().to_string())
     }
 
     /// Parses a model from URDF text (a serial chain with 7 revolute joints; see
@@ -149,11 +157,7 @@ impl ArmModel {
     /// Reads a model from a URDF file ([`ArmModel::from_urdf_str`]).
     pub fn from_urdf(path: impl AsRef<Path>) -> Result<ArmModel, ModelError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
-        Self::from_urdf_str(&text, &path.display().to_string())
+        Self::from_urdf_str(&read_model_text(path)?, &path.display().to_string())
     }
 
     /// Reads a model file: URDF if its name ends in `.urdf` (any case), TOML otherwise.
