@@ -22,6 +22,7 @@ pub fn forces_png(
     let good = check_input(path, samples, steps)?;
     let ((t_lo, t_hi), (f_lo, f_hi)) = ranges(&good, steps);
 
+    super::font::register()?;
     let root = BitMapBackend::new(path, FIG_SIZE).into_drawing_area();
     root.fill(&WHITE)?;
     let area = root.titled(title, (FONT, 24))?;

@@ -10,9 +10,10 @@
 //! One file per figure ([`forces`], [`topview`], [`success`]); [`footprint`] projects part B
 //! for the top view; [`stats`] holds the Wilson interval the sweep computes its bins' error
 //! bars with (statistics, not drawing: it is here only until it moves to the experiment
-//! crate). This file holds what the figures share: the palette, font and sizes, the plain
+//! crate). This file holds what the figures share: the palette, the font (embedded, [`font`]) and sizes, the plain
 //! data types the callers fill in, and the axis and text helpers.
 
+mod font;
 mod footprint;
 mod forces;
 mod success;
@@ -33,7 +34,8 @@ use plotters::prelude::*;
 /// A chart with f64 axes both ways, as every figure here draws.
 type XyChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
-/// Font family for all text; fontconfig resolves it (DejaVu Sans on a stock Linux).
+/// Font family for all text: the name the embedded DejaVu Sans is registered under
+/// ([`font::register`]).
 const FONT: &str = "sans-serif";
 /// Colours of Fx, Fy, Fz (tab10 red, green, blue: distinguishable, also in greyscale order).
 const FORCE_COLOURS: [RGBColor; 3] = [

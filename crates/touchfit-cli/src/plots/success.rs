@@ -252,6 +252,7 @@ pub fn success_png(
             );
         }
     }
+    super::font::register()?;
     let root = BitMapBackend::new(path, SUCCESS_SIZE).into_drawing_area();
     root.fill(&WHITE)?;
     let area = root.titled(title, (FONT, 24))?;

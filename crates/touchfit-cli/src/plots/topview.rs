@@ -27,6 +27,7 @@ pub fn topview_png(
     let (x_lo, x_hi) = padded(x_lo, x_hi, 0.06);
     let (y_lo, y_hi) = padded(y_lo, y_hi, 0.06);
 
+    super::font::register()?;
     let root = BitMapBackend::new(path, FIG_SIZE).into_drawing_area();
     root.fill(&WHITE)?;
     let area = root.titled(title, (FONT, 24))?;
