@@ -10,6 +10,7 @@ mod args;
 mod bench;
 mod cmd;
 mod plots;
+mod task_file;
 
 #[derive(Debug, Parser)]
 #[command(

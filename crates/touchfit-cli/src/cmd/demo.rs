@@ -6,7 +6,8 @@
 //! `OUT/<scenario>-<estimation|nominal>/`.
 
 use crate::cmd::run::write_run_files;
-use anyhow::{bail, Context, Result};
+use crate::task_file::TaskFile;
+use anyhow::{Context, Result};
 use clap::Args;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -17,9 +18,10 @@ use touchfit_lab::LabError;
 /// Arguments of `touchfit demo`.
 #[derive(Debug, Args)]
 pub struct DemoArgs {
-    /// The task file; its `[[truth.scenarios]]` are the rows of the table.
-    #[arg(long, default_value = "tasks/cradle.toml")]
-    pub task: PathBuf,
+    /// The task file; its `[[truth.scenarios]]` are the rows of the table (default: the
+    /// cradle task built into the binary, a copy of tasks/cradle.toml).
+    #[arg(long)]
+    pub task: Option<PathBuf>,
     /// Output folder.
     #[arg(long, default_value = "out/demo")]
     pub out: PathBuf,
@@ -36,13 +38,7 @@ pub struct DemoArgs {
 
 /// Runs the command.
 pub fn run(a: &DemoArgs) -> Result<()> {
-    if !a.task.exists() {
-        bail!(
-            "task file {} not found: run from the repository root or pass --task",
-            a.task.display()
-        );
-    }
-    let LoadedTask { task, truth } = LoadedTask::from_file(&a.task)?;
+    let LoadedTask { task, truth } = TaskFile::read(a.task.as_deref())?.load()?;
     let truth = truth.ok_or_else(|| LabError::NoTruth {
         task: task.name.clone(),
     })?;

@@ -1,6 +1,7 @@
 //! `touchfit run`: one simulated assembly of a task, with report, logs and plots.
 
 use crate::plots::{self, Outline, OutlineStyle};
+use crate::task_file::TaskFile;
 use anyhow::{Context, Result};
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -10,8 +11,8 @@ use touchfit_lab::{LabError, RunOptions, RunOutcome};
 /// Arguments of `touchfit run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// The task file (TOML), e.g. tasks/cradle.toml.
-    pub task: PathBuf,
+    /// The task file (TOML), e.g. tasks/cradle.toml (default: the built-in cradle task).
+    pub task: Option<PathBuf>,
     /// Run on the nominal x_wb throughout (no estimation).
     #[arg(long)]
     pub no_estimation: bool,
@@ -81,7 +82,7 @@ pub fn write_run_files(task: &Task, o: &RunOutcome, dir: &Path) -> Result<()> {
 
 /// Runs the command.
 pub fn run(a: &RunArgs) -> Result<()> {
-    let LoadedTask { task, truth } = LoadedTask::from_file(&a.task)?;
+    let LoadedTask { task, truth } = TaskFile::read(a.task.as_deref())?.load()?;
     let truth = truth.ok_or_else(|| LabError::NoTruth {
         task: task.name.clone(),
     })?;
