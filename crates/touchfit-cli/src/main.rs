@@ -43,6 +43,8 @@ enum Command {
     Run(cmd::run::RunArgs),
     /// Success rate against B's initial pose error, with and without estimation.
     Sweep(cmd::sweep::SweepArgs),
+    /// Join the folders of a sweep's shards (`sweep --shard K/N`) into one sweep's output.
+    SweepMerge(cmd::sweep_merge::SweepMergeArgs),
     /// Speed figures measured side by side in one run (medians and ratios).
     Bench(bench::BenchArgs),
     /// Render the report figures from synthetic data (smoke test of plotting and fonts).
@@ -89,6 +91,7 @@ fn main() -> ExitCode {
         Command::Mtd(a) => cmd::mtd::run(&a),
         Command::Run(a) => cmd::run::run(&a),
         Command::Sweep(a) => cmd::sweep::run(&a),
+        Command::SweepMerge(a) => cmd::sweep_merge::run(&a),
         Command::Bench(a) => bench::run(&a),
         Command::PlotsSelftest(a) => cmd::plots_selftest::run(&a),
     };

@@ -10,3 +10,4 @@ pub mod mtd;
 pub mod plots_selftest;
 pub mod run;
 pub mod sweep;
+pub mod sweep_merge;

@@ -1,24 +1,28 @@
 //! `touchfit sweep`: success rate against the initial error of B, with and without
 //! estimation. The draws, trials, bins, resume and summary are the lab's
-//! (`touchfit_lab::sweep`); this file parses the arguments, shows progress, writes
-//! sweep.json and success.png and prints the summary.
+//! (`touchfit_lab::sweep`), and so are the shards; this file parses the arguments, shows
+//! progress, writes sweep.json and success.png and prints the summary (also for
+//! `touchfit sweep-merge`).
 
 use crate::plots::{self, Bin};
+use crate::task_file::TaskFile;
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 use touchfit::task::{preflight, LoadedTask};
-use touchfit_lab::sweep::{run_trials, summarise, SweepMeta, SweepOutput, SweepSpec};
+use touchfit_lab::sweep::{
+    run_trials, summarise, Shard, SweepMeta, SweepOutput, SweepRecord, SweepSpec,
+};
 use touchfit_lab::LabError;
 
 /// Arguments of `touchfit sweep`.
 #[derive(Debug, Args)]
 pub struct SweepArgs {
-    /// The task file (TOML), e.g. tasks/cradle.toml.
-    pub task: PathBuf,
+    /// The task file (TOML), e.g. tasks/cradle.toml (default: the built-in cradle task).
+    pub task: Option<PathBuf>,
     /// Number of trials (each runs with and without estimation).
     #[arg(long)]
     pub trials: usize,
@@ -43,6 +47,13 @@ pub struct SweepArgs {
     /// Number of bins over offset and over angle in the summary.
     #[arg(long, default_value_t = 7)]
     pub bins: usize,
+    /// Run only shard K of N, the trials i with i mod N = K (e.g. 0/3), for a sweep split
+    /// across machines; `touchfit sweep-merge` joins the shards' folders.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
+    /// Print sweep.json's content on stdout instead of the summary table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 fn progress_bar(trials: usize, done: usize) -> ProgressBar {
@@ -70,18 +81,21 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         max_angle_deg: a.max_angle_deg,
         seed: a.seed,
         bins: a.bins,
+        shard: a.shard,
     };
     spec.check()?;
-    let LoadedTask { task, truth } = LoadedTask::from_file(&a.task)?;
+    let file = TaskFile::read(a.task.as_deref())?;
+    let LoadedTask { task, truth } = file.load()?;
     let truth = truth.ok_or_else(|| LabError::NoTruth {
         task: task.name.clone(),
     })?;
     preflight(&task).map_err(|failure| LabError::preflight(&task.name, failure))?;
-    let (output, mut done) =
-        SweepOutput::open(&a.out, &SweepMeta::of(&task.name, &spec), a.resume)?;
+    let meta = SweepMeta::of(&task.name, &spec).with_task_file(&file.origin, &file.sha256());
+    let (output, mut done) = SweepOutput::open(&a.out, &meta, a.resume)?;
     let finished = done.iter().map(|r| r.trial).collect();
     let todo = spec.draws_except(&finished);
-    let bar = progress_bar(a.trials, done.len());
+    let total = a.shard.map_or(a.trials, |s| s.len_of(a.trials));
+    let bar = progress_bar(total, done.len());
     let jobs = a.jobs.unwrap_or_else(rayon::current_num_threads).max(1);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
@@ -99,22 +113,42 @@ pub fn run(a: &SweepArgs) -> Result<()> {
     done.extend(rows?);
     done.sort_by_key(|r| r.trial);
     let wall = t0.elapsed().as_secs_f64();
-    let n = done.len();
     let record = summarise(&task, &spec, done, wall);
-    let json_path = a.out.join("sweep.json");
-    std::fs::write(&json_path, serde_json::to_string_pretty(&record)?)
+    write_record(&a.out, &record)?;
+    print_record(&a.out, &record, a.json)
+}
+
+/// Writes sweep.json and success.png of `record` into `out`.
+pub fn write_record(out: &Path, record: &SweepRecord) -> Result<()> {
+    let json_path = out.join("sweep.json");
+    std::fs::write(&json_path, serde_json::to_string_pretty(record)?)
         .with_context(|| format!("cannot write {}", json_path.display()))?;
     let sm = &record.summary;
+    let shard = record
+        .shard
+        .map_or(String::new(), |s| format!(", shard {s}"));
     plots::success_png(
-        &a.out.join("success.png"),
+        &out.join("success.png"),
         &sm.by_offset,
         &sm.by_angle,
         &plots::dissertation_markers(),
         &format!(
-            "{}: seated against the initial error of B ({n} trials)",
-            task.name
+            "{}: seated against the initial error of B ({} trials{shard})",
+            record.task, record.finished
         ),
-    )?;
+    )
+}
+
+/// Prints sweep.json's content (`json`) or the summary table.
+pub fn print_record(out: &Path, record: &SweepRecord, json: bool) -> Result<()> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(record)?);
+        return Ok(());
+    }
+    let (n, sm, wall) = (record.finished, &record.summary, record.wall_time_s);
+    if let Some(s) = record.shard {
+        println!("shard {s} of a sweep of {} trials", record.trials);
+    }
     println!(
         "{n} trials: seated with estimation {:.0} %, without {:.0} %",
         sm.success_estimation.unwrap_or(f64::NAN) * 100.0,
@@ -136,7 +170,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
     }
     println!(
         "wrote {}/sweep.csv, sweep.json, success.png ({wall:.0} s)",
-        a.out.display()
+        out.display()
     );
     Ok(())
 }

@@ -1,16 +1,20 @@
 //! Sweeps: success rate against the initial error of B, with and without estimation (beyond
 //! the dissertation's three trials, Fig. 41). Draws ([`draw`]), one trial ([`run_trial`]),
 //! bins with Wilson intervals ([`bins`]), the summary (sweep.json) and sweep.csv with resume
-//! ([`output`]).
+//! ([`output`]); a sweep split across machines ([`Shard`]) and its parts merged ([`merge`]).
 
 mod bins;
 mod draw;
+mod merge;
 mod output;
+mod shard;
 mod trial;
 
 pub use bins::{bins, in_bin, Bin};
 pub use draw::{draw, true_pose, Draw, DRAW_DESCRIPTION};
+pub use merge::{merge, read_shard, write_merged, MergeError, Merged, ShardDir};
 pub use output::{read_rows, SweepMeta, SweepOutput};
+pub use shard::Shard;
 pub use trial::{run_trial, TrialRow};
 
 use crate::stats::{median, rate, wilson_interval, Z95};
@@ -36,6 +40,8 @@ pub struct SweepSpec {
     pub seed: u64,
     /// Number of bins over offset and over angle.
     pub bins: usize,
+    /// Run only this shard's trials (`None`: all of them).
+    pub shard: Option<Shard>,
 }
 
 impl SweepSpec {
@@ -67,14 +73,31 @@ impl SweepSpec {
         if self.bins == 0 {
             return bad("--bins", "must be at least 1".into());
         }
+        if let Some(sh) = self.shard {
+            if sh.index >= self.trials {
+                return bad(
+                    "--shard",
+                    format!(
+                        "{sh}: shard {} gets no trial of {} (use at most {} shards)",
+                        sh.index, self.trials, self.trials
+                    ),
+                );
+            }
+        }
         Ok(())
     }
 
-    /// The draws of the trials not yet finished.
+    /// Whether this sweep (or its shard) runs trial `trial`.
+    #[must_use]
+    pub fn runs(&self, trial: usize) -> bool {
+        trial < self.trials && self.shard.is_none_or(|s| s.holds(trial))
+    }
+
+    /// The draws of the trials (of this shard, if sharded) not yet finished.
     #[must_use]
     pub fn draws_except(&self, finished: &std::collections::HashSet<usize>) -> Vec<Draw> {
         (0..self.trials)
-            .filter(|i| !finished.contains(i))
+            .filter(|&i| self.runs(i) && !finished.contains(&i))
             .map(|i| {
                 draw(
                     self.seed,
@@ -115,8 +138,11 @@ pub struct SweepRecord {
     pub schema_version: u32,
     /// Task name.
     pub task: String,
-    /// Trials asked for.
+    /// Trials asked for (in the whole sweep, also in a shard's sweep.json).
     pub trials: usize,
+    /// The shard this record covers; absent for a whole sweep (also a merged one).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shard: Option<Shard>,
     /// Trials finished.
     pub finished: usize,
     /// Seed of the draws.
@@ -176,6 +202,17 @@ pub fn sweep_bins(spec: &SweepSpec, rows: &[TrialRow]) -> (Vec<Bin>, Vec<Bin>) {
 /// sweep.json's content from the finished rows (in trial order).
 #[must_use]
 pub fn summarise(task: &Task, spec: &SweepSpec, rows: Vec<TrialRow>, wall_s: f64) -> SweepRecord {
+    summarise_rows(&task.name, spec, rows, wall_s)
+}
+
+/// [`summarise`] by the task's name alone (what a merge of shards knows of the task).
+#[must_use]
+pub fn summarise_rows(
+    task_name: &str,
+    spec: &SweepSpec,
+    rows: Vec<TrialRow>,
+    wall_s: f64,
+) -> SweepRecord {
     let n = rows.len();
     let with = rows.iter().filter(|r| r.seated_estimation).count();
     let without = rows.iter().filter(|r| r.seated_nominal).count();
@@ -198,8 +235,9 @@ pub fn summarise(task: &Task, spec: &SweepSpec, rows: Vec<TrialRow>, wall_s: f64
         .collect();
     SweepRecord {
         schema_version: SWEEP_SCHEMA_VERSION,
-        task: task.name.clone(),
+        task: task_name.to_string(),
         trials: spec.trials,
+        shard: spec.shard,
         finished: n,
         seed: spec.seed,
         max_offset_m: spec.max_offset_m,

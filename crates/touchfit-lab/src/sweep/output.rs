@@ -1,7 +1,7 @@
 //! sweep.csv, written a row at a time as trials finish, and the resume of an interrupted
 //! sweep from it (with sweep-args.json saying what the sweep was).
 
-use super::{SweepSpec, TrialRow};
+use super::{Shard, SweepSpec, TrialRow};
 use crate::LabError;
 use serde::{Deserialize, Serialize};
 use std::fs::File;
@@ -9,7 +9,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-/// sweep-args.json: what a sweep in a folder was run with, checked by `--resume`.
+/// sweep-args.json: what a sweep in a folder was run with, checked by `--resume` and by a
+/// merge of shards. The fields after `max_angle_deg` came later: a sweep-args.json written
+/// before them reads them as `None` (unknown), and checks skip what is unknown.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepMeta {
     /// Task name.
@@ -22,10 +24,24 @@ pub struct SweepMeta {
     pub max_offset_m: f64,
     /// Largest rotation (deg).
     pub max_angle_deg: f64,
+    /// Number of bins of the summary.
+    #[serde(default)]
+    pub bins: Option<usize>,
+    /// The shard of the sweep this folder holds (`None`: the whole sweep).
+    #[serde(default)]
+    pub shard: Option<Shard>,
+    /// The task file as given on the command line (or the built-in task's name); where it
+    /// was, for people: the checks compare `task_sha256`, which does not depend on the path.
+    #[serde(default)]
+    pub task_file: Option<String>,
+    /// SHA-256 of the task file's text (lower-case hex).
+    #[serde(default)]
+    pub task_sha256: Option<String>,
 }
 
 impl SweepMeta {
-    /// The meta data of a sweep of `task` by `spec`.
+    /// The meta data of a sweep of `task` by `spec` (the task file unrecorded; see
+    /// [`SweepMeta::with_task_file`]).
     #[must_use]
     pub fn of(task: &str, spec: &SweepSpec) -> SweepMeta {
         SweepMeta {
@@ -34,6 +50,20 @@ impl SweepMeta {
             seed: spec.seed,
             max_offset_m: spec.max_offset_m,
             max_angle_deg: spec.max_angle_deg,
+            bins: Some(spec.bins),
+            shard: spec.shard,
+            task_file: None,
+            task_sha256: None,
+        }
+    }
+
+    /// The same, recording the task file and the SHA-256 of its text.
+    #[must_use]
+    pub fn with_task_file(self, file: &str, sha256: &str) -> SweepMeta {
+        SweepMeta {
+            task_file: Some(file.to_string()),
+            task_sha256: Some(sha256.to_string()),
+            ..self
         }
     }
 
@@ -53,6 +83,15 @@ impl SweepMeta {
         if self.max_angle_deg != other.max_angle_deg {
             let (a, b) = (self.max_angle_deg, other.max_angle_deg);
             return Some(("max_angle_deg", a.to_string(), b.to_string()));
+        }
+        if self.shard != other.shard {
+            let show = |s: Option<Shard>| s.map_or("none".to_string(), |s| s.to_string());
+            return Some(("shard", show(self.shard), show(other.shard)));
+        }
+        if let (Some(a), Some(b)) = (&self.task_sha256, &other.task_sha256) {
+            if a != b {
+                return Some(("the task file's SHA-256", a.clone(), b.clone()));
+            }
         }
         None
     }
@@ -74,6 +113,15 @@ pub fn read_rows(path: &Path) -> Result<Vec<TrialRow>, LabError> {
         rows.push(row);
     }
     Ok(rows)
+}
+
+/// Writes `rows` as a whole sweep.csv (header first) at `path`.
+pub(super) fn write_rows(path: &Path, rows: &[TrialRow]) -> Result<(), LabError> {
+    let mut text = String::new();
+    for (k, r) in rows.iter().enumerate() {
+        text.push_str(&csv_line(r, k == 0)?);
+    }
+    std::fs::write(path, text).map_err(|e| LabError::io(path, e))
 }
 
 fn csv_line(row: &TrialRow, header: bool) -> Result<String, LabError> {
@@ -127,15 +175,12 @@ impl SweepOutput {
                 )));
             }
             done = read_rows(&path)?;
-            let mut text = String::new();
-            for (k, r) in done.iter().enumerate() {
-                text.push_str(&csv_line(r, k == 0)?);
-            }
-            std::fs::write(&path, text).map_err(|e| LabError::io(&path, e))?;
-        } else {
-            let text = serde_json::to_string_pretty(meta).expect("plain data serialises");
-            std::fs::write(&meta_path, text).map_err(|e| LabError::io(&meta_path, e))?;
+            write_rows(&path, &done)?;
         }
+        // Written also on a resume: it may raise the trial count, and a sweep-args.json from
+        // before the later fields gains them.
+        let text = serde_json::to_string_pretty(meta).expect("plain data serialises");
+        std::fs::write(&meta_path, text).map_err(|e| LabError::io(&meta_path, e))?;
         let file = std::fs::OpenOptions::new()
             .create(true)
             .append(true)
@@ -177,6 +222,7 @@ mod tests {
             max_angle_deg: 30.0,
             seed: 1,
             bins: 7,
+            shard: None,
         };
         let meta = SweepMeta::of("t", &spec);
         let (out, done) = SweepOutput::open(&dir, &meta, false).unwrap();
