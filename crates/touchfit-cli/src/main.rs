@@ -3,7 +3,7 @@
 //! Each subcommand lives in `cmd/<name>.rs` and returns `anyhow::Result<()>`; errors print as
 //! one line on stderr with a non-zero exit code.
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use std::process::ExitCode;
 
 mod args;
@@ -50,6 +50,8 @@ enum Command {
     /// Render the report figures from synthetic data (smoke test of plotting and fonts).
     #[command(hide = true)]
     PlotsSelftest(cmd::plots_selftest::PlotsSelftestArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell) on stdout.
+    Completions(cmd::completions::CompletionsArgs),
 }
 
 fn main() -> ExitCode {
@@ -94,6 +96,7 @@ fn main() -> ExitCode {
         Command::SweepMerge(a) => cmd::sweep_merge::run(&a),
         Command::Bench(a) => bench::run(&a),
         Command::PlotsSelftest(a) => cmd::plots_selftest::run(&a),
+        Command::Completions(a) => cmd::completions::run(&a, &mut Cli::command()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

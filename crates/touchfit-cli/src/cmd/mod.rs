@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod completions;
 pub mod convert;
 pub mod demo;
 pub mod fit;

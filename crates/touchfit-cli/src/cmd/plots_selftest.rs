@@ -1,6 +1,5 @@
 //! `touchfit plots-selftest --out DIR` (hidden): renders the three report figures from
-//! synthetic data, a smoke test of the plotting and font setup (fontconfig must find a
-//! sans-serif font such as DejaVu Sans).
+//! synthetic data, a smoke test of the plotting and of the font compiled into the binary.
 
 use crate::plots::{
     dissertation_markers, footprint, forces_png, success_png, topview_png, wilson_interval, Bin,
@@ -17,6 +16,9 @@ pub struct PlotsSelftestArgs {
     /// Folder for forces.png, topview.png and success.png (created if missing).
     #[arg(long)]
     pub out: PathBuf,
+    /// Print {"files": [paths written]} as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Runs the command.
@@ -25,10 +27,18 @@ pub fn run(a: &PlotsSelftestArgs) -> Result<()> {
     forces(&a.out.join("forces.png"))?;
     topview(&a.out.join("topview.png"))?;
     success(&a.out.join("success.png"))?;
-    println!(
-        "wrote forces.png, topview.png, success.png to {}",
-        a.out.display()
-    );
+    if a.json {
+        let files: Vec<String> = ["forces.png", "topview.png", "success.png"]
+            .iter()
+            .map(|f| a.out.join(f).display().to_string())
+            .collect();
+        println!("{}", serde_json::json!({ "files": files }));
+    } else {
+        println!(
+            "wrote forces.png, topview.png, success.png to {}",
+            a.out.display()
+        );
+    }
     Ok(())
 }
 
