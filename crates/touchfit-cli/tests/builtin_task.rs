@@ -36,9 +36,11 @@ fn run_without_a_task_uses_the_built_in_cradle_from_any_folder() {
 fn a_task_path_given_still_wins_and_a_wrong_one_is_named() {
     let cwd = empty_dir("builtin-path");
     let cradle = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tasks/cradle.toml");
-    let text = std::fs::read_to_string(cradle)
-        .unwrap()
-        .replacen("name = \"cradle\"", "name = \"cradle-copy\"", 1);
+    let text = std::fs::read_to_string(cradle).unwrap().replacen(
+        "name = \"cradle\"",
+        "name = \"cradle-copy\"",
+        1,
+    );
     std::fs::write(cwd.join("copy.toml"), text).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_touchfit"))
         .current_dir(&cwd)

@@ -54,14 +54,27 @@ fn every_command_but_completions_takes_json() {
     let mut all = Vec::new();
     leaves(Vec::new(), &mut all);
     let names: Vec<String> = all.iter().map(|(p, _)| p.join(" ")).collect();
-    for expected in ["demo", "sweep", "sweep-merge", "kinematics-demo", "completions"] {
-        assert!(names.iter().any(|n| n == expected), "{expected} not in {names:?}");
+    for expected in [
+        "demo",
+        "sweep",
+        "sweep-merge",
+        "kinematics-demo",
+        "completions",
+    ] {
+        assert!(
+            names.iter().any(|n| n == expected),
+            "{expected} not in {names:?}"
+        );
     }
     for (path, help) in &all {
         if path.first().map(String::as_str) == Some("completions") {
             continue;
         }
-        assert!(help.contains("--json"), "touchfit {} has no --json", path.join(" "));
+        assert!(
+            help.contains("--json"),
+            "touchfit {} has no --json",
+            path.join(" ")
+        );
     }
 }
 
@@ -73,26 +86,46 @@ fn kinematics_demo_json_holds_the_three_sections() {
     assert_eq!(fk.len(), 4);
     // Zero configuration: straight up at l1 + l2 + l3 = 0.91 m.
     assert_eq!(fk[0]["name"], "zero");
-    assert!((fk[0]["position_m"][2].as_f64().unwrap() - 0.91).abs() < 1e-9, "{}", fk[0]);
+    assert!(
+        (fk[0]["position_m"][2].as_f64().unwrap() - 0.91).abs() < 1e-9,
+        "{}",
+        fk[0]
+    );
     let branches = v["ik"]["branches"].as_array().unwrap();
     assert_eq!(branches.iter().filter(|b| b["is_input"] == true).count(), 1);
     for b in branches {
         assert!(b["pose_error"].as_f64().unwrap() < 1e-9, "{b}");
     }
     let searches = v["path"]["searches"].as_array().unwrap();
-    let names: Vec<&str> = searches.iter().map(|s| s["search"].as_str().unwrap()).collect();
+    let names: Vec<&str> = searches
+        .iter()
+        .map(|s| s["search"].as_str().unwrap())
+        .collect();
     assert_eq!(
         names,
-        ["exhaustive", "local-fig6", "refined-fig8", "local", "refined"]
+        [
+            "exhaustive",
+            "local-fig6",
+            "refined-fig8",
+            "local",
+            "refined"
+        ]
     );
     let knots = v["path"]["knots"].as_u64().unwrap();
-    assert_eq!(searches[0]["ik_evaluations"].as_u64().unwrap(), (knots - 1) * 561);
+    assert_eq!(
+        searches[0]["ik_evaluations"].as_u64().unwrap(),
+        (knots - 1) * 561
+    );
 }
 
 #[test]
 fn completions_print_a_script_that_knows_the_commands() {
     let bash = stdout_of(&["completions", "bash"]);
-    assert!(bash.contains("_touchfit()"), "{}", &bash[..bash.len().min(400)]);
+    assert!(
+        bash.contains("_touchfit()"),
+        "{}",
+        &bash[..bash.len().min(400)]
+    );
     assert!(bash.contains("complete -F _touchfit"), "no complete line");
     for word in ["sweep-merge", "--shard", "kinematics-demo", "--json"] {
         assert!(bash.contains(word), "bash completion lacks {word}");
@@ -101,5 +134,8 @@ fn completions_print_a_script_that_knows_the_commands() {
     assert!(stdout_of(&["completions", "fish"]).contains("complete -c touchfit"));
     let out = touchfit(&["completions", "tcsh"]);
     let e = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && e.contains("tcsh") && e.contains("bash"), "{e}");
+    assert!(
+        !out.status.success() && e.contains("tcsh") && e.contains("bash"),
+        "{e}"
+    );
 }

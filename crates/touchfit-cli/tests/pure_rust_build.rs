@@ -14,7 +14,10 @@ fn the_lock_file_holds_no_system_font_crate() {
         .filter_map(|l| l.strip_prefix("name = \""))
         .filter_map(|l| l.strip_suffix('"'))
         .collect();
-    assert!(names.contains(&"plotters") && names.contains(&"ab_glyph"), "{names:?}");
+    assert!(
+        names.contains(&"plotters") && names.contains(&"ab_glyph"),
+        "{names:?}"
+    );
     let banned = [
         "yeslogic-fontconfig-sys",
         "servo-fontconfig-sys",

@@ -28,7 +28,11 @@ fn ok(out: &Output) -> String {
 }
 
 fn err(out: &Output) -> String {
-    assert!(!out.status.success(), "succeeded: {}", String::from_utf8_lossy(&out.stdout));
+    assert!(
+        !out.status.success(),
+        "succeeded: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
@@ -103,7 +107,10 @@ fn three_shards_merged_equal_the_whole_sweep() {
             .iter()
             .map(|t| t["trial"].as_u64().unwrap())
             .collect();
-        assert!(trials.iter().all(|t| t % 3 == k as u64), "{shard}: {trials:?}");
+        assert!(
+            trials.iter().all(|t| t % 3 == k as u64),
+            "{shard}: {trials:?}"
+        );
         // The shard's folder records the shard and every argument.
         let args: Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join("sweep-args.json")).unwrap())
@@ -132,11 +139,20 @@ fn three_shards_merged_equal_the_whole_sweep() {
     let out = base.join("merged-missing").to_str().unwrap().to_string();
     let e = err(&touchfit(&["sweep-merge", &out, dirs[0], dirs[2]]));
     assert!(
-        e.contains("4 of 12 trials missing: 1, 4, 7, 10 (shard 1/3: no folder of that shard given)"),
+        e.contains(
+            "4 of 12 trials missing: 1, 4, 7, 10 (shard 1/3: no folder of that shard given)"
+        ),
         "{e}"
     );
     // A shard given twice: the trials present twice are named.
-    let e = err(&touchfit(&["sweep-merge", &out, dirs[0], dirs[1], dirs[2], dirs[2]]));
+    let e = err(&touchfit(&[
+        "sweep-merge",
+        &out,
+        dirs[0],
+        dirs[1],
+        dirs[2],
+        dirs[2],
+    ]));
     assert!(e.contains("more than once: trial 2 (in"), "{e}");
 
     // A shard run with another --max-angle-deg: the argument is named.
@@ -146,7 +162,13 @@ fn three_shards_merged_equal_the_whole_sweep() {
     let mut meta: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     meta["max_angle_deg"] = 20.0.into();
     std::fs::write(&path, meta.to_string()).unwrap();
-    let e = err(&touchfit(&["sweep-merge", &out, dirs[0], dirs[1], odd.to_str().unwrap()]));
+    let e = err(&touchfit(&[
+        "sweep-merge",
+        &out,
+        dirs[0],
+        dirs[1],
+        odd.to_str().unwrap(),
+    ]));
     assert!(e.contains("different --max-angle-deg: 30 in"), "{e}");
     assert!(!Path::new(&out).join("sweep.csv").exists());
     let _ = std::fs::remove_dir_all(&base);
@@ -155,7 +177,11 @@ fn three_shards_merged_equal_the_whole_sweep() {
 #[test]
 fn a_bad_shard_argument_is_named() {
     let dir = std::env::temp_dir().join(format!("touchfit-shard-arg-{}", std::process::id()));
-    for (shard, needle) in [("3/3", "0 <= K < N"), ("1", "not K/N"), ("20/40", "gets no trial")] {
+    for (shard, needle) in [
+        ("3/3", "0 <= K < N"),
+        ("1", "not K/N"),
+        ("20/40", "gets no trial"),
+    ] {
         let e = err(&sweep(&dir, &["--shard", shard]));
         assert!(e.contains("--shard") && e.contains(needle), "{shard}: {e}");
     }

@@ -115,7 +115,7 @@ impl<'w> Scored<'w> {
 impl TruthLog<'_> {
     fn record(&mut self, t: &SimTruth) {
         self.ticks += 1;
-        if self.ticks % TRUTH_EVERY != 0 {
+        if !self.ticks.is_multiple_of(TRUTH_EVERY) {
             return;
         }
         let Some(x_wac) = t.x_wa else { return };

@@ -274,9 +274,16 @@ fn print_demo(d: &Demo) {
     println!("\n2. Analytic IK (Appendix A.2): every branch of the 'bent' pose at theta3 = 1.2");
     for b in &d.ik.branches {
         let mark = if b.is_input { "  <- q" } else { "" };
-        println!("   [{}]  pose error {:.1e}{mark}", fmt_q(&b.joints), b.pose_error);
+        println!(
+            "   [{}]  pose error {:.1e}{mark}",
+            fmt_q(&b.joints),
+            b.pose_error
+        );
     }
-    println!("   {} branch(es) inside the joint limits", d.ik.branches.len());
+    println!(
+        "   {} branch(es) inside the joint limits",
+        d.ik.branches.len()
+    );
     let p = &d.path;
     println!("\n3. Path conversion (3.2.1): 8 cm slide of the tool plate, 1 mm knots, backwards");
     println!(

@@ -50,7 +50,10 @@ mod tests {
             root.present().unwrap();
         }
         let dark = buf.chunks(3).filter(|p| p[0] < 128).count();
-        assert!(dark > 200, "only {dark} dark pixels: the text was not drawn");
+        assert!(
+            dark > 200,
+            "only {dark} dark pixels: the text was not drawn"
+        );
         // A family nobody registered is an error, not silently blank text.
         let mut buf = vec![255u8; (w * h * 3) as usize];
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();

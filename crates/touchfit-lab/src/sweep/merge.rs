@@ -106,9 +106,13 @@ pub fn read_shard(dir: &Path) -> Result<ShardDir, MergeError> {
         source,
     };
     let meta_path = dir.join("sweep-args.json");
-    let text = std::fs::read_to_string(&meta_path).map_err(|e| read_err(LabError::io(&meta_path, e)))?;
+    let text =
+        std::fs::read_to_string(&meta_path).map_err(|e| read_err(LabError::io(&meta_path, e)))?;
     let meta: SweepMeta = serde_json::from_str(&text).map_err(|e| {
-        read_err(LabError::io(&meta_path, format!("not a sweep's arguments: {e}")))
+        read_err(LabError::io(
+            &meta_path,
+            format!("not a sweep's arguments: {e}"),
+        ))
     })?;
     let json_path = dir.join("sweep.json");
     if !json_path.exists() {
@@ -116,7 +120,8 @@ pub fn read_shard(dir: &Path) -> Result<ShardDir, MergeError> {
             dir: dir.to_path_buf(),
         });
     }
-    let text = std::fs::read_to_string(&json_path).map_err(|e| read_err(LabError::io(&json_path, e)))?;
+    let text =
+        std::fs::read_to_string(&json_path).map_err(|e| read_err(LabError::io(&json_path, e)))?;
     let wall_time_s = serde_json::from_str::<serde_json::Value>(&text)
         .ok()
         .and_then(|v| v["wall_time_s"].as_f64())
@@ -223,7 +228,12 @@ pub fn merge(shards: &[ShardDir]) -> Result<Merged, MergeError> {
                     trial: r.trial,
                 });
             }
-            let d = draw(m.seed, r.trial, m.max_offset_m, m.max_angle_deg.to_radians());
+            let d = draw(
+                m.seed,
+                r.trial,
+                m.max_offset_m,
+                m.max_angle_deg.to_radians(),
+            );
             if (d.sim_seed, d.dx, d.dy) != (r.sim_seed, r.dx_m, r.dy_m) {
                 return Err(MergeError::WrongDraw {
                     dir: s.dir.clone(),
@@ -330,7 +340,7 @@ mod tests {
             dy_m: d.dy,
             offset_m: d.dx.hypot(d.dy),
             angle_deg: d.angle.to_degrees(),
-            seated_estimation: t % 3 != 0,
+            seated_estimation: !t.is_multiple_of(3),
             wall_s: 0.5,
             ..TrialRow::default()
         }
@@ -364,15 +374,24 @@ mod tests {
 
     #[test]
     fn a_missing_shard_is_named_with_its_trials() {
-        let e = merge(&[shard(0, 3, 10), shard(2, 3, 10)]).unwrap_err().to_string();
+        let e = merge(&[shard(0, 3, 10), shard(2, 3, 10)])
+            .unwrap_err()
+            .to_string();
         assert!(
-            e.contains("3 of 10 trials missing: 1, 4, 7 (shard 1/3: no folder of that shard given)"),
+            e.contains(
+                "3 of 10 trials missing: 1, 4, 7 (shard 1/3: no folder of that shard given)"
+            ),
             "{e}"
         );
         let mut part = shard(1, 3, 10);
         part.rows.retain(|r| r.trial != 4);
-        let e = merge(&[shard(0, 3, 10), part, shard(2, 3, 10)]).unwrap_err().to_string();
-        assert!(e.contains("1 of 10 trials missing: 4 (shard 1/3: its folder lacks them)"), "{e}");
+        let e = merge(&[shard(0, 3, 10), part, shard(2, 3, 10)])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("1 of 10 trials missing: 4 (shard 1/3: its folder lacks them)"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -380,7 +399,10 @@ mod tests {
         let e = merge(&[shard(0, 2, 4), shard(1, 2, 4), shard(1, 2, 4)])
             .unwrap_err()
             .to_string();
-        assert!(e.contains("trial 1 (in out/shard-1, out/shard-1); trial 3"), "{e}");
+        assert!(
+            e.contains("trial 1 (in out/shard-1, out/shard-1); trial 3"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -397,8 +419,13 @@ mod tests {
         other.meta.task_sha256 = Some("cd34".into());
         let e = merge(&[shard(0, 2, 4), other]).unwrap_err().to_string();
         assert!(e.contains("different task file (SHA-256): ab12"), "{e}");
-        let e = merge(&[shard(0, 2, 4), shard(1, 3, 4)]).unwrap_err().to_string();
-        assert!(e.contains("different shard count N of --shard K/N: 2"), "{e}");
+        let e = merge(&[shard(0, 2, 4), shard(1, 3, 4)])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("different shard count N of --shard K/N: 2"),
+            "{e}"
+        );
         let mut other = shard(1, 2, 4);
         other.meta.bins = Some(7);
         let e = merge(&[shard(0, 2, 4), other]).unwrap_err().to_string();

@@ -70,9 +70,7 @@ impl FromStr for Shard {
         };
         let num = |part: &str, what: &str| {
             part.trim().parse::<usize>().map_err(|_| {
-                shard_error(format!(
-                    "{s:?}: {what} {part:?} is not a whole number >= 0"
-                ))
+                shard_error(format!("{s:?}: {what} {part:?} is not a whole number >= 0"))
             })
         };
         Shard::new(num(k, "K")?, num(n, "N")?)
@@ -85,7 +83,10 @@ mod tests {
 
     #[test]
     fn parses_k_of_n_and_names_what_is_wrong() {
-        assert_eq!("1/3".parse::<Shard>().unwrap(), Shard { index: 1, count: 3 });
+        assert_eq!(
+            "1/3".parse::<Shard>().unwrap(),
+            Shard { index: 1, count: 3 }
+        );
         assert_eq!(Shard::new(2, 3).unwrap().to_string(), "2/3");
         for (text, needle) in [
             ("3", "not K/N"),
@@ -95,7 +96,10 @@ mod tests {
             ("1/-2", "N \"-2\""),
         ] {
             let e = text.parse::<Shard>().unwrap_err().to_string();
-            assert!(e.starts_with("--shard") && e.contains(needle), "{text}: {e}");
+            assert!(
+                e.starts_with("--shard") && e.contains(needle),
+                "{text}: {e}"
+            );
         }
     }
 
@@ -106,7 +110,9 @@ mod tests {
             let owners = (0..n).filter(|&k| Shard::new(k, n).unwrap().holds(trial));
             assert_eq!(owners.count(), 1, "trial {trial}");
         }
-        let sizes: Vec<usize> = (0..n).map(|k| Shard::new(k, n).unwrap().len_of(10)).collect();
+        let sizes: Vec<usize> = (0..n)
+            .map(|k| Shard::new(k, n).unwrap().len_of(10))
+            .collect();
         assert_eq!(sizes, [3, 3, 2, 2]);
     }
 }
