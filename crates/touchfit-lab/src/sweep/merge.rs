@@ -17,12 +17,12 @@ pub enum MergeError {
     #[error("no shard folders given")]
     NoShards,
     /// A shard folder's file could not be read or parsed.
-    #[error("shard folder {}: {source}", dir.display())]
+    #[error("shard folder {}: {cause}", dir.display())]
     Read {
         /// The shard folder.
         dir: PathBuf,
-        /// Why.
-        source: LabError,
+        /// Why (in the message, so not also a `source` that would print it twice).
+        cause: LabError,
     },
     /// A shard has not written its sweep.json, so it has not finished.
     #[error("shard folder {} has no sweep.json: that shard has not finished (rerun it with --resume)", dir.display())]
@@ -101,9 +101,9 @@ pub struct ShardDir {
 /// Reads a shard's sweep-args.json, sweep.csv and sweep.json (for its wall time, and as the
 /// sign that the shard finished).
 pub fn read_shard(dir: &Path) -> Result<ShardDir, MergeError> {
-    let read_err = |source| MergeError::Read {
+    let read_err = |cause| MergeError::Read {
         dir: dir.to_path_buf(),
-        source,
+        cause,
     };
     let meta_path = dir.join("sweep-args.json");
     let text =
@@ -442,6 +442,30 @@ mod tests {
         s.rows[1].dx_m += 1e-9;
         let e = merge(&[s, shard(1, 2, 4)]).unwrap_err().to_string();
         assert!(e.contains("trial 2's drawn pose"), "{e}");
+    }
+
+    #[test]
+    fn a_shard_folder_is_read_back_and_an_unfinished_one_is_named() {
+        let dir = std::env::temp_dir().join(format!("touchfit-lab-shard-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let s = shard(1, 3, 10);
+        let (out, _) = super::super::SweepOutput::open(&dir, &s.meta, false).unwrap();
+        for r in &s.rows {
+            out.append(r).unwrap();
+        }
+        drop(out);
+        let e = read_shard(&dir).unwrap_err().to_string();
+        assert!(
+            e.contains("has no sweep.json") && e.contains("--resume"),
+            "{e}"
+        );
+        std::fs::write(dir.join("sweep.json"), r#"{"wall_time_s": 3.5}"#).unwrap();
+        let back = read_shard(&dir).unwrap();
+        assert_eq!(
+            (back.meta, back.rows, back.wall_time_s),
+            (s.meta, s.rows, 3.5)
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -249,6 +249,25 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("seed = 1, not 2"), "{e}");
+        let other = SweepMeta {
+            shard: Some(Shard::new(0, 2).unwrap()),
+            ..meta.clone()
+        };
+        let e = SweepOutput::open(&dir, &other, true)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("shard = none, not 0/2"), "{e}");
+        let other = meta.clone().with_task_file("b.toml", "ff");
+        let with_digest = meta.clone().with_task_file("a.toml", "ee");
+        std::fs::write(
+            dir.join("sweep-args.json"),
+            serde_json::to_string(&with_digest).unwrap(),
+        )
+        .unwrap();
+        let e = SweepOutput::open(&dir, &other, true)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("SHA-256 = ee, not ff"), "{e}");
         let (_, done) = SweepOutput::open(&dir, &meta, true).unwrap();
         assert_eq!(done, vec![row(0), row(2)]);
         std::fs::remove_dir_all(&dir).unwrap();
