@@ -3,13 +3,14 @@
 //! Each subcommand lives in `cmd/<name>.rs` and returns `anyhow::Result<()>`; errors print as
 //! one line on stderr with a non-zero exit code.
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use std::process::ExitCode;
 
 mod args;
 mod bench;
 mod cmd;
 mod plots;
+mod task_file;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -42,6 +43,8 @@ enum Command {
     Run(cmd::run::RunArgs),
     /// Success rate against B's initial pose error, with and without estimation.
     Sweep(cmd::sweep::SweepArgs),
+    /// Join the folders of a sweep's shards (`sweep --shard K/N`) into one sweep's output.
+    SweepMerge(cmd::sweep_merge::SweepMergeArgs),
     /// Speed figures measured side by side in one run (medians and ratios).
     Bench(bench::BenchArgs),
     /// The arm model: export it as URDF, or check a model file (URDF or TOML).
@@ -49,6 +52,8 @@ enum Command {
     /// Render the report figures from synthetic data (smoke test of plotting and fonts).
     #[command(hide = true)]
     PlotsSelftest(cmd::plots_selftest::PlotsSelftestArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell) on stdout.
+    Completions(cmd::completions::CompletionsArgs),
 }
 
 fn main() -> ExitCode {
@@ -90,9 +95,11 @@ fn main() -> ExitCode {
         Command::Mtd(a) => cmd::mtd::run(&a),
         Command::Run(a) => cmd::run::run(&a),
         Command::Sweep(a) => cmd::sweep::run(&a),
+        Command::SweepMerge(a) => cmd::sweep_merge::run(&a),
         Command::Bench(a) => bench::run(&a),
         Command::Model(a) => cmd::model::run(&a),
         Command::PlotsSelftest(a) => cmd::plots_selftest::run(&a),
+        Command::Completions(a) => cmd::completions::run(&a, &mut Cli::command()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod completions;
 pub mod convert;
 pub mod demo;
 pub mod fit;
@@ -11,3 +12,4 @@ pub mod mtd;
 pub mod plots_selftest;
 pub mod run;
 pub mod sweep;
+pub mod sweep_merge;

@@ -39,6 +39,10 @@ pub struct ExportUrdfArgs {
     /// limit.
     #[arg(long)]
     pub velocity_limit: Option<String>,
+    /// Print JSON instead: {"model", "out" (the file written, or null), "bytes", "urdf"
+    /// (the document, when no --out is given)}.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `touchfit model check`.
@@ -93,12 +97,21 @@ fn export_urdf(a: &ExportUrdfArgs) -> Result<()> {
         link_radii: sim_link_radii(),
         velocity_limits,
     });
-    match &a.out {
-        Some(p) => {
-            std::fs::write(p, &text).with_context(|| format!("cannot write {}", p.display()))?;
-            eprintln!("wrote {} ({})", p.display(), model.name);
-        }
-        None => print!("{text}"),
+    if let Some(p) = &a.out {
+        std::fs::write(p, &text).with_context(|| format!("cannot write {}", p.display()))?;
+    }
+    if a.json {
+        let v = serde_json::json!({
+            "model": model.name,
+            "out": a.out.as_ref().map(|p| p.display().to_string()),
+            "bytes": text.len(),
+            "urdf": if a.out.is_none() { Some(&text) } else { None },
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else if let Some(p) = &a.out {
+        eprintln!("wrote {} ({})", p.display(), model.name);
+    } else {
+        print!("{text}");
     }
     Ok(())
 }
