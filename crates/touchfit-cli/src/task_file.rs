@@ -6,7 +6,7 @@
 use anyhow::Result;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
-use touchfit::task::LoadedTask;
+use touchfit::task::{read_task_text, LoadedTask};
 
 /// What error messages and recorded metadata call the built-in task.
 pub const BUILTIN_NAME: &str = "built-in tasks/cradle.toml";
@@ -35,11 +35,8 @@ impl TaskFile {
                 dir: PathBuf::new(),
             });
         };
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            anyhow::anyhow!(
-                "cannot read the task file {}: {e} (leave the task out to use the built-in cradle task)",
-                path.display()
-            )
+        let text = read_task_text(path).map_err(|e| {
+            anyhow::anyhow!("{e} (leave the task out to use the built-in cradle task)")
         })?;
         Ok(TaskFile {
             origin: path.display().to_string(),

@@ -186,19 +186,7 @@ impl LoadedTask {
     /// Reads and validates a task file; relative paths inside are resolved against its folder.
     pub fn from_file(path: impl AsRef<Path>) -> Result<LoadedTask, TaskError> {
         let path = path.as_ref();
-        let io = |message: String| TaskError::Io {
-            path: path.display().to_string(),
-            message,
-        };
-        // A regular file of bounded size: `/dev/zero` or a FIFO would never end.
-        let bytes =
-            read_regular_file(path, bounds::MAX_TASK_FILE_BYTES).map_err(|e| io(e.to_string()))?;
-        let text = String::from_utf8(bytes).map_err(|e| {
-            io(format!(
-                "not UTF-8 text (invalid byte at offset {})",
-                e.utf8_error().valid_up_to()
-            ))
-        })?;
+        let text = read_task_text(path)?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Self::from_toml_str(&text, &path.display().to_string(), &dir)
     }
@@ -211,4 +199,21 @@ impl LoadedTask {
         })?;
         validate(f, origin, dir)
     }
+}
+
+/// A task file's text: a regular file (`/dev/zero` or a FIFO would never end) of at most
+/// [`bounds::MAX_TASK_FILE_BYTES`], UTF-8.
+pub fn read_task_text(path: &Path) -> Result<String, TaskError> {
+    let io = |message: String| TaskError::Io {
+        path: path.display().to_string(),
+        message,
+    };
+    let bytes =
+        read_regular_file(path, bounds::MAX_TASK_FILE_BYTES).map_err(|e| io(e.to_string()))?;
+    String::from_utf8(bytes).map_err(|e| {
+        io(format!(
+            "not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ))
+    })
 }
