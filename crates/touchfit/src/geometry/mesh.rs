@@ -154,6 +154,27 @@ fn hull_error(name: &str, f: HullFailure, count: usize) -> GeometryError {
 }
 
 impl ConvexMesh {
+    /// A placement whose coordinates can be squared without overflow: the translation finite
+    /// and within [`MAX_MESH_COORDINATE`] (the mesh's own vertices are within it by
+    /// construction), so that no product in the MTD exceeds about 1e201. Beyond about 1e154 m
+    /// squared lengths overflow to infinity and an MTD at 1e155 m came out as 0 (touching).
+    pub(crate) fn check_placement(&self, x: &Pose) -> Result<(), GeometryError> {
+        let t = x.translation.vector;
+        let worst = t.amax();
+        if worst.is_nan()
+            || worst > MAX_MESH_COORDINATE
+            || !x.rotation.coords.iter().all(|c| c.is_finite())
+        {
+            return Err(GeometryError::OutOfRange {
+                mesh: self.name().to_string(),
+                what: "the placement's translation",
+                value: worst,
+                max: MAX_MESH_COORDINATE,
+            });
+        }
+        Ok(())
+    }
+
     /// The convex hull of a point set. Points inside the hull (or on its faces and edges)
     /// are dropped; NaN, fewer than 4 points, coincident points and flat (collinear or
     /// coplanar) sets are errors naming `name`.

@@ -195,8 +195,8 @@ pub fn mtd_exact(
     b: &ConvexMesh,
     x_wb: &Pose,
 ) -> Result<Mtd, GeometryError> {
-    super::mtd_fast::check_placement(a, x_wa)?;
-    super::mtd_fast::check_placement(b, x_wb)?;
+    a.check_placement(x_wa)?;
+    b.check_placement(x_wb)?;
     let pts = minkowski_difference_points(a, x_wa, b, x_wb);
     let scale = pts
         .iter()

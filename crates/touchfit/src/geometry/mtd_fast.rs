@@ -24,7 +24,7 @@
 
 use super::error::GeometryError;
 use super::glam::{gjk_epa, GjkEpa, GlamCloud};
-use super::mesh::{ConvexMesh, MAX_MESH_COORDINATE};
+use super::mesh::ConvexMesh;
 use super::mtd_exact::{closest_on_segment, closest_on_triangle, mtd_exact, Mtd};
 use crate::math::Pose;
 use nalgebra::{Point3, Vector3};
@@ -200,8 +200,8 @@ impl MtdFast {
     /// The signed MTD of A at `x_wa` and B at `x_wb`. Errors only if the exact fallback
     /// fails to build its hull.
     pub fn mtd(&self, x_wa: &Pose, x_wb: &Pose) -> Result<MtdResult, GeometryError> {
-        check_placement(&self.a, x_wa)?;
-        check_placement(&self.b, x_wb)?;
+        self.a.check_placement(x_wa)?;
+        self.b.check_placement(x_wb)?;
         self.calls.fetch_add(1, Ordering::Relaxed);
         let outcome = match gjk_epa(&self.pa.cloud, x_wa, &self.pb.cloud, x_wb) {
             GjkEpa::Apart { direction, .. } => self.polish_apart(x_wa, x_wb, &direction),
@@ -528,27 +528,6 @@ fn supporting_normals(r: &[Vector3<f64>], u: &Vector3<f64>, tol: f64) -> Vec<Vec
         }
     }
     out
-}
-
-/// A placement whose coordinates can be squared without overflow: the translation finite
-/// and within [`MAX_MESH_COORDINATE`] (the mesh's own vertices are within it by
-/// construction), so that no product in the MTD exceeds about 1e201. Beyond about 1e154 m
-/// squared lengths overflow to infinity and an MTD at 1e155 m came out as 0 (touching).
-pub(crate) fn check_placement(m: &ConvexMesh, x: &Pose) -> Result<(), GeometryError> {
-    let t = x.translation.vector;
-    let worst = t.amax();
-    if worst.is_nan()
-        || worst > MAX_MESH_COORDINATE
-        || !x.rotation.coords.iter().all(|c| c.is_finite())
-    {
-        return Err(GeometryError::OutOfRange {
-            mesh: m.name().to_string(),
-            what: "the placement's translation",
-            value: worst,
-            max: MAX_MESH_COORDINATE,
-        });
-    }
-    Ok(())
 }
 
 /// One fast MTD query (prepares the pair each time; use [`MtdFast`] for repeated calls).

@@ -2,20 +2,23 @@
 //! B's feature frames, and the executor, the outer loop of Fig. 10.
 
 pub mod bounds;
+mod checks;
 mod definition;
 mod error;
 mod executor;
+mod load;
 mod plan;
 mod scenarios;
 mod schema;
 mod validate;
 
-pub use definition::{read_task_text, AssemblyGoal, Feature, LoadedTask, Part, Step, Task};
+pub use definition::{AssemblyGoal, Feature, LoadedTask, Part, Step, Task};
 pub use error::TaskError;
 pub use executor::{
     execute, preflight, step_feature_distance, task_controller, EstimatedDof, EstimationFailure,
     ExecEvent, ExecFailure, ExecOptions, Execution, StepRecord, UpdateRecord,
 };
+pub use load::read_task_text;
 pub use plan::{feature_plane_distance, plan_step, PlanError, PlannedContact, PlannedStep};
 pub use scenarios::{Reported, Scenario, Truth};
 pub use schema::{

@@ -3,9 +3,9 @@
 //! scoring receive it (see [`LoadedTask`](super::LoadedTask)).
 
 use super::bounds;
+use super::checks::{within, Bad};
 use super::error::TaskError;
 use super::schema::TruthSpecFile;
-use super::validate::{within, Bad};
 use crate::math::Pose;
 
 /// The simulator's truth.

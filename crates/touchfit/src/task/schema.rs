@@ -73,7 +73,7 @@ impl PoseSpec {
                 format!(
                     "must be within +-{} m, found {}",
                     bounds::MAX_COORDINATE_M,
-                    super::validate::num(t[i])
+                    super::checks::num(t[i])
                 ),
             ));
         }

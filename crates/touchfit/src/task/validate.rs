@@ -20,59 +20,7 @@ use nalgebra::{Point3, Vector3};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
-/// Makes the error for a field: `bad(field, message)`.
-pub(super) type Bad<'a> = &'a dyn Fn(String, String) -> TaskError;
-
-/// A number for a message: plain when of ordinary size, in exponent form otherwise
-/// (`1e308` rather than its 309 digits).
-pub(super) fn num(v: f64) -> String {
-    if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
-        format!("{v:.6e}").replace(".000000e", "e")
-    } else {
-        format!("{v}")
-    }
-}
-
-/// Positive, finite and at most `max` (`unit` names the unit in the message).
-pub(super) fn positive_at_most(
-    v: f64,
-    max: f64,
-    unit: &str,
-    field: &str,
-    bad: Bad<'_>,
-) -> Result<f64, TaskError> {
-    if v.is_finite() && v > 0.0 && v <= max {
-        Ok(v)
-    } else {
-        Err(bad(
-            field.to_string(),
-            format!("must be in (0, {}] {unit}, found {}", num(max), num(v)),
-        ))
-    }
-}
-
-/// Finite and in `[lo, hi]`.
-pub(super) fn within(
-    v: f64,
-    (lo, hi): (f64, f64),
-    unit: &str,
-    field: &str,
-    bad: Bad<'_>,
-) -> Result<f64, TaskError> {
-    if v.is_finite() && (lo..=hi).contains(&v) {
-        Ok(v)
-    } else {
-        Err(bad(
-            field.to_string(),
-            format!(
-                "must be in [{}, {}] {unit}, found {}",
-                num(lo),
-                num(hi),
-                num(v)
-            ),
-        ))
-    }
-}
+pub(super) use super::checks::{num, positive_at_most, within, Bad};
 
 /// A point or vector: every entry finite and at most `max` in magnitude.
 fn bounded_vector(v: &[f64; 3], max: f64, field: &str, bad: Bad<'_>) -> Result<(), TaskError> {
