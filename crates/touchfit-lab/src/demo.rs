@@ -13,6 +13,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 use touchfit::math::Pose;
 use touchfit::task::{Reported, Task, Truth};
+use touchfit_sim::PlantProfile;
 
 /// The version of demo.json's layout.
 pub const DEMO_SCHEMA_VERSION: u32 = 1;
@@ -50,6 +51,18 @@ pub fn run_scenarios(
     seed: u64,
     out: Option<&Path>,
 ) -> Result<Vec<DemoRow>, LabError> {
+    run_scenarios_on(task, truth, seed, out, &PlantProfile::Ideal)
+}
+
+/// [`run_scenarios`] on the plant `plant` (every cell draws it from the same seed, so the
+/// runs with and without estimation of a scenario share one plant).
+pub fn run_scenarios_on(
+    task: &Task,
+    truth: &Truth,
+    seed: u64,
+    out: Option<&Path>,
+    plant: &PlantProfile,
+) -> Result<Vec<DemoRow>, LabError> {
     let scenarios: Vec<(String, String, Option<Reported>, Pose)> = if truth.scenarios.is_empty() {
         vec![("truth".into(), "[truth].x_wb".into(), None, truth.x_wb)]
     } else {
@@ -71,6 +84,7 @@ pub fn run_scenarios(
                 seed,
                 x_wb_true: Some(*x_wb),
                 logs: out.map(|o| cell_dir(o, name, estimation)),
+                plant: plant.clone(),
             };
             run(task, truth, &opts).map_err(|e| LabError::Scenario {
                 scenario: name.clone(),

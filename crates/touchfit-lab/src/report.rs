@@ -6,6 +6,7 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 use touchfit::math::{pose_to_row_major, Pose};
 use touchfit::task::{Execution, StepRecord, UpdateRecord};
+use touchfit_sim::{JointStopHit, PlantDraw};
 
 /// The version of report.json's layout; raised whenever a field changes meaning or goes.
 pub const REPORT_SCHEMA_VERSION: u32 = 1;
@@ -56,6 +57,14 @@ pub struct RunReport {
     pub sim_time_s: f64,
     /// Wall time of the run (s); not part of the result's identity.
     pub wall_time_s: f64,
+    /// The plant profile's name (`ideal`, `realistic` or a plant file's `name`).
+    pub plant: String,
+    /// The plant's drawn values (absent for the ideal plant).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plant_draw: Option<PlantDraw>,
+    /// Each arrival of a joint at a stop (always empty without stops).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub joint_stop_hits: Vec<JointStopHit>,
 }
 
 /// One update in report.json.

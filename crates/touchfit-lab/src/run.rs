@@ -16,7 +16,7 @@ use touchfit::math::Pose;
 use touchfit::task::{
     execute, preflight, ExecEvent, ExecFailure, ExecOptions, Execution, Task, Truth,
 };
-use touchfit_sim::SimRobot;
+use touchfit_sim::{JointStopHit, PlantDraw, PlantProfile, SimRobot};
 
 /// Options of one run.
 #[derive(Debug, Clone, Default)]
@@ -29,6 +29,9 @@ pub struct RunOptions {
     pub x_wb_true: Option<Pose>,
     /// Write log.csv and truth.csv here as the run goes.
     pub logs: Option<PathBuf>,
+    /// The simulated plant (default: the ideal plant); a realistic one is drawn from the
+    /// run's seed (see [`plant_seed`](crate::scene::plant_seed)).
+    pub plant: PlantProfile,
 }
 
 /// Why a run did not seat, as data.
@@ -111,7 +114,7 @@ pub struct RunOutcome {
 pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, LabError> {
     preflight(task).map_err(|failure| LabError::preflight(&task.name, failure))?;
     let x_wb_true = opts.x_wb_true.unwrap_or(truth.x_wb);
-    let (scene, x_aac) = scene_for(task, truth, &x_wb_true, opts.seed);
+    let (scene, x_aac) = scene_for(task, truth, &x_wb_true, opts.seed, &opts.plant);
     let sim = SimRobot::new(&scene)?;
     let (mut truth_w, log) = open_logs(opts.logs.as_ref())?;
     let mut robot = Scored::new(sim, truth_w.as_mut().map(|w| (w, x_aac, x_wb_true)));
@@ -130,6 +133,8 @@ pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, 
         wall_s: wall.elapsed().as_secs_f64(),
         peak_force: robot.peak_force,
         first_contacts: robot.first_contacts(),
+        plant: robot.sim.plant().cloned(),
+        stop_hits: robot.sim.joint_stop_hits().to_vec(),
     };
     let t = robot.sim.truth();
     drop(robot);
@@ -231,6 +236,8 @@ struct Measured {
     wall_s: f64,
     peak_force: f64,
     first_contacts: FirstContacts,
+    plant: Option<PlantDraw>,
+    stop_hits: Vec<JointStopHit>,
 }
 
 /// report.json's content.
@@ -267,5 +274,8 @@ fn report(
         steps: execution.steps.iter().map(StepReport::of).collect(),
         sim_time_s: execution.end_time,
         wall_time_s: measured.wall_s,
+        plant: opts.plant.name().to_string(),
+        plant_draw: measured.plant.clone(),
+        joint_stop_hits: measured.stop_hits.clone(),
     }
 }

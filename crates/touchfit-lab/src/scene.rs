@@ -4,16 +4,36 @@
 use nalgebra::{Translation3, Vector3};
 use touchfit::math::Pose;
 use touchfit::task::{ShapeSpec, Task, Truth};
-use touchfit_sim::{FixedPart, HeldPart, PartShape, Scene, SensorModel, Table};
+use touchfit_sim::{FixedPart, HeldPart, PartShape, PlantProfile, Scene, SensorModel, Table};
+
+/// The seed of a run's plant draw: the run seed through a SplitMix64 step after a fixed
+/// tag, so that the plant's stream is a different ChaCha8 stream from the sensor noise's
+/// (seeded with the run seed itself) and the ideal plant's noise is never disturbed.
+#[must_use]
+pub fn plant_seed(seed: u64) -> u64 {
+    // "plant" in ASCII.
+    let mut z = seed ^ 0x0070_6c61_6e74;
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
 
 /// The simulator scene of `task` with B at `x_wb_true`, friction and encoder figures from
-/// `truth`, and the sensor noise seeded with `seed`.
+/// `truth`, the sensor noise seeded with `seed`, and the plant drawn from `plant` with
+/// [`plant_seed`]`(seed)` (none for the ideal plant).
 ///
 /// The simulator puts a held part's mass at the part's origin, so the held part is given to
 /// it in a frame at its centroid; the returned pose `x_aac` (A's centroid frame in A's frame)
 /// converts the simulator's truth back to A's frame.
 #[must_use]
-pub fn scene_for(task: &Task, truth: &Truth, x_wb_true: &Pose, seed: u64) -> (Scene, Pose) {
+pub fn scene_for(
+    task: &Task,
+    truth: &Truth,
+    x_wb_true: &Pose,
+    seed: u64,
+    plant: &PlantProfile,
+) -> (Scene, Pose) {
     let (held_shape, x_aac) = held_shape(task);
     let fixed_shape = PartShape::from_pieces(&task.fixed.pieces);
     let mut scene = Scene::wam_free(task.start_joints);
@@ -44,6 +64,7 @@ pub fn scene_for(task: &Task, truth: &Truth, x_wb_true: &Pose, seed: u64) -> (Sc
         velocity_noise: 0.0,
         seed,
     };
+    scene.plant = plant.draw(plant_seed(seed));
     (scene, x_aac)
 }
 

@@ -10,6 +10,7 @@
 use crate::collider::{collider_for, finite_pose};
 use crate::convert::{mat_to_g, pose_to_g, vec_to_g};
 use crate::error::SimError;
+use crate::plant::{j2mp_inverse, PlantDraw};
 use crate::scene::{PhysicsSettings, Scene};
 use crate::truth::{ArmBody, Obstacle};
 use ::nalgebra::Vector3;
@@ -44,6 +45,17 @@ pub(crate) struct Built {
 /// parts at their true poses and the table.
 pub(crate) fn build(scene: &Scene) -> Result<Built, SimError> {
     check_settings(scene)?;
+    // A realistic plant builds the world of its physical arm and grasp; the ideal plant
+    // (no draw) builds the scene as given.
+    let physical;
+    let scene = match &scene.plant {
+        None => scene,
+        Some(d) => {
+            check_plant(d)?;
+            physical = physical_scene(scene, d);
+            &physical
+        }
+    };
     let period = 1.0 / scene.arm.control.control_rate_hz;
     let mut world = physics_world(&scene.physics, period);
     let mut owners = Vec::new();
@@ -136,6 +148,105 @@ fn check_sensor(scene: &Scene) -> Result<(), SimError> {
     )
 }
 
+/// The scene the simulator builds under plant `d`: the physical arm (DH and inertial errors),
+/// the true grasp and held mass. The plant stays on it for the friction, stops and held
+/// centre of mass.
+fn physical_scene(scene: &Scene, d: &PlantDraw) -> Scene {
+    let mut s = scene.clone();
+    s.arm = d.physical_arm(&scene.arm);
+    if let Some(h) = s.held.as_mut() {
+        h.x_ea = d.physical_x_ea(&h.x_ea);
+        h.mass *= d.held_mass_scale;
+    }
+    s
+}
+
+/// A draw's numbers (a scene may come from a file): finite, positive scales, friction
+/// static >= Coulomb >= 0, an invertible transmission.
+fn check_plant(d: &PlantDraw) -> Result<(), SimError> {
+    let f = &d.friction;
+    for i in 0..DOF {
+        let name = |what: &str| format!("plant.{what}[{i}]");
+        setting(
+            &name("link_mass_scale"),
+            d.link_mass_scale[i],
+            d.link_mass_scale[i] > 0.0,
+            "must be positive",
+        )?;
+        setting(
+            &name("link_inertia_scale"),
+            d.link_inertia_scale[i],
+            d.link_inertia_scale[i] > 0.0,
+            "must be positive",
+        )?;
+        for (what, v) in [
+            ("dh_a_delta_m", d.dh_a_delta_m[i]),
+            ("dh_d_delta_m", d.dh_d_delta_m[i]),
+            ("dh_alpha_delta_rad", d.dh_alpha_delta_rad[i]),
+            ("dh_theta_offset_rad", d.dh_theta_offset_rad[i]),
+        ] {
+            setting(&name(what), v, true, "must be finite")?;
+        }
+        for c in 0..3 {
+            let v = d.link_com_offset_m[i][c];
+            setting(&name("link_com_offset_m"), v, true, "must be finite")?;
+        }
+        let (c, st, v) = (f.coulomb_nm[i], f.static_nm[i], f.viscous_nms[i]);
+        setting(&name("friction.coulomb_nm"), c, c >= 0.0, "must be >= 0")?;
+        setting(
+            &name("friction.static_nm"),
+            st,
+            st >= c,
+            "must be >= the Coulomb friction",
+        )?;
+        setting(&name("friction.viscous_nms"), v, v >= 0.0, "must be >= 0")?;
+    }
+    setting(
+        "plant.held_mass_scale",
+        d.held_mass_scale,
+        d.held_mass_scale >= 0.0,
+        "must be >= 0",
+    )?;
+    for c in 0..3 {
+        setting(
+            "plant.held_com_offset_m",
+            d.held_com_offset_m[c],
+            true,
+            "must be finite",
+        )?;
+        setting("plant.grasp_offset_m", d.grasp_offset_m[c], true, "must be finite")?;
+        setting(
+            "plant.grasp_rotation_rad",
+            d.grasp_rotation_rad[c],
+            true,
+            "must be finite",
+        )?;
+    }
+    setting(
+        "plant.friction.stribeck_velocity_rad_s",
+        f.stribeck_velocity_rad_s,
+        f.stribeck_velocity_rad_s > 0.0,
+        "must be positive",
+    )?;
+    if let Some(s) = &d.sensing {
+        setting(
+            "plant.sensing.velocity_low_pass_rad_s",
+            s.velocity_low_pass_rad_s,
+            s.velocity_low_pass_rad_s > 0.0,
+            "must be positive",
+        )?;
+        setting(
+            "plant.sensing.encoder_counts_per_motor_rev",
+            f64::from(s.encoder_counts_per_motor_rev),
+            s.encoder_counts_per_motor_rev > 0,
+            "must be at least 1",
+        )?;
+        let ok = s.j2mp.iter().flatten().all(|v| v.is_finite()) && j2mp_inverse(&s.j2mp).is_some();
+        setting("plant.sensing.j2mp", 0.0, ok, "must be finite and invertible")?;
+    }
+    Ok(())
+}
+
 fn check_per_joint(scene: &Scene) -> Result<(), SimError> {
     for i in 0..DOF {
         setting(&format!("q0[{i}]"), scene.q0[i], true, "must be finite")?;
@@ -199,10 +310,24 @@ fn arm_multibody(
         let dh = &m.dh[i];
         let c = dh_transform(dh.a, dh.alpha, dh.d, 0.0).to_pose();
         let c_inv = pose_to_g(&c.inverse());
-        let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
-            .local_frame1(joint_frame)
-            .local_frame2(c_inv * joint_frame)
-            .build();
+        // T_i = Rz(q + theta_offset) C_i: a zero offset (the WAM's, and every ideal plant's)
+        // leaves the parent-side frame untouched.
+        let frame1 = if dh.theta_offset != 0.0 {
+            GPose::from_rotation(rapier3d_f64::glamx::DQuat::from_rotation_z(
+                dh.theta_offset,
+            )) * joint_frame
+        } else {
+            joint_frame
+        };
+        let mut jb = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+            .local_frame1(frame1)
+            .local_frame2(c_inv * joint_frame);
+        if scene.plant.as_ref().is_some_and(|p| p.joint_stops) {
+            // The joint coordinate is the joint angle q (see the robot module), so the stops
+            // are the model's limits as they stand.
+            jb = jb.limits(JointAxis::AngX, [m.joint_min[i], m.joint_max[i]]);
+        }
+        let joint = jb.build();
         world
             .multibody_joints
             .insert(bodies[i], h, joint, true)
@@ -240,8 +365,14 @@ fn link_mass_properties(scene: &Scene, i: usize) -> Result<MassProperties, SimEr
                 });
             }
             if h.mass > 0.0 {
-                mprops +=
-                    MassProperties::new(vec_to_g(&h.x_ea.translation.vector), h.mass, DVec3::ZERO);
+                // A realistic plant's held part has its centre of mass off A's origin.
+                let at = match &scene.plant {
+                    Some(d) => {
+                        h.x_ea * ::nalgebra::Point3::from(Vector3::from(d.held_com_offset_m))
+                    }
+                    None => ::nalgebra::Point3::from(h.x_ea.translation.vector),
+                };
+                mprops += MassProperties::new(vec_to_g(&at.coords), h.mass, DVec3::ZERO);
             }
         }
     }
@@ -374,6 +505,19 @@ fn set_up_multibody(world: &mut PhysicsWorld, bodies: &[RigidBodyHandle; DOF + 1
     let damping = mb.damping_mut();
     for (i, id) in ids.iter().enumerate() {
         damping[*id] = scene.arm.joint_damping[i];
+    }
+    if let Some(d) = &scene.plant {
+        // Viscous joint friction is rapier's joint damping on top of the model's; dry friction
+        // starts at its static value (the arm is at rest) and follows the Stribeck curve
+        // from the robot's step (see `SimRobot::set_joint_friction`).
+        let damping = mb.damping_mut();
+        for (i, id) in ids.iter().enumerate() {
+            damping[*id] += d.friction.viscous_nms[i];
+        }
+        let frictions = mb.frictions_mut();
+        for (i, id) in ids.iter().enumerate() {
+            frictions[*id] = d.friction.static_nm[i];
+        }
     }
     let armature = mb.armature_mut();
     for (i, id) in ids.iter().enumerate() {

@@ -28,11 +28,13 @@ mod build;
 mod collider;
 mod convert;
 mod error;
+pub mod plant;
 mod robot;
 mod scene;
 mod truth;
 
 pub use error::SimError;
+pub use plant::{JointStopHit, PlantDraw, PlantError, PlantProfile, PlantRanges};
 pub use robot::SimRobot;
 pub use scene::{
     default_armature, FixedPart, HeldPart, LinkShapes, PartShape, PhysicsSettings, Scene,

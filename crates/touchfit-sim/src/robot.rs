@@ -18,6 +18,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use rapier3d_f64::glamx::DVec3;
 use rapier3d_f64::prelude::*;
+use crate::plant::{j2mp_inverse, JointStopHit, PlantDraw, PlantSensing};
+use ::nalgebra::SMatrix;
+use std::collections::VecDeque;
 use touchfit::{
     math::{Joints, Pose, DOF},
     model::ArmModel,
@@ -42,6 +45,61 @@ pub struct SimRobot {
     rng: ChaCha8Rng,
     ticks: u64,
     sensed: RobotState,
+    /// A realistic plant's running parts (friction, stops, sensing); `None` for the ideal.
+    plant: Option<PlantRuntime>,
+}
+
+/// Below this distance from a stop (rad) a joint counts as arriving at it ...
+const STOP_CONTACT_RAD: f64 = 1e-5;
+/// ... and it leaves the stop once farther than this, so that resting on a stop counts once.
+const STOP_RELEASE_RAD: f64 = 1e-3;
+
+/// What a realistic plant keeps from tick to tick.
+struct PlantRuntime {
+    draw: PlantDraw,
+    /// rapier's DOF index of each joint.
+    dof_ids: [usize; DOF],
+    /// Joint limits of the stops, when enabled.
+    stops: Option<(Joints, Joints)>,
+    /// Whether each joint is at its lower (false) or upper (true) stop.
+    at_stop: [Option<bool>; DOF],
+    hits: Vec<JointStopHit>,
+    sensing: Option<SensingState>,
+}
+
+/// The realistic sensor: motor encoders behind the transmission, a delay line and the
+/// velocity filter.
+struct SensingState {
+    j2mp: SMatrix<f64, DOF, DOF>,
+    mp2j: SMatrix<f64, DOF, DOF>,
+    /// One motor count (rad of motor).
+    count: f64,
+    /// True joint positions, newest last; the front is what the encoders report now.
+    history: VecDeque<Joints>,
+    latency: usize,
+    /// The previous reading and the filtered velocity.
+    previous: Option<Joints>,
+    velocity: Joints,
+    /// Low-pass gain per tick, 1 - exp(-omega_p dt).
+    gain: f64,
+}
+
+impl SensingState {
+    fn new(s: &PlantSensing, period: f64) -> SensingState {
+        let j2mp = SMatrix::<f64, DOF, DOF>::from_fn(|r, c| s.j2mp[r][c]);
+        SensingState {
+            j2mp,
+            mp2j: j2mp_inverse(&s.j2mp).expect("checked when the scene was built"),
+            count: std::f64::consts::TAU / f64::from(s.encoder_counts_per_motor_rev),
+            history: VecDeque::with_capacity(s.latency_ticks as usize + 2),
+            latency: s.latency_ticks as usize,
+            previous: None,
+            velocity: Joints::zeros(),
+            // The exact discretisation of the first-order low-pass for a signal held over
+            // the period (libbarrett's filter is first order with this corner).
+            gain: 1.0 - (-s.velocity_low_pass_rad_s * period).exp(),
+        }
+    }
 }
 
 impl std::fmt::Debug for SimRobot {
@@ -63,6 +121,7 @@ impl SimRobot {
     pub fn new(scene: &Scene) -> Result<SimRobot, SimError> {
         let built = build(scene)?;
         let s = &scene.sensor;
+        let period = built.period;
         let mut sim = SimRobot {
             model: scene.arm.clone(),
             world: built.world,
@@ -80,7 +139,24 @@ impl SimRobot {
                 q: Joints::zeros(),
                 qd: Joints::zeros(),
             },
+            plant: None,
         };
+        if let Some(d) = &scene.plant {
+            let mb = sim.multibody();
+            let dof_ids =
+                std::array::from_fn(|i| mb.link(i + 1).expect("seven links").assembly_id());
+            sim.plant = Some(PlantRuntime {
+                draw: d.clone(),
+                dof_ids,
+                stops: d
+                    .joint_stops
+                    .then_some((scene.arm.joint_min, scene.arm.joint_max)),
+                at_stop: [None; DOF],
+                hits: Vec::new(),
+                sensing: d.sensing.as_ref().map(|s| SensingState::new(s, period)),
+            });
+            sim.record_stops();
+        }
         sim.sensed = sim.sense();
         Ok(sim)
     }
@@ -119,6 +195,9 @@ impl SimRobot {
     /// Encoder readings: true value plus optional Gaussian noise, rounded to the encoder
     /// resolution. Noise is drawn in a fixed order from the seeded generator.
     fn sense(&mut self) -> RobotState {
+        if self.plant.as_ref().is_some_and(|p| p.sensing.is_some()) {
+            return self.sense_plant();
+        }
         let (q, qd) = self.true_joints();
         let s = self.sensor;
         let mut qs = q;
@@ -145,6 +224,127 @@ impl SimRobot {
             q: qs,
             qd: qds,
         }
+    }
+
+    /// A realistic plant's encoders: the true positions of `latency` ticks ago, the scene's
+    /// noise (same stream and order as the ideal plant), each motor's angle `j2mp q` rounded
+    /// to whole counts and mapped back to the joints; the velocity is the difference of
+    /// successive readings over the period through the first-order low-pass. The simulator's
+    /// joint velocity is never read here.
+    fn sense_plant(&mut self) -> RobotState {
+        let (q_now, _) = self.true_joints();
+        let noise = self.sensor.position_noise;
+        let period = self.period;
+        let time = self.ticks as f64 * period;
+        let mut draws = Joints::zeros();
+        if noise > 0.0 {
+            let n = Normal::new(0.0, noise).expect("checked non-negative");
+            for v in draws.iter_mut() {
+                *v = n.sample(&mut self.rng);
+            }
+        }
+        let s = self
+            .plant
+            .as_mut()
+            .and_then(|p| p.sensing.as_mut())
+            .expect("called with a plant sensor");
+        s.history.push_back(q_now);
+        while s.history.len() > s.latency + 1 {
+            s.history.pop_front();
+        }
+        let q_lagged = *s.history.front().expect("just pushed");
+        let motors = s.j2mp * (q_lagged + draws);
+        let counted = motors.map(|m| (m / s.count).round() * s.count);
+        let q = s.mp2j * counted;
+        if let Some(prev) = s.previous {
+            let raw = (q - prev) / period;
+            s.velocity += (raw - s.velocity) * s.gain;
+        }
+        s.previous = Some(q);
+        RobotState {
+            time,
+            q,
+            qd: s.velocity,
+        }
+    }
+
+    /// Sets each joint's dry-friction bound for the next physics step from the Stribeck
+    /// curve at its true velocity. rapier enforces the bound implicitly (a velocity
+    /// constraint whose impulse is limited to bound * dt), so a joint under a torque below
+    /// its static friction stays still; an explicit friction torque at 2 ms steps could not
+    /// (on the wrist's inertia it would chatter or drift).
+    fn set_joint_friction(&mut self) {
+        let Some(p) = self.plant.as_ref() else {
+            return;
+        };
+        let (_, qd) = self.true_joints();
+        let bounds: [f64; DOF] = std::array::from_fn(|i| p.draw.friction.dry_bound(i, qd[i]));
+        let ids = p.dof_ids;
+        let link = *self
+            .world
+            .multibody_joints
+            .rigid_body_link(self.bodies[1])
+            .expect("link 1 is in the multibody");
+        let mb = self
+            .world
+            .multibody_joints
+            .get_multibody_mut(link.multibody)
+            .expect("the arm's multibody exists");
+        let frictions = mb.frictions_mut();
+        for i in 0..DOF {
+            frictions[ids[i]] = bounds[i];
+        }
+    }
+
+    /// Records joints arriving at their stops (with hysteresis: a joint resting on a stop
+    /// counts once).
+    fn record_stops(&mut self) {
+        let (q, _) = self.true_joints();
+        let time = self.ticks as f64 * self.period;
+        let Some(p) = self.plant.as_mut() else {
+            return;
+        };
+        let Some((min, max)) = p.stops else {
+            return;
+        };
+        for i in 0..DOF {
+            let (lo, hi) = (q[i] - min[i], max[i] - q[i]);
+            match p.at_stop[i] {
+                None => {
+                    let upper = if hi < STOP_CONTACT_RAD {
+                        Some(true)
+                    } else if lo < STOP_CONTACT_RAD {
+                        Some(false)
+                    } else {
+                        None
+                    };
+                    if let Some(upper) = upper {
+                        p.at_stop[i] = Some(upper);
+                        p.hits.push(JointStopHit {
+                            joint: i + 1,
+                            upper,
+                            time,
+                        });
+                    }
+                }
+                Some(true) if hi > STOP_RELEASE_RAD => p.at_stop[i] = None,
+                Some(false) if lo > STOP_RELEASE_RAD => p.at_stop[i] = None,
+                Some(_) => {}
+            }
+        }
+    }
+
+    /// The plant's draw (`None` for the ideal plant). Truth: for scoring and reports.
+    #[must_use]
+    pub fn plant(&self) -> Option<&PlantDraw> {
+        self.plant.as_ref().map(|p| &p.draw)
+    }
+
+    /// Every arrival of a joint at one of its stops so far, in order (empty without stops).
+    /// Truth: for scoring and reports.
+    #[must_use]
+    pub fn joint_stop_hits(&self) -> &[JointStopHit] {
+        self.plant.as_ref().map_or(&[], |p| &p.hits)
     }
 
     /// Joint torque `tau[i]` as equal and opposite body torques about joint i's world axis
@@ -261,6 +461,7 @@ impl Robot for SimRobot {
     fn apply_torques(&mut self, tau: &Joints) -> Result<RobotState, RobotError> {
         check_torques(tau)?;
         for _ in 0..self.substeps {
+            self.set_joint_friction();
             // Re-aim the torques at the joints' current axes every physics step.
             self.apply_joint_torques(tau);
             self.world.step();
@@ -273,6 +474,7 @@ impl Robot for SimRobot {
                 message: format!("the physics diverged: joint {} state is not finite", i + 1),
             });
         }
+        self.record_stops();
         self.sensed = self.sense();
         Ok(self.sensed)
     }

@@ -9,6 +9,7 @@
 //! part frame's z axis, centred on the origin (rapier's cylinders run along y; the builder
 //! turns them).
 
+use crate::plant::PlantDraw;
 use serde::{Deserialize, Serialize};
 use touchfit::{
     geometry::ConvexMesh,
@@ -237,6 +238,10 @@ pub struct Scene {
     /// Physics settings.
     #[serde(default)]
     pub physics: PhysicsSettings,
+    /// How the simulated plant differs from `arm` (see [`crate::plant`]); `None` (the
+    /// default) is the ideal plant: the simulator is the controller's model.
+    #[serde(default)]
+    pub plant: Option<PlantDraw>,
 }
 
 impl Scene {
@@ -255,6 +260,7 @@ impl Scene {
             armature: default_armature(),
             sensor: SensorModel::default(),
             physics: PhysicsSettings::default(),
+            plant: None,
         }
     }
 }

@@ -37,6 +37,7 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
                 seed: 1,
                 x_wb_true: None,
                 logs: None,
+                plant: Default::default(),
             };
             let Ok(o) = touchfit_lab::run(&task, &truth, &opts) else {
                 return rows;

@@ -11,7 +11,7 @@ use clap::Args;
 use std::path::PathBuf;
 use std::time::Instant;
 use touchfit::task::LoadedTask;
-use touchfit_lab::demo::{cell_dir, demo_record, run_scenarios, table_markdown};
+use touchfit_lab::demo::{cell_dir, demo_record, run_scenarios_on, table_markdown};
 use touchfit_lab::LabError;
 
 /// Arguments of `touchfit demo`.
@@ -32,6 +32,9 @@ pub struct DemoArgs {
     /// Print demo.json's content on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// The simulated plant: ideal, realistic, or a plant profile TOML file.
+    #[arg(long, default_value = "ideal")]
+    pub plant: String,
 }
 
 /// Runs the command.
@@ -61,7 +64,8 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         .num_threads(jobs)
         .build()
         .context("cannot start the worker threads")?;
-    let rows = pool.install(|| run_scenarios(&task, &truth, seed, Some(&a.out)))?;
+    let plant = touchfit_lab::PlantProfile::from_arg(&a.plant).context("--plant")?;
+    let rows = pool.install(|| run_scenarios_on(&task, &truth, seed, Some(&a.out), &plant))?;
     for r in &rows {
         for (o, estimation) in [(&r.estimation, true), (&r.nominal, false)] {
             write_run_files(&task, o, &cell_dir(&a.out, &r.name, estimation))?;

@@ -27,6 +27,9 @@ pub struct RunArgs {
     /// Print the report as JSON on stdout.
     #[arg(long)]
     pub json: bool,
+    /// The simulated plant: ideal, realistic, or a plant profile TOML file.
+    #[arg(long, default_value = "ideal")]
+    pub plant: String,
 }
 
 /// Writes a run's report.json, forces.png and topview.png into `dir` (its logs are there
@@ -110,6 +113,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
         seed,
         x_wb_true,
         logs: Some(a.out.clone()),
+        plant: touchfit_lab::PlantProfile::from_arg(&a.plant).context("--plant")?,
     };
     let o = touchfit_lab::run(&task, &truth, &opts)?;
     write_run_files(&task, &o, &a.out)?;

@@ -11,7 +11,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 use touchfit::task::{preflight, LoadedTask};
-use touchfit_lab::sweep::{run_trials, summarise, SweepMeta, SweepOutput, SweepSpec};
+use touchfit_lab::sweep::{run_trials_on, summarise, SweepMeta, SweepOutput, SweepSpec};
 use touchfit_lab::LabError;
 
 /// Arguments of `touchfit sweep`.
@@ -19,6 +19,9 @@ use touchfit_lab::LabError;
 pub struct SweepArgs {
     /// The task file (TOML), e.g. tasks/cradle.toml.
     pub task: PathBuf,
+    /// The simulated plant: ideal, realistic, or a plant profile TOML file.
+    #[arg(long, default_value = "ideal")]
+    pub plant: String,
     /// Number of trials (each runs with and without estimation).
     #[arg(long)]
     pub trials: usize,
@@ -87,9 +90,10 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         .num_threads(jobs)
         .build()
         .context("cannot start the worker threads")?;
+    let plant = touchfit_lab::PlantProfile::from_arg(&a.plant).context("--plant")?;
     let t0 = Instant::now();
     let rows = pool.install(|| {
-        run_trials(&task, &truth, &todo, &|row| {
+        run_trials_on(&task, &truth, &todo, &plant, &|row| {
             output.append(row)?;
             bar.inc(1);
             Ok(())

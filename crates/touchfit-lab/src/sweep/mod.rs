@@ -11,7 +11,7 @@ mod trial;
 pub use bins::{bins, in_bin, Bin};
 pub use draw::{draw, true_pose, Draw, DRAW_DESCRIPTION};
 pub use output::{read_rows, SweepMeta, SweepOutput};
-pub use trial::{run_trial, TrialRow};
+pub use trial::{run_trial, run_trial_on, TrialRow};
 
 use crate::stats::{median, rate, wilson_interval, Z95};
 use crate::LabError;
@@ -19,6 +19,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use touchfit::task::{Task, Truth};
+use touchfit_sim::PlantProfile;
 
 /// The version of sweep.json's layout.
 pub const SWEEP_SCHEMA_VERSION: u32 = 1;
@@ -95,10 +96,21 @@ pub fn run_trials(
     draws: &[Draw],
     done: &(dyn Fn(&TrialRow) -> Result<(), LabError> + Sync),
 ) -> Result<Vec<TrialRow>, LabError> {
+    run_trials_on(task, truth, draws, &PlantProfile::Ideal, done)
+}
+
+/// [`run_trials`] on the plant `plant` (each trial draws it from its simulator seed).
+pub fn run_trials_on(
+    task: &Task,
+    truth: &Truth,
+    draws: &[Draw],
+    plant: &PlantProfile,
+    done: &(dyn Fn(&TrialRow) -> Result<(), LabError> + Sync),
+) -> Result<Vec<TrialRow>, LabError> {
     let rows: Vec<Result<TrialRow, LabError>> = draws
         .par_iter()
         .map(|d| {
-            let row = run_trial(task, truth, d)?;
+            let row = run_trial_on(task, truth, d, plant)?;
             done(&row)?;
             Ok(row)
         })

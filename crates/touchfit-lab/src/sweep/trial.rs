@@ -7,6 +7,7 @@ use crate::LabError;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 use touchfit::task::{EstimatedDof, EstimatorKind, Task, Truth};
+use touchfit_sim::PlantProfile;
 
 /// One finished trial: a row of sweep.csv.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -72,6 +73,17 @@ fn failure_text(o: &RunOutcome) -> String {
 
 /// Runs one trial with and without estimation.
 pub fn run_trial(task: &Task, truth: &Truth, d: &Draw) -> Result<TrialRow, LabError> {
+    run_trial_on(task, truth, d, &PlantProfile::Ideal)
+}
+
+/// [`run_trial`] on the plant `plant`, drawn from the trial's simulator seed (both runs of
+/// the trial share one plant).
+pub fn run_trial_on(
+    task: &Task,
+    truth: &Truth,
+    d: &Draw,
+    plant: &PlantProfile,
+) -> Result<TrialRow, LabError> {
     let t0 = Instant::now();
     let x_wb = true_pose(&task.x_wb_nominal, d);
     let one = |estimation: bool| {
@@ -83,6 +95,7 @@ pub fn run_trial(task: &Task, truth: &Truth, d: &Draw) -> Result<TrialRow, LabEr
                 seed: d.sim_seed,
                 x_wb_true: Some(x_wb),
                 logs: None,
+                plant: plant.clone(),
             },
         )
         .map_err(|e| LabError::Trial {
