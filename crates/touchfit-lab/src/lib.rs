@@ -25,7 +25,7 @@ pub use breakdown::{classify, Breakdown};
 pub use error::LabError;
 pub use run::{run, ForceSample, RunFailure, RunOptions, RunOutcome, StepSpan};
 pub use scene::{plant_seed, scene_for};
-/// The plant profiles a run may simulate (from the simulator crate).
-pub use touchfit_sim::{PlantError, PlantProfile};
 pub use scored::{ContactKind, FirstContacts, Scored, TRUTH_EVERY};
 pub use seat::{pose_error, seat, NotSeated, Seat};
+/// The plant profiles a run may simulate (from the simulator crate).
+pub use touchfit_sim::{PlantError, PlantProfile};

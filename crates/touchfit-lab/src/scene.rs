@@ -100,3 +100,21 @@ fn held_shape(task: &Task) -> (PartShape, Pose) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_plant_seed_is_not_the_noise_seed() {
+        let seeds: Vec<u64> = (0..100).map(plant_seed).collect();
+        for (s, p) in seeds.iter().enumerate() {
+            assert_ne!(*p, s as u64);
+        }
+        let mut sorted = seeds.clone();
+        sorted.sort_unstable();
+        sorted.dedup();
+        assert_eq!(sorted.len(), seeds.len());
+        assert_eq!(plant_seed(7), plant_seed(7));
+    }
+}

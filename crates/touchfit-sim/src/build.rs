@@ -214,7 +214,12 @@ fn check_plant(d: &PlantDraw) -> Result<(), SimError> {
             true,
             "must be finite",
         )?;
-        setting("plant.grasp_offset_m", d.grasp_offset_m[c], true, "must be finite")?;
+        setting(
+            "plant.grasp_offset_m",
+            d.grasp_offset_m[c],
+            true,
+            "must be finite",
+        )?;
         setting(
             "plant.grasp_rotation_rad",
             d.grasp_rotation_rad[c],
@@ -242,7 +247,12 @@ fn check_plant(d: &PlantDraw) -> Result<(), SimError> {
             "must be at least 1",
         )?;
         let ok = s.j2mp.iter().flatten().all(|v| v.is_finite()) && j2mp_inverse(&s.j2mp).is_some();
-        setting("plant.sensing.j2mp", 0.0, ok, "must be finite and invertible")?;
+        setting(
+            "plant.sensing.j2mp",
+            0.0,
+            ok,
+            "must be finite and invertible",
+        )?;
     }
     Ok(())
 }
@@ -313,9 +323,8 @@ fn arm_multibody(
         // T_i = Rz(q + theta_offset) C_i: a zero offset (the WAM's, and every ideal plant's)
         // leaves the parent-side frame untouched.
         let frame1 = if dh.theta_offset != 0.0 {
-            GPose::from_rotation(rapier3d_f64::glamx::DQuat::from_rotation_z(
-                dh.theta_offset,
-            )) * joint_frame
+            GPose::from_rotation(rapier3d_f64::glamx::DQuat::from_rotation_z(dh.theta_offset))
+                * joint_frame
         } else {
             joint_frame
         };

@@ -436,8 +436,9 @@ impl PlantSensing {
     ) -> PlantSensing {
         let inv = j2mp_inverse(&j2mp).expect("checked invertible");
         let count = std::f64::consts::TAU / f64::from(counts.max(1));
-        let encoder_step_rad =
-            std::array::from_fn(|i| (0..DOF).map(|k| inv[(i, k)].abs()).fold(0.0, f64::max) * count);
+        let encoder_step_rad = std::array::from_fn(|i| {
+            (0..DOF).map(|k| inv[(i, k)].abs()).fold(0.0, f64::max) * count
+        });
         PlantSensing {
             encoder_counts_per_motor_rev: counts,
             j2mp,

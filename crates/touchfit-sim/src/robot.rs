@@ -10,16 +10,16 @@
 use crate::build::{build, Owner};
 use crate::convert::{pose_from_g, vec_from_g};
 use crate::error::SimError;
+use crate::plant::{j2mp_inverse, JointStopHit, PlantDraw, PlantSensing};
 use crate::scene::{Scene, SensorModel};
 use crate::truth::{ContactTruth, SimTruth};
+use ::nalgebra::SMatrix;
 use ::nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use rapier3d_f64::glamx::DVec3;
 use rapier3d_f64::prelude::*;
-use crate::plant::{j2mp_inverse, JointStopHit, PlantDraw, PlantSensing};
-use ::nalgebra::SMatrix;
 use std::collections::VecDeque;
 use touchfit::{
     math::{Joints, Pose, DOF},

@@ -162,7 +162,10 @@ fn joint_stops_hold_at_the_limit_and_are_reported() {
     // 3.4 rad/s at most, a WAM-like speed) from 0 towards its 2.2 rad limit.
     let mut free = friction_only(0.2, 0.1, false);
     let beyond = travel7(&mut free, 0.5, 1500);
-    assert!(beyond > max7 + 0.1, "without stops joint 7 reached {beyond}");
+    assert!(
+        beyond > max7 + 0.1,
+        "without stops joint 7 reached {beyond}"
+    );
     assert!(free.joint_stop_hits().is_empty());
     let mut stopped = friction_only(0.2, 0.1, true);
     let mut worst: f64 = 0.0;
@@ -276,15 +279,25 @@ fn draws_are_reproducible_and_within_their_ranges() {
             assert!(within(p.link_mass_scale[i], 1.0 - m, 1.0 + m));
             let c = d.link_inertia_rel;
             assert!(within(p.link_inertia_scale[i], 1.0 - c, 1.0 + c));
-            assert!(p.link_com_offset_m[i].iter().all(|v| v.abs() <= d.link_com_m));
+            assert!(p.link_com_offset_m[i]
+                .iter()
+                .all(|v| v.abs() <= d.link_com_m));
             assert!(p.dh_a_delta_m[i].abs() <= k.dh_length_m);
             assert!(p.dh_d_delta_m[i].abs() <= k.dh_length_m);
             let ang = k.dh_angle_deg.to_radians();
             assert!(p.dh_alpha_delta_rad[i].abs() <= ang);
             assert!(p.dh_theta_offset_rad[i].abs() <= ang);
             let fr = &p.friction;
-            assert!(within(fr.coulomb_nm[i], f.coulomb_nm[i][0], f.coulomb_nm[i][1]));
-            assert!(within(fr.viscous_nms[i], f.viscous_nms[i][0], f.viscous_nms[i][1]));
+            assert!(within(
+                fr.coulomb_nm[i],
+                f.coulomb_nm[i][0],
+                f.coulomb_nm[i][1]
+            ));
+            assert!(within(
+                fr.viscous_nms[i],
+                f.viscous_nms[i][0],
+                f.viscous_nms[i][1]
+            ));
             let ratio = fr.static_nm[i] / fr.coulomb_nm[i];
             assert!(within(
                 ratio,
@@ -310,10 +323,8 @@ fn draws_are_reproducible_and_within_their_ranges() {
 
 #[test]
 fn plant_files_with_unknown_keys_or_negative_ranges_are_rejected_naming_the_field() {
-    let unknown = REALISTIC_TOML.replace(
-        "link_com_m = 0.005",
-        "link_com_m = 0.005\nlink_colour = 3",
-    );
+    let unknown =
+        REALISTIC_TOML.replace("link_com_m = 0.005", "link_com_m = 0.005\nlink_colour = 3");
     match PlantRanges::from_toml_str(&unknown, "bad.toml") {
         Err(PlantError::Parse { origin, message }) => {
             assert_eq!(origin, "bad.toml");
