@@ -72,14 +72,14 @@ pub enum PlantProfile {
     #[default]
     Ideal,
     /// Seeded draws within these ranges.
-    Realistic(PlantRanges),
+    Realistic(Box<PlantRanges>),
 }
 
 impl PlantProfile {
     /// The shipped realistic profile (`data/realistic.toml`).
     #[must_use]
     pub fn realistic() -> PlantProfile {
-        PlantProfile::Realistic(PlantRanges::realistic())
+        PlantProfile::Realistic(Box::new(PlantRanges::realistic()))
     }
 
     /// `ideal`, `realistic`, or the path of a plant TOML file.
@@ -87,7 +87,9 @@ impl PlantProfile {
         match arg {
             "ideal" => Ok(PlantProfile::Ideal),
             "realistic" => Ok(PlantProfile::realistic()),
-            path => Ok(PlantProfile::Realistic(PlantRanges::from_toml_file(path)?)),
+            path => Ok(PlantProfile::Realistic(Box::new(
+                PlantRanges::from_toml_file(path)?,
+            ))),
         }
     }
 

@@ -263,7 +263,7 @@ fn draws_are_reproducible_and_within_their_ranges() {
     let r = PlantRanges::realistic();
     assert_eq!(r.draw(7), r.draw(7));
     assert_ne!(r.draw(7), r.draw(8));
-    let profile = PlantProfile::Realistic(r.clone());
+    let profile = PlantProfile::Realistic(Box::new(r.clone()));
     assert_eq!(profile.draw(7), Some(r.draw(7)));
     let d = &r.dynamics;
     let k = &r.kinematics;
