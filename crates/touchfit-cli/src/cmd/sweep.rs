@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 use touchfit::task::{preflight, LoadedTask};
 use touchfit_lab::sweep::{
-    run_trials, summarise, Shard, SweepMeta, SweepOutput, SweepRecord, SweepSpec,
+    run_trials_on, summarise, Shard, SweepMeta, SweepOutput, SweepRecord, SweepSpec,
 };
 use touchfit_lab::LabError;
 
@@ -23,6 +23,9 @@ use touchfit_lab::LabError;
 pub struct SweepArgs {
     /// The task file (TOML), e.g. tasks/cradle.toml (default: the built-in cradle task).
     pub task: Option<PathBuf>,
+    /// The simulated plant: ideal, realistic, or a plant profile TOML file.
+    #[arg(long, default_value = "ideal")]
+    pub plant: String,
     /// Number of trials (each runs with and without estimation).
     #[arg(long, value_parser = crate::args::count_in::<1, 1_000_000>)]
     pub trials: usize,
@@ -73,6 +76,19 @@ fn progress_bar(trials: usize, done: usize) -> ProgressBar {
     bar
 }
 
+/// The plant as a sweep records it: `ideal`, or the profile's name and the first 16 hex
+/// digits of the SHA-256 of its ranges (so that a plant file edited under the same name is
+/// told apart on `--resume` and by `sweep-merge`).
+fn plant_id(plant: &touchfit_lab::PlantProfile) -> String {
+    match plant {
+        touchfit_lab::PlantProfile::Ideal => "ideal".to_string(),
+        touchfit_lab::PlantProfile::Realistic(r) => {
+            let digest = crate::task_file::sha256_hex(&format!("{r:?}"));
+            format!("{} ({})", plant.name(), &digest[..16])
+        }
+    }
+}
+
 /// Runs the command.
 pub fn run(a: &SweepArgs) -> Result<()> {
     let spec = SweepSpec {
@@ -90,7 +106,10 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         task: task.name.clone(),
     })?;
     preflight(&task).map_err(|failure| LabError::preflight(&task.name, failure))?;
-    let meta = SweepMeta::of(&task.name, &spec).with_task_file(&file.origin, &file.sha256());
+    let plant = touchfit_lab::PlantProfile::from_arg(&a.plant).context("--plant")?;
+    let meta = SweepMeta::of(&task.name, &spec)
+        .with_task_file(&file.origin, &file.sha256())
+        .with_plant(&plant_id(&plant));
     let (output, mut done) = SweepOutput::open(&a.out, &meta, a.resume)?;
     let finished = done.iter().map(|r| r.trial).collect();
     let todo = spec.draws_except(&finished);
@@ -103,7 +122,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         .context("cannot start the worker threads")?;
     let t0 = Instant::now();
     let rows = pool.install(|| {
-        run_trials(&task, &truth, &todo, &|row| {
+        run_trials_on(&task, &truth, &todo, &plant, &|row| {
             output.append(row)?;
             bar.inc(1);
             Ok(())

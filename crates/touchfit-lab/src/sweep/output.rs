@@ -37,6 +37,10 @@ pub struct SweepMeta {
     /// SHA-256 of the task file's text (lower-case hex).
     #[serde(default)]
     pub task_sha256: Option<String>,
+    /// The simulated plant: its profile's name and a digest of its ranges (unrecorded in
+    /// sweeps made before plant profiles, which all ran the ideal plant).
+    #[serde(default)]
+    pub plant: Option<String>,
 }
 
 impl SweepMeta {
@@ -54,7 +58,23 @@ impl SweepMeta {
             shard: spec.shard,
             task_file: None,
             task_sha256: None,
+            plant: None,
         }
+    }
+
+    /// The same, recording the plant (see [`SweepMeta::plant`]).
+    #[must_use]
+    pub fn with_plant(self, plant: &str) -> SweepMeta {
+        SweepMeta {
+            plant: Some(plant.to_string()),
+            ..self
+        }
+    }
+
+    /// The plant, `ideal` where unrecorded.
+    #[must_use]
+    pub fn plant_or_ideal(&self) -> &str {
+        self.plant.as_deref().unwrap_or("ideal")
     }
 
     /// The same, recording the task file and the SHA-256 of its text.
@@ -92,6 +112,10 @@ impl SweepMeta {
             if a != b {
                 return Some(("the task file's SHA-256", a.clone(), b.clone()));
             }
+        }
+        if self.plant_or_ideal() != other.plant_or_ideal() {
+            let (a, b) = (self.plant_or_ideal(), other.plant_or_ideal());
+            return Some(("plant", a.to_string(), b.to_string()));
         }
         None
     }
