@@ -27,7 +27,7 @@ pub struct SweepArgs {
     #[arg(long, default_value = "ideal")]
     pub plant: String,
     /// Number of trials (each runs with and without estimation).
-    #[arg(long, value_parser = crate::args::count_in::<1, 1_000_000>)]
+    #[arg(long, value_parser = crate::args::count_in::<1, { touchfit_lab::sweep::MAX_TRIALS }>)]
     pub trials: usize,
     /// Largest offset of B from its nominal position in the table plane (m).
     #[arg(long, default_value_t = 0.07)]
@@ -48,7 +48,7 @@ pub struct SweepArgs {
     #[arg(long)]
     pub resume: bool,
     /// Number of bins over offset and over angle in the summary.
-    #[arg(long, default_value_t = 7, value_parser = crate::args::count_in::<1, 1000>)]
+    #[arg(long, default_value_t = 7, value_parser = crate::args::count_in::<1, { touchfit_lab::sweep::MAX_BINS }>)]
     pub bins: usize,
     /// Run only shard K of N, the trials i with i mod N = K (e.g. 0/3), for a sweep split
     /// across machines; `touchfit sweep-merge` joins the shards' folders.

@@ -28,6 +28,13 @@ use touchfit_sim::PlantProfile;
 /// The version of sweep.json's layout.
 pub const SWEEP_SCHEMA_VERSION: u32 = 1;
 
+/// Most trials one sweep (or the whole of a sharded sweep) may ask for: its draws are made
+/// before the first trial runs, so an unbounded count would allocate without end.
+pub const MAX_TRIALS: usize = 1_000_000;
+
+/// Most bins per axis of a sweep's summary.
+pub const MAX_BINS: usize = 1000;
+
 /// What a sweep draws and how it is summarised.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepSpec {
@@ -50,8 +57,11 @@ impl SweepSpec {
     pub fn check(&self) -> Result<(), LabError> {
         let bad =
             |argument: &'static str, message: String| Err(LabError::Argument { argument, message });
-        if self.trials == 0 {
-            return bad("--trials", "must be at least 1".into());
+        if !(1..=MAX_TRIALS).contains(&self.trials) {
+            return bad(
+                "--trials",
+                format!("must be in [1, {MAX_TRIALS}], found {}", self.trials),
+            );
         }
         if !(self.max_offset_m.is_finite() && self.max_offset_m > 0.0) {
             return bad(
@@ -71,8 +81,11 @@ impl SweepSpec {
                 format!("must be in (0, 180], found {}", self.max_angle_deg),
             );
         }
-        if self.bins == 0 {
-            return bad("--bins", "must be at least 1".into());
+        if !(1..=MAX_BINS).contains(&self.bins) {
+            return bad(
+                "--bins",
+                format!("must be in [1, {MAX_BINS}], found {}", self.bins),
+            );
         }
         if let Some(sh) = self.shard {
             if sh.index >= self.trials {
@@ -273,5 +286,75 @@ pub fn summarise_rows(
         },
         wall_time_s: wall_s,
         trials_data: rows,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec() -> SweepSpec {
+        SweepSpec {
+            trials: 10,
+            max_offset_m: 0.07,
+            max_angle_deg: 30.0,
+            seed: 1,
+            bins: 7,
+            shard: None,
+        }
+    }
+
+    #[test]
+    fn a_spec_outside_its_bounds_is_refused_naming_the_argument() {
+        assert!(spec().check().is_ok());
+        let cases: [(SweepSpec, &str); 6] = [
+            (
+                SweepSpec {
+                    trials: 0,
+                    ..spec()
+                },
+                "--trials",
+            ),
+            (
+                SweepSpec {
+                    trials: MAX_TRIALS + 1,
+                    ..spec()
+                },
+                "--trials",
+            ),
+            (SweepSpec { bins: 0, ..spec() }, "--bins"),
+            (
+                SweepSpec {
+                    bins: MAX_BINS + 1,
+                    ..spec()
+                },
+                "--bins",
+            ),
+            (
+                SweepSpec {
+                    max_offset_m: f64::NAN,
+                    ..spec()
+                },
+                "--max-offset-m",
+            ),
+            (
+                SweepSpec {
+                    max_angle_deg: 181.0,
+                    ..spec()
+                },
+                "--max-angle-deg",
+            ),
+        ];
+        for (s, argument) in cases {
+            let e = s.check().unwrap_err().to_string();
+            assert!(e.contains(argument), "{argument}: {e}");
+        }
+        assert!(SweepSpec {
+            trials: MAX_TRIALS,
+            bins: MAX_BINS,
+            ..spec()
+        }
+        .check()
+        .is_ok());
     }
 }
