@@ -1,0 +1,118 @@
+//! Tests of task validation.
+
+use super::*;
+use crate::task::Reported;
+
+const CRADLE: &str = include_str!("../../../../../tasks/cradle.toml");
+
+fn load_all(text: &str) -> Result<LoadedTask, TaskError> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tasks");
+    LoadedTask::from_toml_str(text, "cradle.toml", &dir)
+}
+
+fn load(text: &str) -> Result<Task, TaskError> {
+    load_all(text).map(|l| l.task)
+}
+
+#[test]
+fn cradle_task_loads() {
+    let loaded = load_all(CRADLE).unwrap();
+    assert!(loaded.truth.is_some());
+    let t = loaded.task;
+    assert_eq!(t.name, "cradle");
+    assert!(t.steps.len() >= 6);
+    assert!(t.feature_b("side_face").is_some());
+    // Eq. 65: B at (0.4, 0, -0.01), B's y axis is the table normal.
+    let y_b = t.x_wb_nominal.rotation * Vector3::y();
+    assert!((y_b - Vector3::z()).norm() < 1e-12);
+    assert!((t.x_wb_nominal.translation.vector - Vector3::new(0.4, 0.0, -0.01)).norm() < 1e-12);
+}
+
+#[test]
+fn errors_name_the_place() {
+    let e = load(&CRADLE.replacen("feature_b = \"side_face\"", "feature_b = \"side_fase\"", 1))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("steps[") && e.contains("feature_b") && e.contains("side_fase"),
+        "{e}"
+    );
+    let e = load(&CRADLE.replacen("max_linear_speed = ", "max_linear_speed = -", 1))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("motion.max_linear_speed"), "{e}");
+    let e = load(&CRADLE.replacen("kind = \"guarded\"", "kind = \"guardd\"", 1))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("guardd"), "{e}");
+    let e = load(&CRADLE.replacen("[truth]", "[truth]\nbogus = 1", 1))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("bogus"), "{e}");
+    let e = load(
+        &CRADLE
+            .replacen("start_joints = [", "start_joints = [9.0, ", 1)
+            .replacen(", -0.712]\n", "]\n", 1),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("arm.start_joints"), "{e}");
+    // Issue 18: an eighth joint was dropped silently; every length is exact.
+    let e = load(&CRADLE.replacen(", -0.712]\n", ", -0.712, 0.5]\n", 1))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("start_joints") && e.contains("invalid length 8"),
+        "{e}"
+    );
+}
+
+#[test]
+fn numbers_in_messages_are_short() {
+    assert_eq!(num(1e308), "1e308");
+    assert_eq!(num(1e300), "1e300");
+    assert_eq!(num(0.03), "0.03");
+    assert_eq!(num(1.5e-6), "1.500000e-6");
+    assert_eq!(num(f64::NAN), "NaN");
+}
+
+#[test]
+fn scenarios_and_step_stop_thresholds_load_and_are_checked() {
+    let loaded = load_all(CRADLE).unwrap();
+    let (t, truth) = (&loaded.task, loaded.truth.as_ref().unwrap());
+    let sc = &truth.scenarios;
+    let names: Vec<&str> = sc.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(names, ["small", "large", "opposite"]);
+    // Eq. 71's matrix, as the task's default truth.
+    assert!((sc[1].x_wb.translation.vector - truth.x_wb.translation.vector).norm() < 1e-12);
+    assert_eq!(
+        sc[0].reported,
+        Some(Reported {
+            nominal: true,
+            estimation: true
+        })
+    );
+    let put_down = t.steps.iter().find(|s| s.name == "put_down").unwrap();
+    assert_eq!(put_down.stop_error, Some(0.005));
+    assert_eq!(put_down.stop_force, None);
+    // A repeated scenario name, a bad threshold: the error names the place.
+    let e = load(&CRADLE.replacen("name = \"large\"", "name = \"small\"", 1))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("truth.scenarios[1]") && e.contains("small"),
+        "{e}"
+    );
+    let e = load(&CRADLE.replacen("stop_error = 0.005", "stop_error = -0.005", 1))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("stop_error") && e.contains("steps["), "{e}");
+    let e = load(&CRADLE.replacen(
+        "speed_scale = 0.5\n",
+        "speed_scale = 0.5\nstop_force = nan\n",
+        1,
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("stop_force"), "{e}");
+}
