@@ -43,6 +43,11 @@ pub enum Breakdown {
         /// Step name (empty before any step).
         step: String,
     },
+    /// A NaN or an infinity ended the run (a torque, a reading, an estimate, a pose).
+    NonFinite {
+        /// Step name (empty when found after the last step).
+        step: String,
+    },
     /// Every step ran, the estimate was good, the insertion jammed.
     EstimateGoodJammed,
     /// Every step ran, the estimate was off: another feature was touched than assumed.
@@ -62,6 +67,7 @@ impl std::fmt::Display for Breakdown {
             Breakdown::PlanOrRobot { step } => {
                 write!(f, "planning or the robot failed in `{step}`")
             }
+            Breakdown::NonFinite { step } => write!(f, "a number went non-finite in `{step}`"),
             Breakdown::EstimateGoodJammed => f.write_str("estimate good, insertion jammed"),
             Breakdown::EstimateOffJammed => {
                 f.write_str("estimate off (another feature touched), insertion jammed")
@@ -84,6 +90,11 @@ pub fn classify(
     }
     let exec = match failure {
         Some(RunFailure::Exec(e)) => e,
+        Some(RunFailure::NonFinite { .. }) => {
+            return Some(Breakdown::NonFinite {
+                step: String::new(),
+            })
+        }
         _ => {
             let (m, deg) = final_error;
             return Some(if m < GOOD_ESTIMATE_M && deg < GOOD_ESTIMATE_DEG {
@@ -117,6 +128,7 @@ pub fn classify(
         | ExecFailure::Plan(_)
         | ExecFailure::Path { .. }
         | ExecFailure::Robot { .. } => Breakdown::PlanOrRobot { step },
+        ExecFailure::NonFinite { .. } => Breakdown::NonFinite { step },
     })
 }
 

@@ -397,6 +397,7 @@ impl<'a> TrajectoryFollower<'a> {
                     });
                 }
                 None => {
+                    check_torque(state.time, &cmd.total)?;
                     state = robot.apply_torques(&cmd.total)?;
                 }
             }
@@ -514,6 +515,7 @@ impl<'a> TrajectoryFollower<'a> {
             };
             sink(&record);
             *ticks += 1;
+            check_torque(state.time, &cmd.total)?;
             state = robot.apply_torques(&cmd.total)?;
             check_state(&state)?;
         }
@@ -529,6 +531,18 @@ impl<'a> TrajectoryFollower<'a> {
         let mut log = Vec::new();
         let report = self.follow(robot, reference, &mut |r| log.push(*r))?;
         Ok((report, log))
+    }
+}
+
+/// A NaN or infinite torque is never sent: it ends the move naming the joint and the time.
+fn check_torque(time: f64, tau: &Joints) -> Result<(), ControlError> {
+    match tau.iter().position(|v| !v.is_finite()) {
+        Some(i) => Err(ControlError::BadTorque {
+            time,
+            joint: i + 1,
+            value: tau[i],
+        }),
+        None => Ok(()),
     }
 }
 

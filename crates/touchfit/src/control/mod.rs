@@ -70,7 +70,33 @@ pub enum ControlError {
         /// Joint number, 1-based.
         joint: usize,
     },
+    /// The controller computed a non-finite torque (a NaN or infinite gravity or PID term):
+    /// it is never sent to the robot.
+    #[error("commanded torque of joint {joint} at t = {time:.3} s is not finite ({value})")]
+    BadTorque {
+        /// Time of the tick (s).
+        time: f64,
+        /// Joint number, 1-based.
+        joint: usize,
+        /// The torque (N m).
+        value: f64,
+    },
     /// The robot failed.
     #[error(transparent)]
     Robot(#[from] RobotError),
+}
+
+impl ControlError {
+    /// Whether the error is a NaN or an infinity in the run's numbers (a commanded torque,
+    /// a joint reading, the robot's time), as opposed to a singular Jacobian, a malformed
+    /// trajectory or a failing robot.
+    #[must_use]
+    pub fn is_non_finite(&self) -> bool {
+        matches!(
+            self,
+            ControlError::NotFinite { .. }
+                | ControlError::BadState { .. }
+                | ControlError::BadTorque { .. }
+        )
+    }
 }

@@ -51,6 +51,18 @@ pub enum ExecFailure {
         /// The controller's or robot's error.
         source: ControlError,
     },
+    /// A NaN or an infinity in the run's numbers (a commanded torque, a joint reading, the
+    /// estimate of x_wb): the run's numbers mean nothing from here on, so it ends, never as
+    /// an ordinary outcome.
+    #[error("step `{step}`: {quantity} at t = {time:.3} s is not finite")]
+    NonFinite {
+        /// Step name.
+        step: String,
+        /// What was not finite, e.g. `commanded torque of joint 2 (inf)`.
+        quantity: String,
+        /// Robot time (s).
+        time: f64,
+    },
     /// An estimator could not use the step's data.
     #[error("step `{step}`: estimation: {cause}")]
     Estimation {
@@ -82,7 +94,8 @@ pub enum EstimationFailure {
 }
 
 impl ExecFailure {
-    /// A short machine-readable reason: unreachable, singular, plan, robot, estimation.
+    /// A short machine-readable reason: unreachable, singular, plan, robot, non-finite,
+    /// estimation.
     #[must_use]
     pub fn reason(&self) -> &'static str {
         match self {
@@ -90,6 +103,7 @@ impl ExecFailure {
             ExecFailure::Singular { .. } => "singular",
             ExecFailure::Ik(_) | ExecFailure::Plan(_) | ExecFailure::Path { .. } => "plan",
             ExecFailure::Robot { .. } => "robot",
+            ExecFailure::NonFinite { .. } => "non-finite",
             ExecFailure::Estimation { .. } => "estimation",
         }
     }
@@ -104,7 +118,41 @@ impl ExecFailure {
             | ExecFailure::Unreachable { step, .. }
             | ExecFailure::Singular { step, .. }
             | ExecFailure::Robot { step, .. }
+            | ExecFailure::NonFinite { step, .. }
             | ExecFailure::Estimation { step, .. } => Some(step),
         }
+    }
+}
+
+impl ExecFailure {
+    /// The failure of step `step` for a controller error: a non-finite number becomes
+    /// [`ExecFailure::NonFinite`] naming the quantity and the time (`time` where the error
+    /// carries none), any other error [`ExecFailure::Robot`].
+    #[must_use]
+    pub fn of_control(step: &str, source: ControlError, time: f64) -> ExecFailure {
+        let non_finite = |quantity: String, time: f64| ExecFailure::NonFinite {
+            step: step.to_string(),
+            quantity,
+            time,
+        };
+        match source {
+            ControlError::BadTorque { time, joint, value } => {
+                non_finite(format!("commanded torque of joint {joint} ({value})"), time)
+            }
+            ControlError::BadState { time, joint } => {
+                non_finite(format!("sensed joint {joint} (position or velocity)"), time)
+            }
+            ControlError::NotFinite { what } => non_finite(what.to_string(), time),
+            source => ExecFailure::Robot {
+                step: step.to_string(),
+                source,
+            },
+        }
+    }
+
+    /// Whether the run ended on a NaN or an infinity.
+    #[must_use]
+    pub fn is_non_finite(&self) -> bool {
+        matches!(self, ExecFailure::NonFinite { .. })
     }
 }

@@ -204,6 +204,11 @@ pub fn execute(
     out
 }
 
+fn pose_is_finite(x: &Pose) -> bool {
+    x.translation.vector.iter().all(|v| v.is_finite())
+        && x.rotation.coords.iter().all(|v| v.is_finite())
+}
+
 /// A failed step: what ran of it (if it moved) and why it failed.
 type StepFailure = Box<(Option<StepRecord>, ExecFailure)>;
 type StepResult = Result<(StepRecord, Option<UpdateRecord>), StepFailure>;
@@ -253,6 +258,14 @@ fn run_step(
         EstimatorKind::PlaneYaw => plane_yaw::estimate(&data, ctx.opts),
     };
     match estimated {
+        Ok(update) if !pose_is_finite(&update.x_wb) => {
+            let failure = ExecFailure::NonFinite {
+                step: step.name.clone(),
+                quantity: "the updated estimate of x_wb".into(),
+                time: followed.report.stop_time,
+            };
+            Err(Box::new((Some(record), failure)))
+        }
         Ok(update) => Ok((record, Some(update))),
         Err(cause) => {
             let failure = ExecFailure::Estimation {

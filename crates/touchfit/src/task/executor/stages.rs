@@ -165,13 +165,13 @@ pub(super) fn follow(
         }
         sink(ExecEvent::Tick { index, record: r });
     };
-    let report = ctx
-        .follower
-        .follow(ctx.robot, spline, &mut tick_sink)
-        .map_err(|source| ExecFailure::Robot {
-            step: step.name.clone(),
-            source,
-        })?;
+    let report = match ctx.follower.follow(ctx.robot, spline, &mut tick_sink) {
+        Ok(r) => r,
+        Err(source) => {
+            let time = ctx.robot.state().time;
+            return Err(ExecFailure::of_control(&step.name, source, time));
+        }
+    };
     Ok(Followed { report, sensed })
 }
 
