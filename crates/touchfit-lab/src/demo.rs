@@ -3,7 +3,7 @@
 //! scored from the truth, beside what the dissertation reported (the Chapter 5 table).
 
 use crate::report::sigmas_by_step;
-use crate::run::{run, RunOptions, RunOutcome};
+use crate::run::{require_goal, run, RunFailure, RunOptions, RunOutcome};
 use crate::seat::Seat;
 use crate::LabError;
 use rayon::prelude::*;
@@ -63,6 +63,7 @@ pub fn run_scenarios_on(
     out: Option<&Path>,
     plant: &PlantProfile,
 ) -> Result<Vec<DemoRow>, LabError> {
+    require_goal(task)?;
     let scenarios: Vec<(String, String, Option<Reported>, Pose)> = if truth.scenarios.is_empty() {
         vec![("truth".into(), "[truth].x_wb".into(), None, truth.x_wb)]
     } else {
@@ -227,15 +228,22 @@ fn yes(b: bool) -> &'static str {
     }
 }
 
+/// Whether a run has an outcome to compare: a seat, and numbers that stayed finite.
+fn scored(o: &RunOutcome) -> bool {
+    o.seat.is_some() && !o.failure.as_ref().is_some_and(RunFailure::is_non_finite)
+}
+
 /// How many outcomes agree with the reported ones, of how many reported.
 #[must_use]
 pub fn agreement(rows: &[DemoRow]) -> (usize, usize) {
     let agree = rows
         .iter()
         .filter_map(|r| {
+            // Only a scored run can agree: one without a seat (no goal) or ended on a NaN is
+            // not "not seated".
             r.reported.map(|x| {
-                usize::from(x.nominal == r.nominal.seated)
-                    + usize::from(x.estimation == r.estimation.seated)
+                usize::from(scored(&r.nominal) && x.nominal == r.nominal.seated)
+                    + usize::from(scored(&r.estimation) && x.estimation == r.estimation.seated)
             })
         })
         .sum();

@@ -16,7 +16,10 @@ pub enum LabError {
         task: String,
     },
     /// The task has no `[goal]`, so runs cannot be scored.
-    #[error("task {task}: the task has no [goal] section: runs cannot be scored")]
+    #[error(
+        "task {task}: the task has no [goal] section: runs cannot be scored (demo and sweep \
+         need one; `touchfit run` runs it unscored)"
+    )]
     NoGoal {
         /// Task name.
         task: String,
@@ -60,6 +63,17 @@ pub enum LabError {
         path: PathBuf,
         /// What went wrong.
         message: String,
+    },
+    /// Another sweep writes into the folder.
+    #[error(
+        "another sweep (pid {pid}) is writing into this folder (lock file {lock}): wait for it, \
+         choose another --out, or remove the lock if that process is not a sweep"
+    )]
+    Locked {
+        /// The lock file.
+        lock: String,
+        /// The pid in it.
+        pid: u32,
     },
     /// A resumed sweep's earlier output does not match this one.
     #[error("--resume: {0}")]

@@ -12,6 +12,7 @@
 mod breakdown;
 pub mod demo;
 mod error;
+pub mod files;
 pub mod logs;
 pub mod report;
 mod run;
@@ -23,7 +24,7 @@ pub mod sweep;
 
 pub use breakdown::{classify, Breakdown};
 pub use error::LabError;
-pub use run::{run, ForceSample, RunFailure, RunOptions, RunOutcome, StepSpan};
+pub use run::{require_goal, run, ForceSample, RunFailure, RunOptions, RunOutcome, StepSpan};
 pub use scene::{plant_seed, scene_for};
 pub use scored::{ContactKind, FirstContacts, Scored, TRUTH_EVERY};
 pub use seat::{pose_error, seat, NotSeated, Seat};

@@ -43,6 +43,14 @@ pub enum RunFailure {
     NotSeated(NotSeated),
     /// The task has no goal: the run cannot be scored.
     Unscored,
+    /// Every step ran but the simulator's pose of A came out non-finite: nothing can be
+    /// scored from it.
+    NonFinite {
+        /// What was not finite.
+        quantity: &'static str,
+        /// Simulated time (s).
+        time: f64,
+    },
 }
 
 impl RunFailure {
@@ -54,6 +62,18 @@ impl RunFailure {
             RunFailure::NotSeated(NotSeated::Jammed { .. }) => "jammed",
             RunFailure::NotSeated(NotSeated::Short { .. }) => "short",
             RunFailure::Unscored => "unscored",
+            RunFailure::NonFinite { .. } => "non-finite",
+        }
+    }
+
+    /// Whether the run ended on a NaN or an infinity: its numbers mean nothing and
+    /// `touchfit run` exits non-zero.
+    #[must_use]
+    pub fn is_non_finite(&self) -> bool {
+        match self {
+            RunFailure::Exec(e) => e.is_non_finite(),
+            RunFailure::NonFinite { .. } => true,
+            RunFailure::NotSeated(_) | RunFailure::Unscored => false,
         }
     }
 }
@@ -64,6 +84,9 @@ impl std::fmt::Display for RunFailure {
             RunFailure::Exec(e) => write!(f, "{}: {e}", e.reason()),
             RunFailure::NotSeated(n) => write!(f, "{n}"),
             RunFailure::Unscored => f.write_str("no goal in the task: cannot score"),
+            RunFailure::NonFinite { quantity, time } => {
+                write!(f, "non-finite: {quantity} at t = {time:.3} s is not finite")
+            }
         }
     }
 }
@@ -109,6 +132,17 @@ pub struct RunOutcome {
     pub spans: Vec<StepSpan>,
 }
 
+/// Refuses a task without `[goal]` ([`LabError::NoGoal`]): the demo and the sweep count
+/// seated runs, and a run with nothing to score against is not a failed one.
+pub fn require_goal(task: &Task) -> Result<(), LabError> {
+    match task.goal {
+        Some(_) => Ok(()),
+        None => Err(LabError::NoGoal {
+            task: task.name.clone(),
+        }),
+    }
+}
+
 /// Runs `task` once in the simulator with B at the truth's pose (or `opts.x_wb_true`) and
 /// scores it from the truth.
 pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, LabError> {
@@ -116,7 +150,7 @@ pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, 
     let x_wb_true = opts.x_wb_true.unwrap_or(truth.x_wb);
     let (scene, x_aac) = scene_for(task, truth, &x_wb_true, opts.seed, &opts.plant);
     let sim = SimRobot::new(&scene)?;
-    let (mut truth_w, log) = open_logs(opts.logs.as_ref())?;
+    let (mut truth_w, log) = open_logs(opts.logs.as_ref(), &task.name)?;
     let mut robot = Scored::new(sim, truth_w.as_mut().map(|w| (w, x_aac, x_wb_true)));
     let mut rec = Recorder {
         log,
@@ -153,10 +187,19 @@ pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, 
         .x_wa
         .map(|x| x * x_aac.inverse())
         .ok_or(LabError::NoHeldPart)?;
-    let seat = task.goal.as_ref().map(|g| seat(g, &x_wa_true, &x_wb_true));
+    let pose_finite = x_wa_true.to_homogeneous().iter().all(|v| v.is_finite());
+    let seat = task
+        .goal
+        .as_ref()
+        .filter(|_| pose_finite)
+        .map(|g| seat(g, &x_wa_true, &x_wb_true));
     let seated = seat.is_some_and(|s| s.seated);
     let failure = match (&execution.failure, &task.goal, &seat) {
         (Some(f), _, _) => Some(RunFailure::Exec(f.clone())),
+        _ if !pose_finite => Some(RunFailure::NonFinite {
+            quantity: "the simulator's pose of A",
+            time: t.time,
+        }),
         (None, Some(g), Some(s)) => NotSeated::of(g, s).map(RunFailure::NotSeated),
         _ => Some(RunFailure::Unscored),
     };
@@ -177,11 +220,16 @@ pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, 
 }
 
 /// log.csv and truth.csv in `dir` (created), or no logs.
-fn open_logs(dir: Option<&PathBuf>) -> Result<(Option<TruthWriter>, Option<LogWriter>), LabError> {
+/// An earlier run's report.json there is removed and the `INCOMPLETE` marker written (see
+/// [`files`](crate::files)).
+fn open_logs(
+    dir: Option<&PathBuf>,
+    task: &str,
+) -> Result<(Option<TruthWriter>, Option<LogWriter>), LabError> {
     let Some(dir) = dir else {
         return Ok((None, None));
     };
-    std::fs::create_dir_all(dir).map_err(|e| LabError::io(dir, e))?;
+    crate::files::start_run_dir(dir, task)?;
     Ok((
         Some(TruthWriter::create(&dir.join("truth.csv"))?),
         Some(LogWriter::create(&dir.join("log.csv"))?),

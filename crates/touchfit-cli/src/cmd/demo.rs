@@ -41,10 +41,14 @@ pub struct DemoArgs {
 
 /// Runs the command.
 pub fn run(a: &DemoArgs) -> Result<()> {
-    let LoadedTask { task, truth } = TaskFile::read(a.task.as_deref())?.load()?;
-    let truth = truth.ok_or_else(|| LabError::NoTruth {
-        task: task.name.clone(),
-    })?;
+    let file = TaskFile::read(a.task.as_deref())?;
+    let LoadedTask { task, truth } = file.load()?;
+    let truth = truth
+        .ok_or_else(|| LabError::NoTruth {
+            task: task.name.clone(),
+        })
+        .with_context(|| file.origin.clone())?;
+    touchfit_lab::require_goal(&task).with_context(|| file.origin.clone())?;
     let seed = a.seed.unwrap_or(truth.seed);
     let jobs = a.jobs.unwrap_or_else(rayon::current_num_threads).max(1);
     std::fs::create_dir_all(&a.out)

@@ -35,10 +35,16 @@ pub struct RunArgs {
 
 /// Writes a run's report.json, forces.png and topview.png into `dir` (its logs are there
 /// already, written as it ran).
+///
+/// report.json comes last, atomically, and then the folder's `INCOMPLETE` marker goes: a
+/// report.json is always the complete report of the logs beside it.
 pub fn write_run_files(task: &Task, o: &RunOutcome, dir: &Path) -> Result<()> {
-    let path = dir.join("report.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&o.report)?)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    write_plots(task, o, dir)?;
+    touchfit_lab::files::finish_run_dir(dir, &serde_json::to_string_pretty(&o.report)?)?;
+    Ok(())
+}
+
+fn write_plots(task: &Task, o: &RunOutcome, dir: &Path) -> Result<()> {
     if !o.forces.is_empty() {
         plots::forces_png(
             &dir.join("forces.png"),
@@ -85,10 +91,13 @@ pub fn write_run_files(task: &Task, o: &RunOutcome, dir: &Path) -> Result<()> {
 
 /// Runs the command.
 pub fn run(a: &RunArgs) -> Result<()> {
-    let LoadedTask { task, truth } = TaskFile::read(a.task.as_deref())?.load()?;
-    let truth = truth.ok_or_else(|| LabError::NoTruth {
-        task: task.name.clone(),
-    })?;
+    let file = TaskFile::read(a.task.as_deref())?;
+    let LoadedTask { task, truth } = file.load()?;
+    let truth = truth
+        .ok_or_else(|| LabError::NoTruth {
+            task: task.name.clone(),
+        })
+        .with_context(|| file.origin.clone())?;
     let seed = a.seed.unwrap_or(truth.seed);
     let x_wb_true = match &a.scenario {
         None => None,
@@ -118,16 +127,28 @@ pub fn run(a: &RunArgs) -> Result<()> {
     };
     let o = touchfit_lab::run(&task, &truth, &opts)?;
     write_run_files(&task, &o, &a.out)?;
+    if let Some(f) = o.failure.as_ref().filter(|f| f.is_non_finite()) {
+        // Not an outcome: the run's numbers stopped meaning anything. report.json says so
+        // (failure_kind `non-finite`) and the exit is non-zero.
+        anyhow::bail!(
+            "task {}: the run ended on a non-finite number ({f}); see {}",
+            task.name,
+            a.out.join("report.json").display()
+        );
+    }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&o.report)?);
         return Ok(());
     }
     let r = &o.report;
+    let verdict = match (&o.seat, o.seated) {
+        (None, _) => "UNSCORED (the task has no [goal]: nothing to score against)",
+        (Some(_), true) => "SEATED",
+        (Some(_), false) => "not seated",
+    };
     println!(
-        "task {} (estimation {}): {}",
-        task.name,
-        !a.no_estimation,
-        if o.seated { "SEATED" } else { "not seated" }
+        "task {} (estimation {}): {verdict}",
+        task.name, !a.no_estimation,
     );
     if let Some(f) = &r.failure {
         println!("  failure: {f}");

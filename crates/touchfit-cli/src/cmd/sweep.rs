@@ -102,9 +102,12 @@ pub fn run(a: &SweepArgs) -> Result<()> {
     spec.check()?;
     let file = TaskFile::read(a.task.as_deref())?;
     let LoadedTask { task, truth } = file.load()?;
-    let truth = truth.ok_or_else(|| LabError::NoTruth {
-        task: task.name.clone(),
-    })?;
+    let truth = truth
+        .ok_or_else(|| LabError::NoTruth {
+            task: task.name.clone(),
+        })
+        .with_context(|| file.origin.clone())?;
+    touchfit_lab::require_goal(&task).with_context(|| file.origin.clone())?;
     preflight(&task).map_err(|failure| LabError::preflight(&task.name, failure))?;
     let plant = touchfit_lab::PlantProfile::from_arg(&a.plant).context("--plant")?;
     let meta = SweepMeta::of(&task.name, &spec)
@@ -139,9 +142,6 @@ pub fn run(a: &SweepArgs) -> Result<()> {
 
 /// Writes sweep.json and success.png of `record` into `out`.
 pub fn write_record(out: &Path, record: &SweepRecord) -> Result<()> {
-    let json_path = out.join("sweep.json");
-    std::fs::write(&json_path, serde_json::to_string_pretty(record)?)
-        .with_context(|| format!("cannot write {}", json_path.display()))?;
     let sm = &record.summary;
     let shard = record
         .shard
@@ -155,7 +155,14 @@ pub fn write_record(out: &Path, record: &SweepRecord) -> Result<()> {
             "{}: seated against the initial error of B ({} trials{shard})",
             record.task, record.finished
         ),
-    )
+    )?;
+    // Last and atomically: a sweep.json is there only when the sweep finished, and then it
+    // describes every row of sweep.csv.
+    touchfit_lab::files::write_atomic(
+        &out.join("sweep.json"),
+        serde_json::to_string_pretty(record)?.as_bytes(),
+    )?;
+    Ok(())
 }
 
 /// Prints sweep.json's content (`json`) or the summary table.

@@ -143,6 +143,7 @@ pub fn run_trials_on(
     plant: &PlantProfile,
     done: &(dyn Fn(&TrialRow) -> Result<(), LabError> + Sync),
 ) -> Result<Vec<TrialRow>, LabError> {
+    crate::run::require_goal(task)?;
     let rows: Vec<Result<TrialRow, LabError>> = draws
         .par_iter()
         .map(|d| {

@@ -2,6 +2,7 @@
 //! sweep from it (with sweep-args.json saying what the sweep was).
 
 use super::{Shard, SweepSpec, TrialRow};
+use crate::files::{remove_if_present, write_atomic, SweepLock};
 use crate::LabError;
 use serde::{Deserialize, Serialize};
 use std::fs::File;
@@ -87,8 +88,10 @@ impl SweepMeta {
         }
     }
 
-    /// The first field (other than the trial count, which a resume may raise) in which
-    /// `self` differs from `other`, with both values.
+    /// The first field in which `self` (the folder's sweep) differs from `other` (the
+    /// resume), with both values: every argument that changes the results (task, its
+    /// file's SHA-256, seed, ranges, bins, shard, plant; the trial count may only rise).
+    /// `--jobs` and `--json` change no result and are not compared.
     fn mismatch(&self, other: &SweepMeta) -> Option<(&'static str, String, String)> {
         if self.task != other.task {
             return Some(("task", self.task.clone(), other.task.clone()));
@@ -103,6 +106,21 @@ impl SweepMeta {
         if self.max_angle_deg != other.max_angle_deg {
             let (a, b) = (self.max_angle_deg, other.max_angle_deg);
             return Some(("max_angle_deg", a.to_string(), b.to_string()));
+        }
+        if let (Some(a), Some(b)) = (self.bins, other.bins) {
+            if a != b {
+                return Some(("bins", a.to_string(), b.to_string()));
+            }
+        }
+        // A resume may raise the trial count; fewer trials than the folder's sweep would
+        // leave rows of trials the new count does not have.
+        if other.trials < self.trials {
+            let (a, b) = (self.trials, other.trials);
+            return Some((
+                "trials (a resume may raise --trials, not lower it)",
+                a.to_string(),
+                b.to_string(),
+            ));
         }
         if self.shard != other.shard {
             let show = |s: Option<Shard>| s.map_or("none".to_string(), |s| s.to_string());
@@ -145,7 +163,7 @@ pub(super) fn write_rows(path: &Path, rows: &[TrialRow]) -> Result<(), LabError>
     for (k, r) in rows.iter().enumerate() {
         text.push_str(&csv_line(r, k == 0)?);
     }
-    std::fs::write(path, text).map_err(|e| LabError::io(path, e))
+    write_atomic(path, text.as_bytes())
 }
 
 fn csv_line(row: &TrialRow, header: bool) -> Result<String, LabError> {
@@ -163,6 +181,8 @@ fn csv_line(row: &TrialRow, header: bool) -> Result<String, LabError> {
 pub struct SweepOutput {
     path: PathBuf,
     file: Mutex<(File, bool)>,
+    /// Held while the sweep writes; dropped (removed) with the output.
+    _lock: SweepLock,
 }
 
 impl SweepOutput {
@@ -175,10 +195,14 @@ impl SweepOutput {
         resume: bool,
     ) -> Result<(SweepOutput, Vec<TrialRow>), LabError> {
         std::fs::create_dir_all(dir).map_err(|e| LabError::io(dir, e))?;
+        let lock = SweepLock::acquire(dir)?;
         let path = dir.join("sweep.csv");
         let meta_path = dir.join("sweep-args.json");
         let mut done = Vec::new();
-        if path.exists() {
+        // A sweep.csv without a finished trial (a start that failed, or a kill before the
+        // first row) blocks nothing: it is started afresh.
+        let has_rows = path.exists() && read_rows(&path).map_or(true, |r| !r.is_empty());
+        if has_rows {
             if !resume {
                 return Err(LabError::Argument {
                     argument: "--out",
@@ -200,11 +224,18 @@ impl SweepOutput {
             }
             done = read_rows(&path)?;
             write_rows(&path, &done)?;
+        } else {
+            remove_if_present(&path)?;
+        }
+        // The summary of an earlier (or the interrupted) sweep would not describe the rows
+        // about to be written: it goes, and comes back when this sweep ends.
+        for stale in ["sweep.json", "success.png"] {
+            remove_if_present(&dir.join(stale))?;
         }
         // Written also on a resume: it may raise the trial count, and a sweep-args.json from
         // before the later fields gains them.
         let text = serde_json::to_string_pretty(meta).expect("plain data serialises");
-        std::fs::write(&meta_path, text).map_err(|e| LabError::io(&meta_path, e))?;
+        write_atomic(&meta_path, text.as_bytes())?;
         let file = std::fs::OpenOptions::new()
             .create(true)
             .append(true)
@@ -215,6 +246,7 @@ impl SweepOutput {
             SweepOutput {
                 path,
                 file: Mutex::new((file, header_needed)),
+                _lock: lock,
             },
             done,
         ))
