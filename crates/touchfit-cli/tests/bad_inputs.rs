@@ -121,11 +121,15 @@ fn run_all(cases: &[Case], dir: PathBuf) {
     );
 }
 
-/// The cases of tests/bad/MANIFEST.
+/// The cases of tests/bad/MANIFEST and of tests/bad/MANIFEST.gen (written by
+/// tests/bad/make_more.py, its files in tests/bad/gen/).
 fn manifest_cases() -> Vec<Case> {
     let bad = repo().join("tests/bad");
     let tasks = repo().join("tasks");
-    let text = std::fs::read_to_string(bad.join("MANIFEST")).expect("tests/bad/MANIFEST");
+    let mut text = std::fs::read_to_string(bad.join("MANIFEST")).expect("tests/bad/MANIFEST");
+    text.push_str(
+        &std::fs::read_to_string(bad.join("MANIFEST.gen")).expect("tests/bad/MANIFEST.gen"),
+    );
     text.lines()
         .filter(|l| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
         .map(|l| {
@@ -136,7 +140,12 @@ fn manifest_cases() -> Vec<Case> {
                 .iter()
                 .filter_map(|a| a.strip_prefix("{bad}/"))
                 .map(|f| {
-                    assert!(bad.join(f).exists(), "{}: no file tests/bad/{f}", parts[0]);
+                    // Only the cases about a missing file name one that is not there.
+                    assert!(
+                        bad.join(f).exists() || f.contains("no_such") || f.contains("nonexistent"),
+                        "{}: no file tests/bad/{f}",
+                        parts[0]
+                    );
                     f.to_string()
                 })
                 .collect();
@@ -302,7 +311,12 @@ fn cradle_variants() -> Vec<(String, String, String)> {
 #[test]
 fn every_corpus_case_is_a_named_error_within_bounds() {
     let cases = manifest_cases();
-    assert!(cases.len() >= 90, "{} cases", cases.len());
+    assert!(cases.len() >= 300, "{} cases", cases.len());
+    let mut names: Vec<&str> = cases.iter().map(|c| c.name.as_str()).collect();
+    names.sort_unstable();
+    let before = names.len();
+    names.dedup();
+    assert_eq!(names.len(), before, "two cases share a name");
     run_all(&cases, scratch("manifest"));
 }
 

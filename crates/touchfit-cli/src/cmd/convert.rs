@@ -2,6 +2,7 @@
 //! (dissertation 3.2). The file schema is documented in docs/path.md.
 
 use crate::args::load_model;
+use touchfit::task::bounds;
 use anyhow::{anyhow, bail, Context, Result};
 use clap::Args;
 use serde_json::{json, Map, Value};
@@ -47,6 +48,21 @@ const FIELDS: [&str; 5] = [
     "max_joint_speed",
     "goal_joints",
 ];
+
+/// A speed field within `range` (the task file's bounds, touchfit::task::bounds): a path
+/// timed at 1e-300 m/s would give knot times near 1e300 s, one at 1e308 m/s an infinite
+/// Eq. 31 ratio.
+fn speed_field(obj: &Map<String, Value>, name: &str, range: (f64, f64)) -> Result<f64> {
+    let x = positive_field(obj, name)?;
+    if !(range.0..=range.1).contains(&x) {
+        bail!(
+            "field \"{name}\" must be in [{:e}, {:e}], found {x:e}",
+            range.0,
+            range.1
+        );
+    }
+    Ok(x)
+}
 
 fn positive_field(obj: &Map<String, Value>, name: &str) -> Result<f64> {
     let v = obj
@@ -98,13 +114,21 @@ pub fn parse_path_file(text: &str) -> Result<PathFile> {
         .map(|(i, k)| {
             let what = format!("knot {i}");
             let m = numbers(k, &what)?;
-            pose_from_row_major(&m, 1e-6).with_context(|| what.clone())
+            let x = pose_from_row_major(&m, 1e-6).with_context(|| what.clone())?;
+            let far = x.translation.vector.amax();
+            if far > bounds::MAX_COORDINATE_M {
+                bail!(
+                    "{what}: translation {far:e} m is beyond {} m (a robot cell)",
+                    bounds::MAX_COORDINATE_M
+                );
+            }
+            Ok(x)
         })
         .collect::<Result<Vec<Pose>>>()?;
     let limits = SpeedLimits::new(
-        positive_field(obj, "max_linear_speed")?,
-        positive_field(obj, "max_angular_speed")?,
-        positive_field(obj, "max_joint_speed")?,
+        speed_field(obj, "max_linear_speed", bounds::LINEAR_SPEED_M_S)?,
+        speed_field(obj, "max_angular_speed", bounds::ANGULAR_SPEED_RAD_S)?,
+        speed_field(obj, "max_joint_speed", bounds::ANGULAR_SPEED_RAD_S)?,
     )?;
     let goal_joints = match obj.get("goal_joints") {
         None | Some(Value::Null) => None,
@@ -132,7 +156,8 @@ pub fn run(a: &ConvertArgs) -> Result<()> {
     let ik = WamIk::new(&model)?;
     let text = crate::args::read_input_text(&a.path)?;
     let file = parse_path_file(&text).with_context(|| a.path.display().to_string())?;
-    let path = CartesianPath::from_knots(file.knots)?;
+    let origin = a.path.display().to_string();
+    let path = CartesianPath::from_knots(file.knots).with_context(|| origin.clone())?;
     let goal = match file.goal_joints {
         Some(q) => Goal::Joints(q),
         None => Goal::GraspPosture(model.clamp_to_limits(&model.home)),
@@ -145,13 +170,16 @@ pub fn run(a: &ConvertArgs) -> Result<()> {
             }
             e => anyhow!(e),
         },
-    )?;
+    )
+    .with_context(|| origin.clone())?;
     let s = conv.valid_from;
-    let timing = time_knots(&path.knots()[s..], &conv.joints, &file.limits)?;
+    let timing =
+        time_knots(&path.knots()[s..], &conv.joints, &file.limits).with_context(|| origin.clone())?;
     // The spline may stretch segments to keep the joint and tool-plate speed limits between
     // the knots (see JointSpline::fit_with_cartesian); the knot times printed are the
     // spline's.
-    let spline = JointSpline::fit_with_cartesian(&timing.knots, &model, &file.limits)?;
+    let spline = JointSpline::fit_with_cartesian(&timing.knots, &model, &file.limits)
+        .with_context(|| origin.clone())?;
     let knots: Vec<Value> = spline
         .times()
         .iter()

@@ -124,7 +124,13 @@ fn obj_face<'a>(
 ) -> Result<Vec<usize>, GeometryError> {
     let mut f = Vec::new();
     for tok in tokens {
-        let idx = tok.split('/').next().unwrap_or("");
+        let mut parts = tok.split('/');
+        let idx = parts.next().unwrap_or("");
+        // Texture and normal indices are not used, but they must be indices (or empty, as
+        // in `1//3`): `1/x` is a typo, not a face.
+        if parts.any(|p| !p.is_empty() && p.parse::<i64>().is_err()) || tok.split('/').count() > 3 {
+            return Err(perr(format!("face index {tok:?} is not v, v/vt, v//vn or v/vt/vn")));
+        }
         let i: i64 = idx
             .parse()
             .map_err(|_| perr(format!("face index {tok:?} is not an integer")))?;
@@ -293,6 +299,11 @@ fn stl_ascii(name: &str, text: &str) -> Result<Vec<[Point3<f64>; 3]>, GeometryEr
                 let nums: Vec<&str> = it.collect();
                 if nums.first() != Some(&"normal") || nums.len() != 4 {
                     return Err(perr(line, "expected `facet normal nx ny nz`".into()));
+                }
+                // The stored normal is ignored, but it must be numbers: text there means the
+                // file is not what it claims to be.
+                if let Some(bad) = nums[1..].iter().find(|t| t.parse::<f64>().is_err()) {
+                    return Err(perr(line, format!("facet normal: {bad:?} is not a number")));
                 }
                 current.clear();
                 facet_line = line;

@@ -208,6 +208,17 @@ struct FileLink {
     inertial_frame_rot_x: Option<f64>,
 }
 
+/// Longest DH length `a` or `d` (m): an arm that reaches across a robot cell, no further
+/// (a 1e308 m link overflows every pose).
+pub const MAX_DH_LENGTH_M: f64 = 10.0;
+
+/// Heaviest link (kg): the WAM's heaviest is 10.8 kg; far beyond this gravity torques stop
+/// meaning anything (a 1e308 kg link gives infinite ones).
+pub const MAX_LINK_MASS_KG: f64 = 1000.0;
+
+/// Range of `control.control_rate_hz`: 1 Hz to 100 kHz (the WAM runs at 500 Hz).
+pub const CONTROL_RATE_HZ: (f64, f64) = (1.0, 1e5);
+
 pub(super) fn parse(text: &str, origin: &str) -> Result<ArmModel, ModelError> {
     let f: FileModel = toml::from_str(text).map_err(|e| ModelError::Parse {
         origin: origin.to_string(),
@@ -288,6 +299,15 @@ impl Check<'_> {
                 ));
             }
             self.finite(format!("kinematics.dh[{i}]"), row)?;
+            if let Some(k) = [0, 2].into_iter().find(|&k| row[k].abs() > MAX_DH_LENGTH_M) {
+                return Err(self.invalid(
+                    format!("kinematics.dh[{i}][{k}]"),
+                    format!(
+                        "a link length of {:e} m is beyond {MAX_DH_LENGTH_M} m",
+                        row[k]
+                    ),
+                ));
+            }
             dh[i] = DhRow {
                 a: row[0],
                 alpha: row[1],
@@ -331,10 +351,13 @@ impl Check<'_> {
         ] {
             self.non_negative(name, vals)?;
         }
-        if !(c.control_rate_hz.is_finite() && c.control_rate_hz > 0.0) {
+        if !(CONTROL_RATE_HZ.0..=CONTROL_RATE_HZ.1).contains(&c.control_rate_hz) {
             return Err(self.invalid(
                 "control.control_rate_hz".into(),
-                "must be a positive number".into(),
+                format!(
+                    "must be in [{}, {:e}] Hz, found {:e}",
+                    CONTROL_RATE_HZ.0, CONTROL_RATE_HZ.1, c.control_rate_hz
+                ),
             ));
         }
         if !(c.position_error_max_m.is_finite() && c.position_error_max_m > 0.0) {
@@ -391,6 +414,12 @@ impl Check<'_> {
             return Err(self.invalid(
                 format!("links[{i}].mass"),
                 format!("{} is not a positive mass", l.mass),
+            ));
+        }
+        if l.mass > MAX_LINK_MASS_KG {
+            return Err(self.invalid(
+                format!("links[{i}].mass"),
+                format!("{:e} kg is above {MAX_LINK_MASS_KG} kg", l.mass),
             ));
         }
         self.finite(format!("links[{i}].com"), &l.com)?;

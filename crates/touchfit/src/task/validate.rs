@@ -446,6 +446,13 @@ fn steps(
     let mut steps = Vec::with_capacity(specs.len());
     let mut names = BTreeSet::new();
     for (i, s) in specs.iter().enumerate() {
+        // Logs, reports and errors name steps: an empty or blank name names nothing.
+        if s.name.trim().is_empty() {
+            return Err(bad(
+                format!("steps[{i}].name"),
+                "a step needs a name (logs and reports name it)".into(),
+            ));
+        }
         if !names.insert(s.name.clone()) {
             return Err(bad(
                 format!("steps[{i}].name"),
