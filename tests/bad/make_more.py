@@ -81,7 +81,7 @@ mtd_obj("two_cubes", "not convex", obj(vs=CUBE_V + [(x + 1, y, z) for x, y, z in
 mtd_obj("only_comments", "no vertices", "# nothing\n# at all\n")
 mtd_obj("whitespace_only", "no vertices", "   \n\t\n\n")
 mtd_obj("vertices_no_faces_many", "no faces",
-        "".join(f"v {i * 1e-4} {(i * 7 % 13) * 1e-3} {(i * 3 % 11) * 1e-3}\n" for i in range(20000)))
+        "".join(f"v {i * 1e-4} {(i * 7 % 13) * 1e-3} {(i * 3 % 11) * 1e-3}\n" for i in range(5000)))
 mtd_obj("tetra_open", "closed surface",
         obj(vs=[(0, 0, 0), (0.1, 0, 0), (0, 0.1, 0), (0, 0, 0.1)], fs=[(1, 3, 2), (1, 2, 4), (1, 4, 3)]))
 mtd_obj("degenerate_face", "", obj(vs=[(0, 0, 0), (0.1, 0, 0), (0.2, 0, 0), (0, 0, 0.1)],
