@@ -95,7 +95,10 @@ fn check_run_dir(dir: &Path, context: &str) {
         .sum();
     let log = std::fs::read_to_string(dir.join("log.csv")).unwrap();
     let rows = log.lines().count() as u64 - 1;
-    assert_eq!(rows, samples, "{context}: report.json disagrees with log.csv");
+    assert_eq!(
+        rows, samples,
+        "{context}: report.json disagrees with log.csv"
+    );
 }
 
 #[test]
@@ -195,6 +198,9 @@ fn a_sweep_killed_at_random_moments_resumes_to_the_rows_of_an_uninterrupted_one(
     assert!(!run_or_kill(sweep_cmd(&cut, true), None));
     check_sweep_dir(&cut, "resumed");
     assert_eq!(rows(&cut), want, "the resumed sweep differs");
-    assert!(!cut.join("sweep.lock").exists(), "the lock outlived the sweep");
+    assert!(
+        !cut.join("sweep.lock").exists(),
+        "the lock outlived the sweep"
+    );
     let _ = std::fs::remove_dir_all(&base);
 }

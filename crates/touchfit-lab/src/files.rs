@@ -22,10 +22,9 @@ pub const SWEEP_LOCK: &str = "sweep.lock";
 /// then renamed over `path`. A reader (or a kill) sees the old file or the new one, never
 /// part of one. Errors name the file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), LabError> {
-    let name = path.file_name().map_or_else(
-        || "output".into(),
-        |n| n.to_string_lossy().into_owned(),
-    );
+    let name = path
+        .file_name()
+        .map_or_else(|| "output".into(), |n| n.to_string_lossy().into_owned());
     let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
     let written = std::fs::File::create(&tmp)
         .and_then(|mut f| f.write_all(bytes).and_then(|()| f.sync_all()))
@@ -161,10 +160,16 @@ mod tests {
         let d = scratch("run");
         std::fs::write(d.join("report.json"), "old").unwrap();
         start_run_dir(&d, "t").unwrap();
-        assert!(!d.join("report.json").exists(), "the stale report is removed");
+        assert!(
+            !d.join("report.json").exists(),
+            "the stale report is removed"
+        );
         assert!(d.join(INCOMPLETE).exists());
         finish_run_dir(&d, "{}").unwrap();
-        assert_eq!(std::fs::read_to_string(d.join("report.json")).unwrap(), "{}");
+        assert_eq!(
+            std::fs::read_to_string(d.join("report.json")).unwrap(),
+            "{}"
+        );
         assert!(!d.join(INCOMPLETE).exists());
         let leftovers: Vec<_> = std::fs::read_dir(&d)
             .unwrap()
@@ -182,13 +187,20 @@ mod tests {
         let parent = std::fs::read_to_string("/proc/self/stat")
             .ok()
             .and_then(|s| s.rsplit_once(')').map(|(_, r)| r.to_string()))
-            .and_then(|r| r.split_whitespace().nth(1).and_then(|p| p.parse::<u32>().ok()));
+            .and_then(|r| {
+                r.split_whitespace()
+                    .nth(1)
+                    .and_then(|p| p.parse::<u32>().ok())
+            });
         drop(lock);
         assert!(!d.join(SWEEP_LOCK).exists(), "dropping releases the lock");
         if let Some(ppid) = parent {
             std::fs::write(d.join(SWEEP_LOCK), format!("{ppid}\n")).unwrap();
             let e = SweepLock::acquire(&d).unwrap_err().to_string();
-            assert!(e.contains(SWEEP_LOCK) && e.contains(&ppid.to_string()), "{e}");
+            assert!(
+                e.contains(SWEEP_LOCK) && e.contains(&ppid.to_string()),
+                "{e}"
+            );
         }
         // A pid above the kernel's maximum (4194304) never runs.
         std::fs::write(d.join(SWEEP_LOCK), "4194305\n").unwrap();

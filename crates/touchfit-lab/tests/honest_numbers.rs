@@ -50,7 +50,10 @@ fn a_1e308_kg_held_part_ends_the_run_on_a_named_non_finite_torque() {
     }
     assert_eq!(o.report.failure_kind, Some("non-finite"));
     let text = failure.to_string();
-    assert!(text.contains("not finite") && text.contains(&task.steps[0].name), "{text}");
+    assert!(
+        text.contains("not finite") && text.contains(&task.steps[0].name),
+        "{text}"
+    );
     // The log is complete up to the fault: its last row is the tick whose torque the
     // controller computed as NaN or infinite (and never sent).
     let log = std::fs::read_to_string(dir.join("log.csv")).unwrap();

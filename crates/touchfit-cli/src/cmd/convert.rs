@@ -2,11 +2,11 @@
 //! (dissertation 3.2). The file schema is documented in docs/path.md.
 
 use crate::args::load_model;
-use touchfit::task::bounds;
 use anyhow::{anyhow, bail, Context, Result};
 use clap::Args;
 use serde_json::{json, Map, Value};
 use std::path::PathBuf;
+use touchfit::task::bounds;
 use touchfit::{
     kinematics::WamIk,
     math::{pose_from_row_major, Joints, Pose, DOF},
@@ -162,19 +162,18 @@ pub fn run(a: &ConvertArgs) -> Result<()> {
         Some(q) => Goal::Joints(q),
         None => Goal::GraspPosture(model.clamp_to_limits(&model.home)),
     };
-    let conv = convert_path(&model, &ik, &path, &goal, &ConvertOptions::default()).map_err(
-        |e| match e {
+    let conv = convert_path(&model, &ik, &path, &goal, &ConvertOptions::default())
+        .map_err(|e| match e {
             touchfit::path::PathError::GoalMismatch { .. }
             | touchfit::path::PathError::GoalOutsideLimits { .. } => {
                 anyhow!("field \"goal_joints\": {e}")
             }
             e => anyhow!(e),
-        },
-    )
-    .with_context(|| origin.clone())?;
+        })
+        .with_context(|| origin.clone())?;
     let s = conv.valid_from;
-    let timing =
-        time_knots(&path.knots()[s..], &conv.joints, &file.limits).with_context(|| origin.clone())?;
+    let timing = time_knots(&path.knots()[s..], &conv.joints, &file.limits)
+        .with_context(|| origin.clone())?;
     // The spline may stretch segments to keep the joint and tool-plate speed limits between
     // the knots (see JointSpline::fit_with_cartesian); the knot times printed are the
     // spline's.

@@ -129,7 +129,9 @@ fn obj_face<'a>(
         // Texture and normal indices are not used, but they must be indices (or empty, as
         // in `1//3`): `1/x` is a typo, not a face.
         if parts.any(|p| !p.is_empty() && p.parse::<i64>().is_err()) || tok.split('/').count() > 3 {
-            return Err(perr(format!("face index {tok:?} is not v, v/vt, v//vn or v/vt/vn")));
+            return Err(perr(format!(
+                "face index {tok:?} is not v, v/vt, v//vn or v/vt/vn"
+            )));
         }
         let i: i64 = idx
             .parse()
