@@ -343,7 +343,16 @@ fn walk_chain(robot: &urdf_rs::Robot) -> Result<Chain<'_>, UrdfError> {
                 })
             }
         };
-        x_w = x_w.compose(&Rt::from_xyz_rpy(joint.origin.xyz.0, joint.origin.rpy.0));
+        let (xyz, rpy) = (joint.origin.xyz.0, joint.origin.rpy.0);
+        if !xyz.iter().chain(rpy.iter()).all(|v| v.is_finite()) {
+            return Err(UrdfError::Xml {
+                message: format!(
+                    "joint `{}`: <origin xyz=\"{xyz:?}\" rpy=\"{rpy:?}\"> is not finite",
+                    joint.name
+                ),
+            });
+        }
+        x_w = x_w.compose(&Rt::from_xyz_rpy(xyz, rpy));
         let child = links[joint.child.link.as_str()];
         if chain.links.len() > robot.links.len() {
             // Unreachable with one parent per link and one root; a guard against loops.
@@ -641,10 +650,13 @@ fn link_inertias(chain: &Chain<'_>, frames: &[Rt; DOF]) -> Result<[LinkInertia; 
             }
             continue;
         }
-        let x_in = x_w.compose(&Rt::from_xyz_rpy(
-            inertial.origin.xyz.0,
-            inertial.origin.rpy.0,
-        ));
+        let (xyz, rpy) = (inertial.origin.xyz.0, inertial.origin.rpy.0);
+        if !xyz.iter().chain(rpy.iter()).all(|v| v.is_finite()) {
+            return Err(bad(format!(
+                "<inertial><origin xyz=\"{xyz:?}\" rpy=\"{rpy:?}\"> is not finite"
+            )));
+        }
+        let x_in = x_w.compose(&Rt::from_xyz_rpy(xyz, rpy));
         parts[*body].push((mass, x_in.p, x_in.r * i * x_in.r.transpose()));
     }
     let mut out = [LinkInertia {
