@@ -29,7 +29,7 @@ impl Bounds {
         }
     }
 
-    fn check(&self, x0: &DVector<f64>) -> Result<(), EstimateError> {
+    pub(crate) fn check(&self, x0: &DVector<f64>) -> Result<(), EstimateError> {
         let n = x0.len();
         if self.lower.len() != n || self.upper.len() != n {
             return Err(EstimateError::Invalid(format!(

@@ -28,7 +28,8 @@ pub use estimate::{
 pub use lm::LmOptions;
 pub use mesh::{
     fit_mesh, fit_meshes, mesh_cost, poses_from_params, signed_distances, DirectSearchMethod,
-    MeshCost, MeshFit, MeshFitOptions, PoseDof,
+    MeshContact, MeshCost, MeshDistance, MeshFit, MeshFitOptions, MeshPairDistance, MeshSolver,
+    PoseDof,
 };
 pub use plane::{
     contact_points, fit_line_plane, fit_plane, fit_plane_orthogonal, fit_plane_plane, PlaneFit,

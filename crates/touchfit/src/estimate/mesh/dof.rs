@@ -73,7 +73,8 @@ impl PoseDof {
             })
     }
 
-    fn index(self) -> usize {
+    /// Position in [`PoseDof::ALL`] (the order of [`full_params`]).
+    pub(crate) fn index(self) -> usize {
         PoseDof::ALL.iter().position(|d| *d == self).unwrap_or(0)
     }
 
@@ -84,6 +85,16 @@ impl PoseDof {
     }
 }
 
+/// All twelve corrections (in the order of [`PoseDof::ALL`]) for the free DOFs' `params`,
+/// zero where not free.
+pub(crate) fn full_params(free: &[PoseDof], params: &DVector<f64>) -> [f64; 12] {
+    let mut v = [0.0; 12];
+    for (k, d) in free.iter().enumerate() {
+        v[d.index()] = params[k];
+    }
+    v
+}
+
 /// The poses `(x_wb, x_ea)` for parameter corrections `params` of the free DOFs `free`.
 #[must_use]
 pub fn poses_from_params(
@@ -92,10 +103,7 @@ pub fn poses_from_params(
     free: &[PoseDof],
     params: &DVector<f64>,
 ) -> (Pose, Pose) {
-    let mut v = [0.0; 12];
-    for (k, d) in free.iter().enumerate() {
-        v[d.index()] = params[k];
-    }
+    let v = full_params(free, params);
     let apply = |x0: &Pose, o: usize| {
         let dt = Vector3::new(v[o], v[o + 1], v[o + 2]);
         let dr = UnitQuaternion::from_scaled_axis(Vector3::new(v[o + 3], v[o + 4], v[o + 5]));

@@ -1,10 +1,18 @@
 //! Convex-mesh pose fit (dissertation 4.3.2, Fig. 18): the average MTD between A (at
-//! `x_we(t) * x_ea`) and B (at `x_wb`) over all sampled poses, minimised by Nelder-Mead or
-//! Hooke-Jeeves over a chosen subset of the 12 pose parameters of `x_wb` and `x_ea`.
+//! `x_we(t) * x_ea`) and B (at `x_wb`) over all sampled poses, minimised over a chosen
+//! subset of the 12 pose parameters of `x_wb` and `x_ea` by one of two solvers
+//! ([`MeshSolver`]):
+//! - `GaussNewton` (the default): least squares on the per-pose signed MTDs, with the
+//!   residual Jacobian built analytically from each MTD's direction and contact point
+//!   ([`contact`], [`gauss_newton`]); a handful of MTD batches instead of hundreds;
+//! - `DirectSearch`: the dissertation's method, Nelder-Mead or Hooke-Jeeves on the cost of
+//!   Fig. 18, which needs no derivative at all.
 //!
-//! The distance is a closure `(x_wa, x_wb) -> signed distance` (positive apart, negative
-//! overlapping, as the MTD of 2.4), so that any MTD (exact or fast, between meshes or
-//! features) plugs in. The cost over the poses is evaluated in parallel (rayon).
+//! The distance is a [`MeshDistance`]: any closure `(x_wa, x_wb) -> signed distance`
+//! (positive apart, negative overlapping, as the MTD of 2.4), so that any MTD (exact or
+//! fast, between meshes or features) plugs in, or [`MeshPairDistance`], which also gives
+//! the contact geometry. Without contacts Gauss-Newton differentiates each pose's distance
+//! numerically. The poses are evaluated in parallel (rayon).
 //!
 //! # Parameters
 //! Each free DOF is a correction of the initial pose: `b.tx, b.ty, b.tz` translate B in
@@ -13,16 +21,21 @@
 //! origin. Rotation parameters compose as one rotation vector.
 //!
 //! # Uncertainty
-//! A direct search has no Jacobian. At the optimum the fit takes the per-pose signed
-//! distances `d_i` as residuals and their Jacobian `J` by central finite differences
-//! (steps [`MeshFitOptions::fd_step_m`], [`MeshFitOptions::fd_step_rad`]) and reports
-//! `s^2 (J^T J)^-1` with `s^2 = sum d_i^2 / (k - n)`: the covariance a least-squares fit
-//! of the same residuals would have. With the mean-absolute cost of Fig. 18 (an L1 fit)
+//! At the optimum the fit takes the per-pose signed distances `d_i` as residuals and
+//! reports `s^2 (J^T J)^-1` with `s^2 = sum d_i^2 / (k - n)`: the covariance a
+//! least-squares fit of the same residuals would have. Gauss-Newton is that fit, and `J`
+//! is its analytic Jacobian at the optimum (the exact derivative of each MTD where it is
+//! differentiable; a test checks it against central differences). A direct search has no
+//! Jacobian, so there `J` is taken by central finite differences (steps
+//! [`MeshFitOptions::fd_step_m`], [`MeshFitOptions::fd_step_rad`]). With the mean-absolute cost of Fig. 18 (an L1 fit)
 //! the true spread is up to ~1.25x larger for Gaussian noise (the L1 efficiency), which
 //! the tests allow for; [`MeshCost::MeanSquare`] matches the model exactly.
 
+pub mod contact;
 mod dof;
+pub mod gauss_newton;
 
+pub use contact::{MeshContact, MeshDistance, MeshPairDistance};
 pub use dof::{poses_from_params, PoseDof};
 
 use nalgebra::{DMatrix, DVector};
@@ -44,7 +57,19 @@ pub enum MeshCost {
     MeanSquare,
 }
 
-/// The direct search used by [`fit_mesh`].
+/// The minimiser of [`fit_mesh`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MeshSolver {
+    /// Gauss-Newton on the per-pose signed distances with the analytic Jacobian (see the
+    /// module docs); minimises their sum of squares whatever [`MeshFitOptions::cost`] says
+    /// (the cost is reported at the optimum).
+    GaussNewton,
+    /// The direct search of Fig. 18 ([`MeshFitOptions::method`]) on [`MeshFitOptions::cost`],
+    /// polished by Gauss-Newton after a coarse search.
+    DirectSearch,
+}
+
+/// The direct search used by [`fit_mesh`] with [`MeshSolver::DirectSearch`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DirectSearchMethod {
     /// Nelder-Mead simplex [55].
@@ -56,7 +81,9 @@ pub enum DirectSearchMethod {
 /// Options of [`fit_mesh`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeshFitOptions {
-    /// The minimiser.
+    /// The solver (default Gauss-Newton).
+    pub solver: MeshSolver,
+    /// The direct search, for [`MeshSolver::DirectSearch`].
     pub method: DirectSearchMethod,
     /// The cost.
     pub cost: MeshCost,
@@ -68,8 +95,9 @@ pub struct MeshFitOptions {
     pub step: Option<DVector<f64>>,
     /// Stopping rules.
     pub search: DirectSearchOptions,
-    /// Coarse-to-fine: if `Some(k)` with `k` less than the number of poses, the direct
-    /// search runs on `k` evenly strided poses only, and its optimum is then polished on
+    /// Coarse-to-fine: if `Some(k)` with `k` less than the number of poses, the solver
+    /// first runs on `k` evenly strided poses only. Gauss-Newton then continues on all
+    /// poses from the subset's optimum. The direct search and its optimum is then polished on
     /// all poses by at most [`MeshFitOptions::polish_iterations`] Gauss-Newton steps on the
     /// per-pose signed distances (finite-difference Jacobian, steps halved until the sum
     /// of squares decreases, bounds respected). The result is then the least-squares
@@ -78,8 +106,13 @@ pub struct MeshFitOptions {
     /// the way as well as the full set; this cuts the full-set evaluations from ~800 to
     /// ~40 for 6 DOFs.
     pub coarse_poses: Option<usize>,
-    /// Gauss-Newton steps of the polish after a coarse search (default 3).
+    /// Gauss-Newton steps of the polish after a coarse direct search (default 3).
     pub polish_iterations: usize,
+    /// [`MeshSolver::GaussNewton`]: stop when the proposed step is below this in every
+    /// coordinate (m or rad; default 1e-10, far below the ~1e-7 the data resolve).
+    pub gn_tolerance: f64,
+    /// [`MeshSolver::GaussNewton`]: at most this many steps per stage (default 30).
+    pub gn_max_iterations: usize,
     /// `x_tolerance` of the coarse search (fraction of the initial step; default 1e-3, i.e.
     /// 5 um and 2e-5 rad): the polish takes it from there, so the subset search need not
     /// resolve what only the full set can.
@@ -95,6 +128,7 @@ pub struct MeshFitOptions {
 impl Default for MeshFitOptions {
     fn default() -> Self {
         MeshFitOptions {
+            solver: MeshSolver::GaussNewton,
             method: DirectSearchMethod::NelderMead,
             cost: MeshCost::MeanAbs,
             bounds: None,
@@ -102,6 +136,8 @@ impl Default for MeshFitOptions {
             search: DirectSearchOptions::default(),
             coarse_poses: None,
             polish_iterations: 3,
+            gn_tolerance: 1e-10,
+            gn_max_iterations: 30,
             coarse_tolerance: 1e-3,
             fd_step_m: 1e-5,
             fd_step_rad: 1e-4,
@@ -121,8 +157,10 @@ pub struct MeshFit {
     pub estimate: Estimate,
     /// The cost at the optimum (m for MeanAbs, m^2 for MeanSquare).
     pub cost: f64,
-    /// Cost evaluations of the direct search (over the subset when coarse) plus evaluations
-    /// of the per-pose distances over all poses (polish and covariance Jacobian).
+    /// Passes over the poses: cost evaluations of the direct search (over the subset when
+    /// coarse) plus evaluations of the per-pose distances over all poses (polish and
+    /// covariance Jacobian); for Gauss-Newton its linearisations (one MTD per pose each,
+    /// over the subset and then over all poses).
     pub evaluations: usize,
 }
 
@@ -160,7 +198,8 @@ where
 /// Fits the free DOFs of `x_wb` and `x_ea` to the sampled end-effector poses `x_we` of an
 /// exploratory move in contact (4.3.2), from the initial `x_wb0`, `x_ea0`.
 ///
-/// The stages: the direct search of Fig. 18 (over an evenly spaced subset of the poses when
+/// Gauss-Newton: on the subset when `opts.coarse_poses` asks for one, then on all poses,
+/// with the covariance from the final analytic Jacobian. Direct search: the direct search of Fig. 18 (over an evenly spaced subset of the poses when
 /// `opts.coarse_poses` asks for one), then Gauss-Newton polishing on all poses after a
 /// coarse search, then the covariance from the Jacobian of the per-pose distances.
 ///
@@ -175,7 +214,7 @@ pub fn fit_mesh<D>(
     opts: &MeshFitOptions,
 ) -> Result<MeshFit, EstimateError>
 where
-    D: Fn(&Pose, &Pose) -> f64 + Sync,
+    D: MeshDistance,
 {
     check_fit_inputs(x_we, free)?;
     let fit = MeshProblem {
@@ -186,6 +225,9 @@ where
         distance: &distance,
         opts,
     };
+    if opts.solver == MeshSolver::GaussNewton {
+        return fit.fit_gauss_newton();
+    }
     let n = free.len();
     let step = opts.step.clone().unwrap_or_else(|| {
         // 5 mm along a translation, 0.02 rad about a rotation.
@@ -302,8 +344,62 @@ struct MeshProblem<'a, D> {
 
 impl<D> MeshProblem<'_, D>
 where
-    D: Fn(&Pose, &Pose) -> f64 + Sync,
+    D: MeshDistance,
 {
+    /// [`fit_mesh`] with [`MeshSolver::GaussNewton`].
+    fn fit_gauss_newton(&self) -> Result<MeshFit, EstimateError> {
+        let n = self.free.len();
+        let mut x = DVector::zeros(n);
+        if let Some(b) = &self.opts.bounds {
+            b.check(&x)?;
+        }
+        let (tol, iters) = (self.opts.gn_tolerance, self.opts.gn_max_iterations);
+        let mut evaluations = 0;
+        let mut iterations = 0;
+        let coarse = self
+            .opts
+            .coarse_poses
+            .filter(|&k| k > n && k < self.x_we.len());
+        if let Some(k) = coarse {
+            let subset: Vec<Pose> = (0..k).map(|i| self.x_we[i * self.x_we.len() / k]).collect();
+            // The subset need not resolve what only the full set can.
+            let sub = self.gauss_newton(&subset, x, tol.max(1e-7), iters)?;
+            evaluations += sub.evaluations;
+            iterations += sub.iterations;
+            x = sub.x;
+        }
+        let gn = self.gauss_newton(self.x_we, x, tol, iters)?;
+        let names: Vec<String> = self.free.iter().map(|d| d.name().to_string()).collect();
+        let (covariance, rms) = least_squares_covariance(&gn.lin.jac, &gn.lin.r, &names)?;
+        let (x_wb, x_ea) = poses_from_params(self.x_wb0, self.x_ea0, self.free, &gn.x);
+        let k = gn.lin.r.len() as f64;
+        let cost = match self.opts.cost {
+            MeshCost::MeanAbs => gn.lin.r.iter().map(|d| d.abs()).sum::<f64>() / k,
+            MeshCost::MeanSquare => gn.lin.r.norm_squared() / k,
+        };
+        let method = if coarse.is_some() {
+            "gauss-newton (subset, then all poses; analytic Jacobian)"
+        } else {
+            "gauss-newton (analytic Jacobian)"
+        };
+        Ok(MeshFit {
+            x_wb,
+            x_ea,
+            estimate: Estimate {
+                names,
+                params: gn.x,
+                covariance,
+                rms,
+                residuals: self.x_we.len(),
+                iterations: iterations + gn.iterations,
+                converged: gn.converged,
+                method: method.into(),
+            },
+            cost,
+            evaluations: evaluations + gn.evaluations,
+        })
+    }
+
     /// The direct search of Fig. 18 over `poses` from `x0`.
     fn search(
         &self,
@@ -312,9 +408,10 @@ where
         step: &DVector<f64>,
         sopts: &DirectSearchOptions,
     ) -> Result<DirectSearchReport, EstimateError> {
+        let dist = |a: &Pose, b: &Pose| self.distance.distance(a, b);
         let f = |p: &DVector<f64>| {
             let (x_wb, x_ea) = poses_from_params(self.x_wb0, self.x_ea0, self.free, p);
-            mesh_cost(poses, &x_ea, &x_wb, self.distance, self.opts.cost)
+            mesh_cost(poses, &x_ea, &x_wb, &dist, self.opts.cost)
         };
         let bounds = self.opts.bounds.as_ref();
         match self.opts.method {
@@ -326,7 +423,8 @@ where
     /// Per-pose signed distances over all poses at `p`.
     fn residuals(&self, p: &DVector<f64>) -> DVector<f64> {
         let (x_wb, x_ea) = poses_from_params(self.x_wb0, self.x_ea0, self.free, p);
-        DVector::from_vec(signed_distances(self.x_we, &x_ea, &x_wb, self.distance))
+        let dist = |a: &Pose, b: &Pose| self.distance.distance(a, b);
+        DVector::from_vec(signed_distances(self.x_we, &x_ea, &x_wb, &dist))
     }
 
     /// The residuals' central-difference Jacobian at `p`.
@@ -393,15 +491,17 @@ where
             }
         }
         let (x_wb, x_ea) = poses_from_params(self.x_wb0, self.x_ea0, self.free, &report.x);
-        report.f = mesh_cost(self.x_we, &x_ea, &x_wb, self.distance, self.opts.cost);
+        let dist = |a: &Pose, b: &Pose| self.distance.distance(a, b);
+        report.f = mesh_cost(self.x_we, &x_ea, &x_wb, &dist, self.opts.cost);
         evaluations
     }
 }
 
 /// [`fit_mesh`] with the signed MTD between two convex meshes (Fig. 18, Fig. 19) as the
-/// distance: `MtdMethod::Fast` (GJK/EPA, polished; prepared once for all calls) or
-/// `MtdMethod::Exact` (the Minkowski-difference hull, slow; the reference). An MTD that
-/// fails counts as NaN, i.e. an infinitely bad candidate.
+/// distance: `MtdMethod::Fast` (GJK/EPA, polished; prepared once for all calls; with
+/// contacts, so Gauss-Newton's Jacobian is analytic) or `MtdMethod::Exact` (the
+/// Minkowski-difference hull, slow; the reference). An MTD that fails counts as NaN, i.e.
+/// an infinitely bad candidate.
 pub fn fit_meshes(
     x_we: &[Pose],
     x_ea0: &Pose,
@@ -415,14 +515,12 @@ pub fn fit_meshes(
     match mtd {
         MtdMethod::Fast => {
             let fast = MtdFast::new(mesh_a, mesh_b);
-            fit_mesh(
-                x_we,
-                x_ea0,
-                x_wb0,
-                free,
-                |a: &Pose, b: &Pose| fast.mtd(a, b).map_or(f64::NAN, |r| r.mtd.distance),
-                opts,
-            )
+            let pair = MeshPairDistance {
+                mesh_a,
+                mesh_b,
+                fast: &fast,
+            };
+            fit_mesh(x_we, x_ea0, x_wb0, free, pair, opts)
         }
         MtdMethod::Exact => fit_mesh(
             x_we,
@@ -435,5 +533,7 @@ pub fn fit_meshes(
     }
 }
 
+#[cfg(test)]
+mod gn_tests;
 #[cfg(test)]
 mod tests;

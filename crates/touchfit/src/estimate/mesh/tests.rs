@@ -77,11 +77,29 @@ fn ball_on_face_recovers_height_and_tilt_within_sigma() {
         &Vector3::new(0.015, 0.01, 0.0),
     ) * x_wb_true;
     let free = [PoseDof::BTz, PoseDof::BRx, PoseDof::BRy];
-    for (method, cost, seeds) in [
-        (DirectSearchMethod::NelderMead, MeshCost::MeanAbs, 12u64),
-        (DirectSearchMethod::HookeJeeves, MeshCost::MeanSquare, 12u64),
+    for (solver, method, cost, seeds) in [
+        (
+            MeshSolver::DirectSearch,
+            DirectSearchMethod::NelderMead,
+            MeshCost::MeanAbs,
+            12u64,
+        ),
+        (
+            MeshSolver::DirectSearch,
+            DirectSearchMethod::HookeJeeves,
+            MeshCost::MeanSquare,
+            12u64,
+        ),
+        // A closure has no contacts: Gauss-Newton differentiates it numerically per pose.
+        (
+            MeshSolver::GaussNewton,
+            DirectSearchMethod::NelderMead,
+            MeshCost::MeanSquare,
+            12u64,
+        ),
     ] {
         let opts = MeshFitOptions {
+            solver,
             method,
             cost,
             ..Default::default()
@@ -176,7 +194,13 @@ fn bounds_rule_out_the_mirror_minimum() {
     // Start 11 mm high, just past the ridge between the two minima.
     let x_wb0 = pose(&Vector3::new(0.0, 0.0, 0.011), &Vector3::zeros()) * x_wb;
     let free = [PoseDof::BTz];
-    let unbounded = fit_mesh(&poses, &x_ea, &x_wb0, &free, dist, &Default::default()).unwrap();
+    // The direct search: Gauss-Newton with bounds only clamps its steps, which cannot walk
+    // along a bound to the other minimum.
+    let direct = MeshFitOptions {
+        solver: MeshSolver::DirectSearch,
+        ..Default::default()
+    };
+    let unbounded = fit_mesh(&poses, &x_ea, &x_wb0, &free, dist, &direct).unwrap();
     assert!(
         (unbounded.x_wb.translation.z - 0.04).abs() < 1e-4,
         "{}",
@@ -189,7 +213,7 @@ fn bounds_rule_out_the_mirror_minimum() {
             lower: DVector::from_element(1, -0.03),
             upper: DVector::from_element(1, 0.0),
         }),
-        ..Default::default()
+        ..direct.clone()
     };
     let bounded = fit_mesh(&poses, &x_ea, &x_wb0, &free, dist, &opts).unwrap();
     assert!(
