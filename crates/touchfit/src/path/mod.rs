@@ -18,6 +18,7 @@ mod chain;
 mod convert;
 mod patch;
 mod samples;
+mod speed_bound;
 mod spline;
 mod timing;
 
@@ -29,7 +30,9 @@ pub use convert::{
 };
 pub use patch::{closest_knot, patch, PatchMode, Patched};
 pub use samples::{sample_slide_turn, SAMPLE_SLIDE_TURN_MID};
-pub use spline::{JointSpline, TrajectorySample, CARTESIAN_CHECKS, CARTESIAN_MARGIN};
+pub use spline::{
+    CartesianCheck, JointSpline, TrajectorySample, CARTESIAN_CHECKS, CARTESIAN_MARGIN,
+};
 pub use timing::{time_knots, SpeedLimits, TimedKnots, Timing};
 
 /// Problems with a path, its parameters or its goal. Fields say what and where (knot

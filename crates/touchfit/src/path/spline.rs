@@ -8,14 +8,30 @@
 //! cubic is a quadratic whose maximum is computed exactly, and segments that would be too
 //! fast are stretched in time (see [`JointSpline::fit`]).
 
+use super::speed_bound::{lever_bounds, segment_speed_bound, SegmentVelocity};
 use super::timing::{SpeedLimits, TimedKnots};
 use super::{positive, PathError};
-use crate::kinematics::jacobian_world;
+use crate::kinematics::{jacobian_world, Jacobian};
 use crate::math::{Joints, DOF};
 use crate::model::ArmModel;
 
-/// Check points per segment for the Cartesian speed limit of
-/// [`JointSpline::fit_with_cartesian`].
+/// How [`JointSpline::fit_with_cartesian_check`] keeps the tool plate within its speed
+/// limits between the knots.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CartesianCheck {
+    /// A conservative bound of each segment's peak speed from the Jacobians at its two
+    /// knots (computed once per fit) and the joint-space polynomial (see
+    /// `path/speed_bound.rs`): holds everywhere between the knots, not only at check
+    /// points, and costs one Jacobian per knot.
+    #[default]
+    Bound,
+    /// The speed at [`CARTESIAN_CHECKS`] + 1 points of every segment, one Jacobian each,
+    /// against the limits reduced by [`CARTESIAN_MARGIN`] (the method before the bound;
+    /// kept so that earlier conversions can be reproduced exactly).
+    Sampled,
+}
+
+/// Check points per segment for the Cartesian speed limit of [`CartesianCheck::Sampled`].
 pub const CARTESIAN_CHECKS: usize = 32;
 /// Relative margin below the Cartesian limits that the check points must keep (1%).
 pub const CARTESIAN_MARGIN: f64 = 0.01;
@@ -103,27 +119,80 @@ impl JointSpline {
     /// Like [`JointSpline::fit`], and also keeps the end-effector's linear and angular
     /// speed (tool-plate origin, `|J q'|` from [`jacobian_world`]) within `limits.linear`
     /// and `limits.angular` between the knots, not only on average over each segment as
-    /// Eq. 30 does (a cubic's peak can be 1.5x its secant).
-    ///
-    /// The Cartesian speed is not polynomial in time, so it is checked rather than solved:
-    /// on [`CARTESIAN_CHECKS`] + 1 evenly spaced points of every segment, against the limits
-    /// reduced by [`CARTESIAN_MARGIN`] (a smooth peak between check points exceeds the
-    /// checked values by a relative amount of order `(1 / 2 CARTESIAN_CHECKS)^2`, far below
-    /// the margin). Segments that exceed are stretched as in [`JointSpline::fit`], with the
-    /// same uniform rescaling at the end.
+    /// Eq. 30 does (a cubic's peak can be 1.5x its secant). By [`CartesianCheck::Bound`].
     pub fn fit_with_cartesian(
         knots: &TimedKnots,
         model: &ArmModel,
         limits: &SpeedLimits,
     ) -> Result<JointSpline, PathError> {
+        Self::fit_with_cartesian_check(knots, model, limits, CartesianCheck::Bound)
+    }
+
+    /// [`JointSpline::fit_with_cartesian`] by the chosen check.
+    ///
+    /// [`CartesianCheck::Bound`]: a segment's ratio is the larger of its exact joint-speed
+    /// ratio and its bounded tool-plate speed over the limits; segments above 1 are
+    /// stretched as in [`JointSpline::fit`].
+    ///
+    /// [`CartesianCheck::Sampled`]: the Cartesian speed is not polynomial in time, so it is
+    /// checked rather than solved:
+    /// on [`CARTESIAN_CHECKS`] + 1 evenly spaced points of every segment, against the limits
+    /// reduced by [`CARTESIAN_MARGIN`] (a smooth peak between check points exceeds the
+    /// checked values by a relative amount of order `(1 / 2 CARTESIAN_CHECKS)^2`, far below
+    /// the margin). Segments that exceed are stretched as in [`JointSpline::fit`], with the
+    /// same uniform rescaling at the end.
+    pub fn fit_with_cartesian_check(
+        knots: &TimedKnots,
+        model: &ArmModel,
+        limits: &SpeedLimits,
+        check: CartesianCheck,
+    ) -> Result<JointSpline, PathError> {
         let limits = SpeedLimits::per_joint(limits.linear, limits.angular, limits.joint)?;
         let mut s = Self::fit_unlimited(knots)?;
-        s.stretch(|sp, k| {
-            let (v, w) = sp.segment_cartesian_peak(model, k);
-            let cart = (v / limits.linear).max(w / limits.angular) / (1.0 - CARTESIAN_MARGIN);
-            sp.segment_ratio(k, &limits.joint).max(cart)
-        });
+        match check {
+            CartesianCheck::Sampled => s.stretch(|sp, k| {
+                let (v, w) = sp.segment_cartesian_peak(model, k);
+                let cart = (v / limits.linear).max(w / limits.angular) / (1.0 - CARTESIAN_MARGIN);
+                sp.segment_ratio(k, &limits.joint).max(cart)
+            }),
+            CartesianCheck::Bound => {
+                // The knots do not move when segments are stretched: one Jacobian each.
+                let jac: Vec<Jacobian> = s.q.iter().map(|q| jacobian_world(model, q)).collect();
+                let levers = lever_bounds(model);
+                s.stretch(|sp, k| {
+                    let (v, w) =
+                        segment_speed_bound(&sp.segment_velocity(k), &jac[k], &jac[k + 1], &levers);
+                    let cart = (v / limits.linear).max(w / limits.angular);
+                    sp.segment_ratio(k, &limits.joint).max(cart)
+                });
+            }
+        }
         Ok(s)
+    }
+
+    /// Segment `k`'s Hermite velocity polynomial per joint and its exact peak.
+    fn segment_velocity(&self, k: usize) -> SegmentVelocity {
+        let h = self.times[k + 1] - self.times[k];
+        let (q0, q1, m0, m1) = (&self.q[k], &self.q[k + 1], &self.m[k], &self.m[k + 1]);
+        let d = (q1 - q0) / h;
+        SegmentVelocity {
+            h,
+            a: (m0 + m1) * 3.0 - d * 6.0,
+            b: d * 6.0 - m0 * 4.0 - m1 * 2.0,
+            c: *m0,
+            peak: Joints::from_fn(|j, _| segment_max_speed(h, q0[j], q1[j], m0[j], m1[j])),
+        }
+    }
+
+    /// Upper bounds of the linear and angular tool-plate speed (m/s, rad/s) over every
+    /// segment by [`CartesianCheck::Bound`]'s bound (for reports and tests).
+    #[must_use]
+    pub fn cartesian_bound(&self, model: &ArmModel) -> (f64, f64) {
+        let levers = lever_bounds(model);
+        let jac: Vec<Jacobian> = self.q.iter().map(|q| jacobian_world(model, q)).collect();
+        (0..self.q.len().saturating_sub(1))
+            .map(|k| segment_speed_bound(&self.segment_velocity(k), &jac[k], &jac[k + 1], &levers))
+            .fold((0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)))
     }
 
     /// Peak linear and angular tool-plate speed over the check points of segment `k`.
