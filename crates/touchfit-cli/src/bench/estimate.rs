@@ -7,7 +7,7 @@ use std::time::Instant;
 use touchfit::{
     estimate::{
         fit_meshes, fit_plane, fit_plane_orthogonal, mesh_cost, mesh_slides, DirectSearchMethod,
-        MeshCost, MeshFitOptions, MeshSlides, PoseDof,
+        MeshCost, MeshFitOptions, MeshSlides, MeshSolver, PoseDof,
     },
     geometry::{mtd_exact, MtdFast, MtdMethod},
     math::{pose_from_translation_axis_angle, Pose},
@@ -117,7 +117,8 @@ fn mesh_cost_rows(sc: &MeshSlides, quick: bool) -> Vec<BenchRow> {
 }
 
 /// Whole mesh fits over 6 DOFs from an initial error of about 3 mm and 1 deg, by each direct
-/// search (one run each).
+/// search (one run each) and by Gauss-Newton (median of runs; also on one thread, to show
+/// what rayon's batches gain on this machine).
 fn mesh_fit_rows(sc: &MeshSlides, quick: bool) -> Vec<BenchRow> {
     let count = sc.x_we.len();
     let mut rows = Vec::new();
@@ -133,51 +134,90 @@ fn mesh_fit_rows(sc: &MeshSlides, quick: bool) -> Vec<BenchRow> {
         PoseDof::BRy,
         PoseDof::BRz,
     ];
+    let ds = MeshSolver::DirectSearch;
+    let gn = MeshSolver::GaussNewton;
+    let nm = DirectSearchMethod::NelderMead;
     let mut cases = vec![
         (
             "nelder-mead on 100, gauss-newton polish on all",
-            DirectSearchMethod::NelderMead,
+            ds,
+            nm,
             Some(100),
+            1,
         ),
         (
             "nelder-mead on 200, gauss-newton polish on all",
-            DirectSearchMethod::NelderMead,
+            ds,
+            nm,
             Some(200),
+            1,
         ),
         (
             "hooke-jeeves on 200, gauss-newton polish on all",
+            ds,
             DirectSearchMethod::HookeJeeves,
             Some(200),
+            1,
         ),
     ];
     if !quick {
-        cases.push((
-            "nelder-mead, all poses throughout",
-            DirectSearchMethod::NelderMead,
-            None,
-        ));
+        cases.push(("nelder-mead, all poses throughout", ds, nm, None, 1));
     }
-    for (name, method, coarse) in cases {
+    let reps = if quick { 1 } else { 5 };
+    cases.push((
+        "gauss-newton on all poses (analytic Jacobian)",
+        gn,
+        nm,
+        None,
+        reps,
+    ));
+    cases.push((
+        "gauss-newton on 200, then all (analytic Jacobian)",
+        gn,
+        nm,
+        Some(200),
+        reps,
+    ));
+    cases.push(("gauss-newton on all poses, 1 thread", gn, nm, None, 0));
+    for (name, solver, method, coarse, runs) in cases {
         let opts = MeshFitOptions {
+            solver,
             method,
             coarse_poses: coarse,
             ..Default::default()
         };
-        let t = Instant::now();
-        let fit = fit_meshes(
-            &sc.x_we,
-            &sc.x_ea,
-            &x_wb0,
-            &free,
-            &sc.mesh_a,
-            &sc.mesh_b,
-            MtdMethod::Fast,
-            &opts,
-        );
-        let ms = t.elapsed().as_secs_f64() * 1e3;
+        let run = || {
+            fit_meshes(
+                &sc.x_we,
+                &sc.x_ea,
+                &x_wb0,
+                &free,
+                &sc.mesh_a,
+                &sc.mesh_b,
+                MtdMethod::Fast,
+                &opts,
+            )
+        };
+        // runs == 0: one thread, median of `reps`.
+        let (ms, fit, runs) = if runs == 0 {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .build()
+                .expect("a one-thread pool");
+            let (ms, fit) = pool.install(|| median_ms(reps, run));
+            (ms, fit, reps)
+        } else {
+            let (ms, fit) = median_ms(runs, run);
+            (ms, fit, runs)
+        };
         let note = match &fit {
             Ok(f) => format!(
-                "1 run; {} evaluations, converged {}, error {:.2e} m / {:.2e} rad",
+                "{}; {} evaluations, converged {}, error {:.2e} m / {:.2e} rad",
+                if runs == 1 {
+                    "1 run".to_string()
+                } else {
+                    format!("median of {runs}")
+                },
                 f.evaluations,
                 f.estimate.converged,
                 (f.x_wb.translation.vector - sc.x_wb.translation.vector).norm(),
@@ -194,4 +234,17 @@ fn mesh_fit_rows(sc: &MeshSlides, quick: bool) -> Vec<BenchRow> {
         ));
     }
     rows
+}
+
+/// Median wall time (ms) of `runs` calls of `f`, and the last result.
+fn median_ms<T>(runs: usize, mut f: impl FnMut() -> T) -> (f64, T) {
+    let mut times = Vec::with_capacity(runs.max(1));
+    let mut last = None;
+    for _ in 0..runs.max(1) {
+        let t = Instant::now();
+        last = Some(f());
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    times.sort_by(f64::total_cmp);
+    (times[times.len() / 2], last.expect("at least one run"))
 }

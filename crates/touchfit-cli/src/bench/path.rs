@@ -9,8 +9,8 @@ use touchfit::{
     math::{Joints, Pose},
     model::ArmModel,
     path::{
-        check_segment, convert_path, time_knots, CartesianPath, Conversion, ConvertOptions, Goal,
-        JointSpline, SingularityOptions, SpeedLimits,
+        check_segment, convert_path, time_knots, CartesianCheck, CartesianPath, Conversion,
+        ConvertOptions, Goal, JointSpline, SingularityOptions, SpeedLimits,
     },
 };
 
@@ -157,6 +157,15 @@ fn stage_rows(
     let t_spline_cart = median_ns(reps.max(3), || {
         JointSpline::fit_with_cartesian(&timed.knots, m, limits)
     });
+    let t_spline_sampled = median_ns(reps.max(3), || {
+        JointSpline::fit_with_cartesian_check(&timed.knots, m, limits, CartesianCheck::Sampled)
+    });
+    let bound = JointSpline::fit_with_cartesian(&timed.knots, m, limits).expect("spline");
+    let sampled =
+        JointSpline::fit_with_cartesian_check(&timed.knots, m, limits, CartesianCheck::Sampled)
+            .expect("spline");
+    // The bound's trajectory, sampled densely: its true peak against the limit.
+    let (v_peak, w_peak) = bound.cartesian_peak(m, 64);
     let per = |t: f64| t / n as f64;
     vec![
         BenchRow::new(
@@ -172,8 +181,40 @@ fn stage_rows(
             per(t_spline_cart),
             "ns/knot",
             format!(
-                "median of {}; 33 Jacobians per segment per round",
+                "median of {}; the bound from one Jacobian per knot (CartesianCheck::Bound)",
                 reps.max(3)
+            ),
+        ),
+        BenchRow::new(
+            "path",
+            "spline fit, joint + tool-plate limits, sampled check",
+            per(t_spline_sampled),
+            "ns/knot",
+            format!(
+                "median of {}; 33 Jacobians per segment per round (CartesianCheck::Sampled)",
+                reps.max(3)
+            ),
+        ),
+        BenchRow::new(
+            "path",
+            "spline fit, sampled check / bound",
+            t_spline_sampled / t_spline_cart,
+            "ratio",
+            "same knots, same run",
+        ),
+        BenchRow::new(
+            "path",
+            "spline duration, bound / sampled check",
+            bound.duration() / sampled.duration(),
+            "ratio",
+            format!(
+                "{:.4} s vs {:.4} s; bound's dense peak {:.5} m/s of {} and {:.4} rad/s of {}",
+                bound.duration(),
+                sampled.duration(),
+                v_peak,
+                limits.linear,
+                w_peak,
+                limits.angular
             ),
         ),
         BenchRow::new(

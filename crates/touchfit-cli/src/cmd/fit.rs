@@ -14,7 +14,7 @@ use touchfit::{
         fit_plane_orthogonal, fit_plane_plane, fit_surface, update_from_plane_fit,
         update_from_plane_fit_free, Bounds, CircleCost, CylinderSurface, DirectSearchMethod,
         EllipsoidSurface, Estimate, FacePlane, ImplicitSurface, LmOptions, MeshCost,
-        MeshFitOptions, PlaneFit, PoseDof, SphereSurface,
+        MeshFitOptions, MeshSolver, PlaneFit, PoseDof, SphereSurface,
     },
     geometry::MtdMethod,
     math::{pose_from_row_major, pose_to_row_major, Pose},
@@ -468,10 +468,13 @@ fn mesh_fit(f: &FitFile, base: &Path) -> Result<FitOutput> {
         .iter()
         .map(|s| PoseDof::parse(s))
         .collect::<Result<_, _>>()?;
-    let method = match f.method.as_deref().unwrap_or("nelder-mead") {
-        "nelder-mead" => DirectSearchMethod::NelderMead,
-        "hooke-jeeves" => DirectSearchMethod::HookeJeeves,
-        other => bail!("unknown method {other:?} (expected \"nelder-mead\" or \"hooke-jeeves\")"),
+    let (solver, method) = match f.method.as_deref().unwrap_or("gauss-newton") {
+        "gauss-newton" => (MeshSolver::GaussNewton, DirectSearchMethod::NelderMead),
+        "nelder-mead" => (MeshSolver::DirectSearch, DirectSearchMethod::NelderMead),
+        "hooke-jeeves" => (MeshSolver::DirectSearch, DirectSearchMethod::HookeJeeves),
+        other => bail!(
+            "unknown method {other:?} (expected \"gauss-newton\", \"nelder-mead\" or \"hooke-jeeves\")"
+        ),
     };
     let mtd = match f.mtd.as_deref().unwrap_or("fast") {
         "fast" => MtdMethod::Fast,
@@ -502,6 +505,7 @@ fn mesh_fit(f: &FitFile, base: &Path) -> Result<FitOutput> {
         None => None,
     };
     let opts = MeshFitOptions {
+        solver,
         method,
         cost,
         bounds,
@@ -511,7 +515,7 @@ fn mesh_fit(f: &FitFile, base: &Path) -> Result<FitOutput> {
     };
     let fit = fit_meshes(&x_we, &x_ea, &x_wb, &free, &mesh_a, &mesh_b, mtd, &opts)?;
     let notes = vec![format!(
-        "{} cost evaluations over {} poses; mean |MTD| {:.3e} m at the optimum",
+        "{} evaluations (passes over the poses) of {} poses; mean |MTD| {:.3e} m at the optimum",
         fit.evaluations,
         x_we.len(),
         fit.cost
