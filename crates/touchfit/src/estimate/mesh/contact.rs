@@ -81,7 +81,7 @@ impl MeshDistance for MeshPairDistance<'_> {
     fn contact(&self, x_wa: &Pose, x_wb: &Pose) -> Option<MeshContact> {
         let m = self.fast.mtd(x_wa, x_wb).ok()?.mtd;
         let len = m.translation.norm();
-        if !(len > 0.0) || !m.distance.is_finite() || m.distance == 0.0 {
+        if len.is_nan() || len <= 0.0 || !m.distance.is_finite() || m.distance == 0.0 {
             return None;
         }
         let normal = m.translation / m.distance;
