@@ -39,6 +39,17 @@ pub(crate) struct Built {
     pub(crate) parts: Vec<(String, Pose)>,
     /// The control period (s).
     pub(crate) period: f64,
+    /// What releasing the held part needs (`None` without a held part).
+    pub(crate) release: Option<ReleaseInfo>,
+}
+
+/// What the simulator needs to let go of the held part: link 7's mass properties without
+/// it, and the part's (physical) mass and centre of mass in its frame.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ReleaseInfo {
+    pub(crate) link7_bare: MassProperties,
+    pub(crate) mass: f64,
+    pub(crate) com_a: Vector3<f64>,
 }
 
 /// Builds the world of `scene`: the arm at `scene.q0` at rest, the held part, the static
@@ -64,6 +75,14 @@ pub(crate) fn build(scene: &Scene) -> Result<Built, SimError> {
     let parts = add_parts(&mut world, scene, &mut owners)?;
     add_table(&mut world, scene, &mut owners)?;
     set_up_multibody(&mut world, &bodies, scene);
+    let release = scene.held.as_ref().map(|h| ReleaseInfo {
+        link7_bare: bare_link_mass_properties(scene, DOF - 1),
+        mass: h.mass,
+        com_a: scene
+            .plant
+            .as_ref()
+            .map_or_else(Vector3::zeros, |d| Vector3::from(d.held_com_offset_m)),
+    });
     Ok(Built {
         world,
         bodies,
@@ -71,6 +90,7 @@ pub(crate) fn build(scene: &Scene) -> Result<Built, SimError> {
         held,
         parts,
         period,
+        release,
     })
 }
 
@@ -363,8 +383,7 @@ fn link_mass_properties(scene: &Scene, i: usize) -> Result<MassProperties, SimEr
         li.mass > 0.0,
         "must be positive",
     )?;
-    let mut mprops =
-        MassProperties::with_inertia_matrix(vec_to_g(&li.com), li.mass, mat_to_g(&li.inertia));
+    let mut mprops = bare_link_mass_properties(scene, i);
     if i == DOF - 1 {
         if let Some(h) = &scene.held {
             setting("held.mass", h.mass, h.mass >= 0.0, "must be >= 0")?;
@@ -386,6 +405,12 @@ fn link_mass_properties(scene: &Scene, i: usize) -> Result<MassProperties, SimEr
         }
     }
     Ok(mprops)
+}
+
+/// Link i's own mass properties in its DH frame (nothing held).
+fn bare_link_mass_properties(scene: &Scene, i: usize) -> MassProperties {
+    let li = &scene.arm.links[i];
+    MassProperties::with_inertia_matrix(vec_to_g(&li.com), li.mass, mat_to_g(&li.inertia))
 }
 
 /// Link i's collider, from the origin of frame i-1 (seen from frame i, `c` being link i's

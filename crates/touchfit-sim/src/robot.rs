@@ -7,12 +7,14 @@
 //! 0.1 N m s/rad joint damping replaced by the model's, and the fixed root's links placed
 //! one joint at a time (`Multibody::apply_displacements` panics on a fixed root).
 
-use crate::build::{build, Owner};
+mod release;
+
+use crate::build::{build, Owner, ReleaseInfo};
 use crate::convert::{pose_from_g, vec_from_g};
 use crate::error::SimError;
 use crate::plant::{j2mp_inverse, JointStopHit, PlantDraw, PlantSensing};
 use crate::scene::{Scene, SensorModel};
-use crate::truth::{ContactTruth, SimTruth};
+use crate::truth::{ArmBody, ContactTruth, Obstacle, SimTruth};
 use ::nalgebra::SMatrix;
 use ::nalgebra::Vector3;
 use rand::SeedableRng;
@@ -47,6 +49,10 @@ pub struct SimRobot {
     sensed: RobotState,
     /// A realistic plant's running parts (friction, stops, sensing); `None` for the ideal.
     plant: Option<PlantRuntime>,
+    /// What releasing the held part needs.
+    release: Option<ReleaseInfo>,
+    /// The held part's own body once released.
+    released: Option<RigidBodyHandle>,
 }
 
 /// Below this distance from a stop (rad) a joint counts as arriving at it ...
@@ -140,6 +146,8 @@ impl SimRobot {
                 qd: Joints::zeros(),
             },
             plant: None,
+            release: built.release,
+            released: None,
         };
         if let Some(d) = &scene.plant {
             let mb = sim.multibody();
@@ -379,7 +387,10 @@ impl SimRobot {
             link_poses[i] = pose_from_g(self.world.bodies[self.bodies[i + 1]].position());
         }
         let x_we = link_poses[DOF - 1];
-        let x_wa = self.held.map(|(_, x_ea)| x_we * x_ea);
+        let x_wa = match self.released {
+            Some(b) => Some(pose_from_g(self.world.bodies[b].position())),
+            None => self.held.map(|(_, x_ea)| x_we * x_ea),
+        };
         let dt = self.world.integration_parameters.dt;
         let mut contacts = Vec::new();
         let owner = |h: ColliderHandle| self.owners.iter().find(|(c, _)| *c == h).map(|(_, o)| *o);
@@ -389,9 +400,16 @@ impl SimRobot {
                 _ => continue,
             };
             // Orient each pair arm-first; `sign` turns quantities of collider 1 into the arm's.
+            // A released held part is an obstacle to the links.
             let (arm, obstacle, arm_is_1) = match (o1, o2) {
                 (Owner::Arm(a), Owner::Obstacle(b)) => (a, b, true),
                 (Owner::Obstacle(b), Owner::Arm(a)) => (a, b, false),
+                (Owner::Arm(ArmBody::Link(l)), Owner::Arm(ArmBody::Held)) => {
+                    (ArmBody::Link(l), Obstacle::Held, true)
+                }
+                (Owner::Arm(ArmBody::Held), Owner::Arm(ArmBody::Link(l))) => {
+                    (ArmBody::Link(l), Obstacle::Held, false)
+                }
                 _ => continue,
             };
             for man in pair.manifolds() {

@@ -23,6 +23,9 @@ pub enum Obstacle {
     Part(usize),
     /// The table.
     Table,
+    /// The held part A once released ([`crate::SimRobot::release_held`]), touched by an arm
+    /// link (the arm side of the contact).
+    Held,
 }
 
 /// One contact point carrying force at the end of the last physics step.
@@ -82,6 +85,14 @@ impl SimTruth {
         self.contacts
             .iter()
             .filter(move |c| c.arm == ArmBody::Held && c.obstacle == Obstacle::Part(part))
+    }
+
+    /// What the held part touches (after a release also the arm's links, as
+    /// [`Obstacle::Held`] contacts), one entry per contact point.
+    pub fn held_touches(&self) -> impl Iterator<Item = &ContactTruth> {
+        self.contacts
+            .iter()
+            .filter(|c| c.arm == ArmBody::Held || c.obstacle == Obstacle::Held)
     }
 
     /// Whether any link (not the held part) touches anything.

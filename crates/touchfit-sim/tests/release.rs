@@ -1,0 +1,77 @@
+//! Releasing the held part: it becomes a free body that falls under gravity (checked against
+//! the free fall of the integrator), link 7 stops carrying it, and a release is refused
+//! without a part, twice, or for a massless part.
+
+mod common;
+
+use common::{ik, peg, reference_posture, run, tool_down};
+use nalgebra::Vector3;
+use touchfit::{control::JointController, robot::Robot};
+use touchfit_sim::{ArmBody, Obstacle, Scene, SimRobot};
+
+fn scene_with_peg(mass: f64) -> Scene {
+    let mut s = Scene::wam_free(reference_posture());
+    // The tool plate 0.45 m above the table, tool down; the peg hangs below it.
+    let x_we = tool_down(Vector3::new(0.5, 0.0, 0.1));
+    s.q0 = ik(&s.arm, &x_we, &reference_posture());
+    let mut held = peg();
+    held.mass = mass;
+    s.held = Some(held);
+    s
+}
+
+#[test]
+fn a_released_part_falls_freely_and_the_arm_holds_still() {
+    let mut sim = SimRobot::new(&scene_with_peg(0.3)).unwrap();
+    let mut controller = JointController::experiments(sim.model());
+    let q0 = sim.state().q;
+    // Hold the arm for a moment, then let go.
+    run(&mut sim, &mut controller, &[q0, q0], 1.0, 100, None);
+    let before = sim.truth();
+    let x0 = before.x_wa.unwrap();
+    assert!(!sim.held_released() && sim.released_velocity().is_none());
+    sim.release_held().unwrap();
+    assert!(sim.held_released());
+    let n = 50;
+    let log = run(&mut sim, &mut controller, &[q0, q0], 1.0, n, None);
+    let after = &log.last().unwrap().truth;
+    let x1 = after.x_wa.unwrap();
+    // Semi-implicit Euler from rest: after n steps of dt the drop is g dt^2 n (n + 1) / 2.
+    let dt = sim.period();
+    let g = 9.81;
+    let drop = g * dt * dt * (n * (n + 1)) as f64 / 2.0;
+    let moved = x1.translation.vector - x0.translation.vector;
+    // The arm is nearly at rest at the release: the part starts with its small velocity.
+    assert!((moved.z + drop).abs() < 2e-3, "{moved:?} against {drop}");
+    assert!(moved.xy().norm() < 2e-3, "{moved:?}");
+    let (v, _) = sim.released_velocity().unwrap();
+    assert!((v.z + g * dt * n as f64).abs() < 0.02, "{v:?}");
+    // The tool plate stays where it was held (link 7 no longer carries the part).
+    let plate = (after.x_we.translation.vector - before.x_we.translation.vector).norm();
+    assert!(plate < 2e-3, "{plate}");
+    // Nothing touches yet (the peg falls clear of the hand).
+    assert!(!after
+        .contacts
+        .iter()
+        .any(|c| c.arm == ArmBody::Held || c.obstacle == Obstacle::Held));
+    let e = sim.release_held().unwrap_err().to_string();
+    assert!(e.contains("released already"), "{e}");
+}
+
+#[test]
+fn a_release_needs_a_held_part_with_mass() {
+    let e = SimRobot::new(&scene_with_peg(0.0))
+        .unwrap()
+        .release_held()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("held.mass"), "{e}");
+    let mut free = Scene::wam_free(reference_posture());
+    free.held = None;
+    let e = SimRobot::new(&free)
+        .unwrap()
+        .release_held()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("nothing is held"), "{e}");
+}
