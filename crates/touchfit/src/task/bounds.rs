@@ -60,7 +60,8 @@ pub const MAX_FRICTION: f64 = 10.0;
 /// Largest encoder noise or resolution of `[truth]` (rad).
 pub const MAX_ENCODER_RAD: f64 = 0.1;
 
-/// Largest `goal.position_tolerance` (m).
+/// Largest `goal.position_tolerance`, `goal.seat_height_tolerance` and
+/// `goal.seat_depth_tolerance` (m).
 pub const MAX_GOAL_POSITION_TOLERANCE_M: f64 = 1.0;
 
 /// Largest gap or overlap between the table and the bottom of the static part at its

@@ -56,6 +56,35 @@ pub struct AssemblyGoal {
     pub position_tolerance: f64,
     /// Largest angle between A's z axis and the goal's (rad).
     pub axis_tolerance: f64,
+    /// The physical seat test: how A must lie after the hand released it and it came to
+    /// rest (`[goal]`'s `seat_*` keys).
+    pub seat: SeatTolerances,
+}
+
+/// Tolerances of the physical seat test (the honest-plant issue, after the dissertation's
+/// Fig. 37: the gripper lets go and the run fails unless the cylinder lies in the slot with
+/// its bottom against the back wall). Errors are A's displacement from the goal pose at
+/// rest, in the goal frame (A's frame when seated): `height` along its y (for the cradle the
+/// table normal: A's surface above the groove's floor), `depth` along its z (A's bottom end
+/// short of the back wall).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SeatTolerances {
+    /// Largest angle between A's axis and the goal's (rad). Default 1 deg.
+    pub axis: f64,
+    /// Largest height of A above its seat (m). Default 1.5 mm.
+    pub height: f64,
+    /// Largest distance of A's end from the back wall, along the axis (m). Default 3 mm.
+    pub depth: f64,
+}
+
+impl Default for SeatTolerances {
+    fn default() -> Self {
+        SeatTolerances {
+            axis: 1f64.to_radians(),
+            height: 0.0015,
+            depth: 0.003,
+        }
+    }
 }
 
 /// A part after validation.

@@ -12,7 +12,7 @@ mod scenarios;
 mod schema;
 mod validate;
 
-pub use definition::{AssemblyGoal, Feature, LoadedTask, Part, Step, Task};
+pub use definition::{AssemblyGoal, Feature, LoadedTask, Part, SeatTolerances, Step, Task};
 pub use error::TaskError;
 pub use executor::{
     execute, preflight, step_feature_distance, task_controller, EstimatedDof, EstimationFailure,

@@ -355,4 +355,25 @@ pub(super) struct GoalSpecFile {
     pub(super) x_ba: PoseSpec,
     pub(super) position_tolerance: f64,
     pub(super) axis_tolerance_deg: f64,
+    /// The physical seat test after release (see `SeatTolerances`).
+    #[serde(default = "default_seat_axis_tolerance_deg")]
+    pub(super) seat_axis_tolerance_deg: f64,
+    #[serde(default = "default_seat_height_tolerance")]
+    pub(super) seat_height_tolerance: f64,
+    #[serde(default = "default_seat_depth_tolerance")]
+    pub(super) seat_depth_tolerance: f64,
+}
+
+fn default_seat_axis_tolerance_deg() -> f64 {
+    super::definition::SeatTolerances::default()
+        .axis
+        .to_degrees()
+}
+
+fn default_seat_height_tolerance() -> f64 {
+    super::definition::SeatTolerances::default().height
+}
+
+fn default_seat_depth_tolerance() -> f64 {
+    super::definition::SeatTolerances::default().depth
 }

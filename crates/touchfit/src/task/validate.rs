@@ -3,7 +3,7 @@
 //! place (`steps[3].feature_b`).
 
 use super::bounds;
-use super::definition::{AssemblyGoal, Feature, LoadedTask, Part, Step, Task};
+use super::definition::{Feature, LoadedTask, Part, Step, Task};
 use super::error::TaskError;
 use super::scenarios;
 use super::schema::{
@@ -21,6 +21,9 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 pub(super) use super::checks::{num, positive_at_most, within, Bad};
+
+mod goal;
+use goal::goal;
 
 /// A point or vector: every entry finite and at most `max` in magnitude.
 fn bounded_vector(v: &[f64; 3], max: f64, field: &str, bad: Bad<'_>) -> Result<(), TaskError> {
@@ -244,27 +247,6 @@ fn fixed_part(p: &PartSpecFile, dir: &Path, bad: Bad<'_>) -> Result<(Part, Pose)
         }
     };
     Ok((fixed, x_wb_nominal))
-}
-
-fn goal(g: &GoalSpecFile, bad: Bad<'_>) -> Result<AssemblyGoal, TaskError> {
-    Ok(AssemblyGoal {
-        x_ba: g.x_ba.to_pose("goal.x_ba", bad)?,
-        position_tolerance: positive_at_most(
-            g.position_tolerance,
-            bounds::MAX_GOAL_POSITION_TOLERANCE_M,
-            "m",
-            "goal.position_tolerance",
-            bad,
-        )?,
-        axis_tolerance: positive_at_most(
-            g.axis_tolerance_deg,
-            180.0,
-            "deg",
-            "goal.axis_tolerance_deg",
-            bad,
-        )?
-        .to_radians(),
-    })
 }
 
 fn part(p: &PartSpecFile, section: &str, dir: &Path, bad: Bad<'_>) -> Result<Part, TaskError> {

@@ -116,3 +116,42 @@ fn scenarios_and_step_stop_thresholds_load_and_are_checked() {
     .to_string();
     assert!(e.contains("stop_force"), "{e}");
 }
+
+#[test]
+fn the_seat_tolerances_default_to_the_issues_and_are_checked() {
+    let g = load(CRADLE).unwrap().goal.unwrap();
+    assert_eq!(g.seat, crate::task::SeatTolerances::default());
+    assert!((g.seat.axis - 1f64.to_radians()).abs() < 1e-15);
+    assert_eq!((g.seat.height, g.seat.depth), (0.0015, 0.003));
+    let set = CRADLE.replacen(
+        "axis_tolerance_deg = 2.0",
+        "axis_tolerance_deg = 2.0\nseat_axis_tolerance_deg = 0.5\nseat_height_tolerance = 0.002\nseat_depth_tolerance = 0.004",
+        1,
+    );
+    let g = load(&set).unwrap().goal.unwrap();
+    assert!((g.seat.axis - 0.5f64.to_radians()).abs() < 1e-15);
+    assert_eq!((g.seat.height, g.seat.depth), (0.002, 0.004));
+    for (key, value) in [
+        ("seat_axis_tolerance_deg", "0.0"),
+        ("seat_axis_tolerance_deg", "181.0"),
+        ("seat_height_tolerance", "-0.001"),
+        ("seat_depth_tolerance", "2.0"),
+        ("seat_depth_tolerance", "nan"),
+    ] {
+        let text = CRADLE.replacen(
+            "axis_tolerance_deg = 2.0",
+            &format!("axis_tolerance_deg = 2.0\n{key} = {value}"),
+            1,
+        );
+        let e = load(&text).unwrap_err().to_string();
+        assert!(e.contains(&format!("goal.{key}")), "{key} = {value}: {e}");
+    }
+    let e = load(&CRADLE.replacen(
+        "axis_tolerance_deg = 2.0",
+        "axis_tolerance_deg = 2.0\nseat_lateral_tolerance = 0.001",
+        1,
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("seat_lateral_tolerance"), "{e}");
+}
