@@ -4,7 +4,7 @@
 
 use crate::report::sigmas_by_step;
 use crate::run::{run, RunOptions, RunOutcome};
-use crate::seat::Seat;
+use crate::seat::{RestSeat, Seat};
 use crate::LabError;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -16,7 +16,7 @@ use touchfit::task::{Reported, Task, Truth};
 use touchfit_sim::PlantProfile;
 
 /// The version of demo.json's layout.
-pub const DEMO_SCHEMA_VERSION: u32 = 1;
+pub const DEMO_SCHEMA_VERSION: u32 = 2;
 
 /// A row of the table: one scenario with and without estimation.
 #[derive(Debug)]
@@ -166,8 +166,10 @@ pub struct DemoCell {
     pub final_error_deg: f64,
     /// The sigma of every estimate, keyed `dof (step)`.
     pub sigma: BTreeMap<String, f64>,
-    /// The seat.
-    pub seat: Option<Seat>,
+    /// The physical seat test: A at rest after the release.
+    pub seat: Option<RestSeat>,
+    /// A against the goal while still held, at the end of the last step.
+    pub seat_before_release: Option<Seat>,
     /// Largest contact force between the parts (N).
     pub peak_force_n: f64,
     /// Simulated time (s).
@@ -187,7 +189,8 @@ impl DemoCell {
             final_error_m: r.final_error_m,
             final_error_deg: r.final_error_deg,
             sigma: sigmas_by_step(&o.execution),
-            seat: r.seat,
+            seat: r.seat.clone(),
+            seat_before_release: r.seat_before_release,
             peak_force_n: r.peak_force_n,
             sim_time_s: r.sim_time_s,
             wall_time_s: r.wall_time_s,
@@ -245,15 +248,36 @@ pub fn agreement(rows: &[DemoRow]) -> (usize, usize) {
     )
 }
 
-/// The table as Markdown.
+/// A's resting pose in a table cell: lateral, height and depth errors (mm) and the axis
+/// error (deg), and whether the hand had it seated before the release.
+fn rest_cell(run: &RunOutcome) -> String {
+    let before = match run.seat_before_release {
+        Some(b) if b.seated => "; seated before release",
+        Some(_) => "; not seated before release",
+        None => "",
+    };
+    match &run.seat {
+        Some(s) => format!(
+            "{:.1} / {:.1} / {:.1} mm, {:.2} deg{before}",
+            s.lateral_m * 1e3,
+            s.height_m * 1e3,
+            s.depth_m * 1e3,
+            s.axis_error_deg
+        ),
+        None => format!("-{before}"),
+    }
+}
+
+/// The table as Markdown. The last two columns are A's resting pose after the release
+/// (lateral / height / depth errors, axis error; see [`RestSeat`]).
 #[must_use]
 pub fn table_markdown(task: &Task, rows: &[DemoRow]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| scenario | initial error of B | without estimation | reported | with estimation | reported | final estimate error | peak force (with) |"
+        "| scenario | initial error of B | without estimation | reported | with estimation | reported | final estimate error | peak force (with) | A at rest without | A at rest with |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
     for r in rows {
         let e = &r.estimation.report;
         let reason = |run: &RunOutcome| match (&run.report.failure, run.seated) {
@@ -262,7 +286,7 @@ pub fn table_markdown(task: &Task, rows: &[DemoRow]) -> String {
         };
         let _ = writeln!(
             s,
-            "| {} ({}) | {:.1} mm / {:.1} deg | {}{} | {} | {}{} | {} | {:.2} mm / {:.3} deg | {:.0} N |",
+            "| {} ({}) | {:.1} mm / {:.1} deg | {}{} | {} | {}{} | {} | {:.2} mm / {:.3} deg | {:.0} N | {} | {} |",
             r.name,
             r.source,
             e.initial_error_m * 1e3,
@@ -276,6 +300,8 @@ pub fn table_markdown(task: &Task, rows: &[DemoRow]) -> String {
             e.final_error_m * 1e3,
             e.final_error_deg,
             e.peak_force_n,
+            rest_cell(&r.nominal),
+            rest_cell(&r.estimation),
         );
     }
     let (agree, total) = agreement(rows);

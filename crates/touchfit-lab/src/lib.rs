@@ -1,6 +1,7 @@
 //! touchfit-lab: what an experiment with touchfit needs that is neither the method nor the
 //! terminal. The simulated scene of a task ([`scene_for`]), one scored run ([`run()`]) with
-//! its logs and its typed report, seat scoring from the simulator's truth ([`seat()`]), the
+//! its logs and its typed report, the release of A at the end of a run ([`release`]) and
+//! the physical seat test from the simulator's truth ([`seat_at_rest`]), the
 //! failure classification of a run ([`classify`]), the demo table ([`demo`]), sweeps with
 //! resume, bins and Wilson intervals ([`sweep`]), and the statistics ([`stats`]).
 //!
@@ -13,6 +14,7 @@ mod breakdown;
 pub mod demo;
 mod error;
 pub mod logs;
+pub mod release;
 pub mod report;
 mod run;
 mod scene;
@@ -26,6 +28,6 @@ pub use error::LabError;
 pub use run::{run, ForceSample, RunFailure, RunOptions, RunOutcome, StepSpan};
 pub use scene::{plant_seed, scene_for};
 pub use scored::{ContactKind, FirstContacts, Scored, TRUTH_EVERY};
-pub use seat::{pose_error, seat, NotSeated, Seat};
+pub use seat::{pose_error, seat, seat_at_rest, NotSeated, RestSeat, Seat};
 /// The plant profiles a run may simulate (from the simulator crate).
 pub use touchfit_sim::{PlantError, PlantProfile};

@@ -1,7 +1,7 @@
 //! report.json: one scored run, as a serde struct with a schema version.
 
 use crate::scored::FirstContacts;
-use crate::seat::Seat;
+use crate::seat::{RestSeat, Seat};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use touchfit::math::{pose_to_row_major, Pose};
@@ -9,7 +9,7 @@ use touchfit::task::{Execution, StepRecord, UpdateRecord};
 use touchfit_sim::{JointStopHit, PlantDraw};
 
 /// The version of report.json's layout; raised whenever a field changes meaning or goes.
-pub const REPORT_SCHEMA_VERSION: u32 = 1;
+pub const REPORT_SCHEMA_VERSION: u32 = 2;
 
 /// report.json.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -23,7 +23,8 @@ pub struct RunReport {
     /// Why not, for people (`None` when seated).
     pub failure: Option<String>,
     /// The failure's class: unreachable, singular, plan, robot, estimation (the executor's),
-    /// jammed or short (the seat's).
+    /// jammed, short or touching (the seat test's), release (the simulator after the
+    /// release).
     pub failure_kind: Option<&'static str>,
     /// Estimation on?
     pub estimation: bool,
@@ -45,8 +46,10 @@ pub struct RunReport {
     pub final_error_m: f64,
     /// Final estimate against true (deg).
     pub final_error_deg: f64,
-    /// Where A ended against the goal, from the truth.
-    pub seat: Option<Seat>,
+    /// The physical seat test: how A lies at rest after the release, in B's true frame.
+    pub seat: Option<RestSeat>,
+    /// Where A was against the goal while still held, at the end of the last step.
+    pub seat_before_release: Option<Seat>,
     /// Largest contact force between the parts (N).
     pub peak_force_n: f64,
     /// First contact of each kind (s).

@@ -5,10 +5,11 @@
 //! [`Truth`] goes to the scene and to scoring.
 
 use crate::logs::{LogWriter, TruthWriter};
+use crate::release::{release_and_settle, ReleaseOptions, Settled};
 use crate::report::{row_major, EstimateReport, RunReport, StepReport, REPORT_SCHEMA_VERSION};
 use crate::scene::scene_for;
 use crate::scored::{FirstContacts, Scored};
-use crate::seat::{pose_error, seat, NotSeated, Seat};
+use crate::seat::{pose_error, seat, seat_at_rest, NotSeated, Rest, RestSeat, Seat};
 use crate::LabError;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -43,6 +44,8 @@ pub enum RunFailure {
     NotSeated(NotSeated),
     /// The task has no goal: the run cannot be scored.
     Unscored,
+    /// The simulator failed after the release, before A came to rest.
+    Release(String),
 }
 
 impl RunFailure {
@@ -53,7 +56,9 @@ impl RunFailure {
             RunFailure::Exec(f) => f.reason(),
             RunFailure::NotSeated(NotSeated::Jammed { .. }) => "jammed",
             RunFailure::NotSeated(NotSeated::Short { .. }) => "short",
+            RunFailure::NotSeated(NotSeated::Touching { .. }) => "touching",
             RunFailure::Unscored => "unscored",
+            RunFailure::Release(_) => "release",
         }
     }
 }
@@ -64,6 +69,7 @@ impl std::fmt::Display for RunFailure {
             RunFailure::Exec(e) => write!(f, "{}: {e}", e.reason()),
             RunFailure::NotSeated(n) => write!(f, "{n}"),
             RunFailure::Unscored => f.write_str("no goal in the task: cannot score"),
+            RunFailure::Release(e) => write!(f, "release: {e}"),
         }
     }
 }
@@ -99,8 +105,11 @@ pub struct RunOutcome {
     pub seated: bool,
     /// Why not (`failure` may be set with `seated` when a step failed after A seated).
     pub failure: Option<RunFailure>,
-    /// The seat, when the task has a goal.
-    pub seat: Option<Seat>,
+    /// The physical seat test after the release, when the task has a goal (and the
+    /// simulator ran to the end of the last step).
+    pub seat: Option<RestSeat>,
+    /// The pose scored while the hand still held A at the end of the last step.
+    pub seat_before_release: Option<Seat>,
     /// The true pose of B the run used.
     pub x_wb_true: Pose,
     /// The force estimate at every tick.
@@ -137,6 +146,7 @@ pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, 
         stop_hits: robot.sim.joint_stop_hits().to_vec(),
     };
     let t = robot.sim.truth();
+    let settled = settle(task, &execution, &mut robot.sim)?;
     drop(robot);
     let Recorder {
         log,
@@ -153,15 +163,36 @@ pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, 
         .x_wa
         .map(|x| x * x_aac.inverse())
         .ok_or(LabError::NoHeldPart)?;
-    let seat = task.goal.as_ref().map(|g| seat(g, &x_wa_true, &x_wb_true));
-    let seated = seat.is_some_and(|s| s.seated);
-    let failure = match (&execution.failure, &task.goal, &seat) {
-        (Some(f), _, _) => Some(RunFailure::Exec(f.clone())),
-        (None, Some(g), Some(s)) => NotSeated::of(g, s).map(RunFailure::NotSeated),
+    let seat_before_release = task.goal.as_ref().map(|g| seat(g, &x_wa_true, &x_wb_true));
+    let seat = match (&task.goal, &settled) {
+        (Some(g), Some(s)) => Some(seat_at_rest(
+            g,
+            &(s.x_wa_sim * x_aac.inverse()),
+            &x_wb_true,
+            &s.touches,
+            &Rest {
+                at_rest: s.at_rest,
+                settle_s: s.settle_s,
+                final_speeds: s.final_speeds,
+            },
+        )),
+        _ => None,
+    };
+    let release_error = settled.as_ref().and_then(|s| s.robot_error.clone());
+    let seated = seat.as_ref().is_some_and(|s| s.seated) && release_error.is_none();
+    let failure = match (&execution.failure, &task.goal, &seat, release_error) {
+        (Some(f), _, _, _) => Some(RunFailure::Exec(f.clone())),
+        (None, Some(_), _, Some(e)) => Some(RunFailure::Release(e)),
+        (None, Some(g), Some(s), None) => NotSeated::of(g, s).map(RunFailure::NotSeated),
         _ => Some(RunFailure::Unscored),
     };
+    let seats = Seats {
+        seated,
+        seat: seat.clone(),
+        before_release: seat_before_release,
+    };
     let report = report(
-        task, opts, &execution, &failure, seat, &x_wb_true, &measured,
+        task, opts, &execution, &failure, seats, &x_wb_true, &measured,
     );
     spans.retain(|s| s.t0.is_finite() && s.t1 > s.t0);
     Ok(RunOutcome {
@@ -170,10 +201,31 @@ pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, 
         seated,
         failure,
         seat,
+        seat_before_release,
         x_wb_true,
         forces,
         spans,
     })
+}
+
+/// The release and the wait for A to come to rest (see [`crate::release`]), when the task
+/// has a goal and the simulator ran to the end of the execution.
+fn settle(
+    task: &Task,
+    execution: &Execution,
+    sim: &mut SimRobot,
+) -> Result<Option<Settled>, LabError> {
+    if task.goal.is_none() || matches!(execution.failure, Some(ExecFailure::Robot { .. })) {
+        return Ok(None);
+    }
+    release_and_settle(task, sim, &ReleaseOptions::default()).map(Some)
+}
+
+/// The verdict and both seat scores, for the report.
+struct Seats {
+    seated: bool,
+    seat: Option<RestSeat>,
+    before_release: Option<Seat>,
 }
 
 /// log.csv and truth.csv in `dir` (created), or no logs.
@@ -246,7 +298,7 @@ fn report(
     opts: &RunOptions,
     execution: &Execution,
     failure: &Option<RunFailure>,
-    seat: Option<Seat>,
+    seats: Seats,
     x_wb_true: &Pose,
     measured: &Measured,
 ) -> RunReport {
@@ -255,7 +307,7 @@ fn report(
     RunReport {
         schema_version: REPORT_SCHEMA_VERSION,
         task: task.name.clone(),
-        success: seat.is_some_and(|s| s.seated),
+        success: seats.seated,
         failure: failure.as_ref().map(ToString::to_string),
         failure_kind: failure.as_ref().map(RunFailure::kind),
         estimation: opts.estimation,
@@ -268,7 +320,8 @@ fn report(
         initial_error_deg: e0_deg,
         final_error_m: e1_m,
         final_error_deg: e1_deg,
-        seat,
+        seat: seats.seat,
+        seat_before_release: seats.before_release,
         peak_force_n: measured.peak_force,
         first_contact_s: measured.first_contacts,
         steps: execution.steps.iter().map(StepReport::of).collect(),

@@ -20,6 +20,8 @@ pub enum ContactKind {
     LinkWithFixed,
     /// An arm link with the table.
     LinkWithTable,
+    /// An arm link with the held part after its release (not seen while the hand holds it).
+    LinkWithReleased,
 }
 
 impl ContactKind {
@@ -31,6 +33,7 @@ impl ContactKind {
             (ArmBody::Held, Obstacle::Table) => ContactKind::HeldWithTable,
             (ArmBody::Link(_), Obstacle::Part(_)) => ContactKind::LinkWithFixed,
             (ArmBody::Link(_), Obstacle::Table) => ContactKind::LinkWithTable,
+            (_, Obstacle::Held) => ContactKind::LinkWithReleased,
         }
     }
 
@@ -61,7 +64,7 @@ pub struct Scored<'w> {
     pub sim: SimRobot,
     /// Largest contact force between the parts so far (N).
     pub peak_force: f64,
-    first: [Option<f64>; 4],
+    first: [Option<f64>; 5],
     truth_log: Option<TruthLog<'w>>,
 }
 
@@ -90,7 +93,7 @@ impl<'w> Scored<'w> {
         Scored {
             sim,
             peak_force: 0.0,
-            first: [None; 4],
+            first: [None; 5],
             truth_log: truth_log.map(|(w, x_aac, x_wb)| TruthLog {
                 w,
                 x_aac,
@@ -120,7 +123,7 @@ impl TruthLog<'_> {
         }
         let Some(x_wac) = t.x_wa else { return };
         let x_ba = self.x_wb.inverse() * x_wac * self.x_aac.inverse();
-        let mut force = [0.0; 4];
+        let mut force = [0.0; 5];
         // The held part's strongest contact with B, in B's frame.
         let mut strongest: Option<(f64, Vector3<f64>)> = None;
         for c in &t.contacts {

@@ -1,16 +1,19 @@
-//! Scoring an assembly from the simulator's truth: where A ended in B's true frame against
-//! the task's goal.
+//! Scoring an assembly from the simulator's truth, in B's true frame against the task's
+//! goal: the physical seat test on A's resting pose after the release ([`seat_at_rest`], the
+//! verdict), and the pose while the hand still held A at the end of the last step
+//! ([`seat()`], kept as `seat_before_release` so that a change of verdict can be explained).
 
+use crate::release::Touch;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use touchfit::math::Pose;
 use touchfit::task::AssemblyGoal;
 
-/// How A ended against the goal, from the true poses.
+/// How A ended against the goal while still held, from the true poses (the criterion of
+/// the goal's `position_tolerance` and `axis_tolerance_deg`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Seat {
-    /// Within the goal's tolerances.
-    #[serde(skip)]
+    /// Within the goal's pre-release tolerances.
     pub seated: bool,
     /// Distance of A's origin from the goal position (m).
     pub position_error_m: f64,
@@ -37,53 +40,144 @@ pub fn seat(goal: &AssemblyGoal, x_wa: &Pose, x_wb: &Pose) -> Seat {
     }
 }
 
-/// Why a run that completed every step did not seat.
+/// How A lies after the release, at rest (or when the wait ended), in the goal frame: A's
+/// origin's displacement from its goal position along the goal frame's axes (for the
+/// cradle: `lateral` across the groove, `height` above the floor, i.e. the gap between A's
+/// surface and the groove's floor at A's bottom end, `depth` short of the back wall) and the
+/// angle between A's axis and the groove's.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RestSeat {
+    /// Lies in the groove at the back wall, touching nothing but B.
+    pub seated: bool,
+    /// Across the groove (m).
+    pub lateral_m: f64,
+    /// Above the seat (m).
+    pub height_m: f64,
+    /// Short of the back wall (m; negative past it).
+    pub depth_m: f64,
+    /// Angle between A's axis and the goal's (deg).
+    pub axis_error_deg: f64,
+    /// What A touches besides B.
+    pub touching_other: Vec<Touch>,
+    /// A came to rest before the wait ended.
+    pub at_rest: bool,
+    /// Seconds from the release to rest (or to the end of the wait).
+    pub settle_s: f64,
+    /// A's speed (m/s) and angular speed (rad/s) when scored.
+    pub final_speeds: (f64, f64),
+}
+
+/// The physical seat test: A's resting pose `x_wa` in B's true frame `x_wb` against `goal`'s
+/// seat tolerances, and what A touches (`touches`, B being `Part { index: 0 }`). How it
+/// came to rest (`rest`) is recorded as given. A's rotation about its own axis is free.
+#[must_use]
+pub fn seat_at_rest(
+    goal: &AssemblyGoal,
+    x_wa: &Pose,
+    x_wb: &Pose,
+    touches: &[Touch],
+    rest: &Rest,
+) -> RestSeat {
+    let x_ga = goal.x_ba.inverse() * x_wb.inverse() * x_wa;
+    let d = x_ga.translation.vector;
+    let axis = (x_ga.rotation * Vector3::z()).angle(&Vector3::z());
+    let touching_other: Vec<Touch> = touches
+        .iter()
+        .copied()
+        .filter(|t| *t != Touch::Part { index: 0 })
+        .collect();
+    let tol = &goal.seat;
+    let seated = axis <= tol.axis
+        && d.y.abs() <= tol.height
+        && d.z.abs() <= tol.depth
+        && touching_other.is_empty();
+    RestSeat {
+        seated,
+        lateral_m: d.x,
+        height_m: d.y,
+        depth_m: d.z,
+        axis_error_deg: axis.to_degrees(),
+        touching_other,
+        at_rest: rest.at_rest,
+        settle_s: rest.settle_s,
+        final_speeds: rest.final_speeds,
+    }
+}
+
+/// How A came to rest, recorded beside the seat errors.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rest {
+    /// A came to rest before the wait ended.
+    pub at_rest: bool,
+    /// Seconds from the release to rest (or to the end of the wait).
+    pub settle_s: f64,
+    /// A's speed (m/s) and angular speed (rad/s) when scored.
+    pub final_speeds: (f64, f64),
+}
+
+/// Whether `s` is seated with the back-wall tolerance `depth` (m) in place of the goal's,
+/// the other criteria as they stand (the sweep's sensitivity to the back-wall criterion).
+#[must_use]
+pub fn seated_at_depth(goal: &AssemblyGoal, s: &RestSeat, depth: f64) -> bool {
+    let tol = &goal.seat;
+    s.axis_error_deg <= tol.axis.to_degrees()
+        && s.height_m.abs() <= tol.height
+        && s.depth_m.abs() <= depth
+        && s.touching_other.is_empty()
+}
+
+/// Why A, at rest after the release, is not seated.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum NotSeated {
-    /// A is not in the slot: its axis is more than twice the goal's tolerance off, or its
-    /// origin more than 1 cm off along B's y (the cradle's table normal: A stuck on a rim).
+    /// A does not lie in the slot: its axis or its height above the seat is outside the
+    /// seat tolerances (A propped on a lip or stuck on a rim).
     Jammed {
         /// Axis error (deg).
         axis_error_deg: f64,
         /// Height above the seat along B's y (m).
         height_m: f64,
     },
-    /// In the slot but outside the position tolerance.
+    /// In the slot but away from the back wall.
     Short {
         /// Distance from the seat (m).
         distance_m: f64,
-        /// How far short of the back wall, along B's z (m).
+        /// How far short of the back wall, along the groove (m).
         short_m: f64,
+    },
+    /// In the slot at the wall, but resting on something besides B too.
+    Touching {
+        /// The first thing touched besides B.
+        what: Touch,
     },
 }
 
-/// Height above the seat along B's y beyond which A counts as jammed (m).
-pub const JAM_HEIGHT_M: f64 = 0.01;
-
 impl NotSeated {
-    /// Classifies an unseated result (`None` when it is seated). The rule is the cradle's: B's
-    /// y is the table normal and z runs along the groove towards the back wall.
+    /// Classifies a resting A (`None` when it is seated): not lying in the groove (axis or
+    /// height outside the seat tolerances) is `Jammed`, in the groove but away from the back
+    /// wall is `Short`, seated but touching something besides B is `Touching`.
     #[must_use]
-    pub fn of(goal: &AssemblyGoal, s: &Seat) -> Option<NotSeated> {
+    pub fn of(goal: &AssemblyGoal, s: &RestSeat) -> Option<NotSeated> {
+        let tol = &goal.seat;
         if s.seated {
             return None;
         }
-        Some(
-            if s.axis_error_deg > 2.0 * goal.axis_tolerance.to_degrees()
-                || s.error_b[1].abs() > JAM_HEIGHT_M
-            {
-                NotSeated::Jammed {
-                    axis_error_deg: s.axis_error_deg,
-                    height_m: s.error_b[1],
-                }
-            } else {
-                NotSeated::Short {
-                    distance_m: s.position_error_m,
-                    short_m: -s.error_b[2],
-                }
-            },
-        )
+        let in_groove = s.axis_error_deg <= tol.axis.to_degrees() && s.height_m.abs() <= tol.height;
+        Some(if !in_groove {
+            NotSeated::Jammed {
+                axis_error_deg: s.axis_error_deg,
+                height_m: s.height_m,
+            }
+        } else if s.depth_m.abs() > tol.depth {
+            NotSeated::Short {
+                distance_m: (s.lateral_m.powi(2) + s.height_m.powi(2) + s.depth_m.powi(2)).sqrt(),
+                short_m: s.depth_m,
+            }
+        } else {
+            NotSeated::Touching {
+                what: s.touching_other.first().copied().unwrap_or(Touch::Table),
+            }
+        })
     }
 }
 
@@ -95,8 +189,9 @@ impl std::fmt::Display for NotSeated {
                 height_m,
             } => write!(
                 f,
-                "jammed: not in the slot (axis {axis_error_deg:.1} deg off, {:.1} mm above the seat)",
-                height_m * 1e3
+                "jammed: not in the slot (axis {axis_error_deg:.1} deg off, {:.1} mm {} the seat)",
+                height_m.abs() * 1e3,
+                if height_m < 0.0 { "below" } else { "above" }
             ),
             NotSeated::Short {
                 distance_m,
@@ -107,6 +202,9 @@ impl std::fmt::Display for NotSeated {
                 distance_m * 1e3,
                 short_m * 1e3
             ),
+            NotSeated::Touching { what } => {
+                write!(f, "not seated: A rests against {what} as well as B")
+            }
         }
     }
 }
@@ -122,118 +220,4 @@ pub fn pose_error(a: &Pose, b: &Pose) -> (f64, f64) {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use nalgebra::{Translation3, UnitQuaternion};
-
-    /// The cradle's goal: A's origin 1 mm below B's top face, 11 cm along the groove, A's
-    /// axis along -z of B; 4 mm and 2 deg.
-    fn cradle_goal(position_tolerance: f64) -> AssemblyGoal {
-        AssemblyGoal {
-            x_ba: Pose::from_parts(
-                Translation3::new(0.0, -0.001, 0.11),
-                UnitQuaternion::from_axis_angle(&Vector3::y_axis(), std::f64::consts::PI),
-            ),
-            position_tolerance,
-            axis_tolerance: 2f64.to_radians(),
-        }
-    }
-
-    fn x_wb() -> Pose {
-        Pose::from_parts(
-            Translation3::new(0.4, 0.05, -0.01),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.3)
-                * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2),
-        )
-    }
-
-    /// A at the goal moved by `d_b` (in B's frame) and pitched by `pitch` about B's x.
-    fn x_wa(goal: &AssemblyGoal, d_b: Vector3<f64>, pitch: f64) -> Pose {
-        let x_ba = Pose::from_parts(
-            Translation3::from(goal.x_ba.translation.vector + d_b),
-            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), pitch) * goal.x_ba.rotation,
-        );
-        x_wb() * x_ba
-    }
-
-    #[test]
-    fn at_the_goal_it_is_seated_and_errors_vanish() {
-        let g = cradle_goal(0.004);
-        let s = seat(&g, &x_wa(&g, Vector3::zeros(), 0.0), &x_wb());
-        assert!(s.seated);
-        assert!(s.position_error_m < 1e-12 && s.axis_error_deg < 1e-6);
-        assert_eq!(NotSeated::of(&g, &s), None);
-        // Rotation about A's own axis is free.
-        let spun = x_wa(&g, Vector3::zeros(), 0.0)
-            * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 1.0);
-        assert!(seat(&g, &spun, &x_wb()).seated);
-    }
-
-    #[test]
-    fn three_millimetres_above_the_floor_is_not_seated_at_two_millimetres_tolerance() {
-        let g = cradle_goal(0.002);
-        let s = seat(&g, &x_wa(&g, Vector3::new(0.0, 0.003, 0.0), 0.0), &x_wb());
-        assert!(!s.seated);
-        assert!((s.error_b[1] - 0.003).abs() < 1e-12, "{:?}", s.error_b);
-        // Not jammed (under 1 cm high, axis fine): short of the seat.
-        assert!(matches!(
-            NotSeated::of(&g, &s),
-            Some(NotSeated::Short { .. })
-        ));
-        // The cradle task's own tolerance is 4 mm: the same pose counts as seated there
-        // (the physical seat test of the honest-plant issue replaces this criterion).
-        let g4 = cradle_goal(0.004);
-        assert!(seat(&g4, &x_wa(&g4, Vector3::new(0.0, 0.003, 0.0), 0.0), &x_wb()).seated);
-    }
-
-    #[test]
-    fn pitched_three_degrees_is_not_seated() {
-        let g = cradle_goal(0.004);
-        let s = seat(&g, &x_wa(&g, Vector3::zeros(), 3f64.to_radians()), &x_wb());
-        assert!(!s.seated);
-        assert!(
-            (s.axis_error_deg - 3.0).abs() < 1e-9,
-            "{}",
-            s.axis_error_deg
-        );
-        // Within twice the axis tolerance and low: short, not jammed.
-        assert!(matches!(
-            NotSeated::of(&g, &s),
-            Some(NotSeated::Short { .. })
-        ));
-        let s5 = seat(&g, &x_wa(&g, Vector3::zeros(), 5f64.to_radians()), &x_wb());
-        let j = NotSeated::of(&g, &s5).unwrap();
-        assert!(matches!(j, NotSeated::Jammed { .. }));
-        assert!(
-            j.to_string()
-                .starts_with("jammed: not in the slot (axis 5.0 deg off, "),
-            "{j}"
-        );
-    }
-
-    #[test]
-    fn stuck_on_the_rim_is_jammed_and_short_of_the_wall_is_short() {
-        let g = cradle_goal(0.004);
-        let high = seat(&g, &x_wa(&g, Vector3::new(0.0, 0.027, 0.0), 0.0), &x_wb());
-        assert_eq!(
-            NotSeated::of(&g, &high).unwrap().to_string(),
-            "jammed: not in the slot (axis 0.0 deg off, 27.0 mm above the seat)"
-        );
-        let short = seat(&g, &x_wa(&g, Vector3::new(0.0, 0.0, -0.005), 0.0), &x_wb());
-        assert_eq!(
-            NotSeated::of(&g, &short).unwrap().to_string(),
-            "not seated: 5.0 mm from the seat (5.0 mm short of the back wall)"
-        );
-    }
-
-    #[test]
-    fn pose_error_in_the_table_plane() {
-        let a = x_wb();
-        let mut b = a;
-        b.translation.vector += Vector3::new(0.03, 0.04, 0.5);
-        b.rotation = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -0.1) * b.rotation;
-        let (m, deg) = pose_error(&a, &b);
-        assert!((m - 0.05).abs() < 1e-12);
-        assert!((deg - 0.1f64.to_degrees()).abs() < 1e-9);
-    }
-}
+mod tests;

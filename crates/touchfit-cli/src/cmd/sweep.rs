@@ -173,6 +173,15 @@ pub fn print_record(out: &Path, record: &SweepRecord, json: bool) -> Result<()> 
         sm.success_estimation.unwrap_or(f64::NAN) * 100.0,
         sm.success_nominal.unwrap_or(f64::NAN) * 100.0
     );
+    let pct = |r: Option<f64>| r.map_or("-".to_string(), |x| format!("{:.0} %", x * 100.0));
+    for d in &sm.success_by_depth_tolerance {
+        println!(
+            "  at {:.0} mm from the back wall: seated with estimation {}, without {}",
+            d.depth_tolerance_m * 1e3,
+            pct(d.estimation),
+            pct(d.nominal)
+        );
+    }
     println!("by offset (m)      n   with estimation       nominal");
     for b in &sm.by_offset {
         print_bin(b);

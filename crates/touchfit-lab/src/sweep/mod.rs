@@ -4,6 +4,7 @@
 //! ([`output`]); a sweep split across machines ([`Shard`]) and its parts merged ([`merge`]).
 
 mod bins;
+mod depth;
 mod draw;
 mod merge;
 mod output;
@@ -11,6 +12,7 @@ mod shard;
 mod trial;
 
 pub use bins::{bins, in_bin, Bin};
+pub use depth::{depth_rates, DepthRate, DEPTH_TOLERANCES_M};
 pub use draw::{draw, true_pose, Draw, DRAW_DESCRIPTION};
 pub use merge::{merge, read_shard, write_merged, MergeError, Merged, ShardDir};
 pub use output::{read_rows, SweepMeta, SweepOutput};
@@ -26,7 +28,7 @@ use touchfit::task::{Task, Truth};
 use touchfit_sim::PlantProfile;
 
 /// The version of sweep.json's layout.
-pub const SWEEP_SCHEMA_VERSION: u32 = 1;
+pub const SWEEP_SCHEMA_VERSION: u32 = 2;
 
 /// Most trials one sweep (or the whole of a sharded sweep) may ask for: its draws are made
 /// before the first trial runs, so an unbounded count would allocate without end.
@@ -197,6 +199,9 @@ pub struct SweepSummary {
     pub success_nominal: Option<f64>,
     /// Its 95 % Wilson interval.
     pub ci95_nominal: (f64, f64),
+    /// The success rates at back-wall tolerances of 1, 2, 3 and 4 mm (the physical seat
+    /// test's other criteria unchanged).
+    pub success_by_depth_tolerance: Vec<DepthRate>,
     /// Estimation runs that did not seat, by cause.
     pub estimation_failures: BTreeMap<String, usize>,
     /// The first offset bin (from small errors up) where estimation seats under 90 %.
@@ -273,6 +278,7 @@ pub fn summarise_rows(
             ci95_estimation: wilson_interval(with, n, Z95),
             success_nominal: rate(without, n),
             ci95_nominal: wilson_interval(without, n, Z95),
+            success_by_depth_tolerance: depth_rates(&rows),
             estimation_failures: reasons,
             estimation_below_90_percent_from_offset_m: first_below(&bo),
             estimation_below_90_percent_from_angle_deg: first_below(&ba),

@@ -3,6 +3,7 @@
 use super::draw::{true_pose, Draw};
 use crate::breakdown::classify;
 use crate::run::{run, RunOptions, RunOutcome};
+use crate::seat::seated_at_depth;
 use crate::LabError;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -47,6 +48,68 @@ pub struct TrialRow {
     pub peak_force_estimation_n: f64,
     /// Wall time of both runs (s); not part of the results' identity.
     pub wall_s: f64,
+    // The physical seat test (columns added after `wall_s`; sweeps written before it read
+    // them as NaN and false). Errors of A at rest in the goal frame, see
+    // [`RestSeat`](crate::RestSeat); NaN where the run did not get to the release.
+    /// With estimation: A across the groove (m).
+    #[serde(default = "nan")]
+    pub seat_lateral_estimation_m: f64,
+    /// With estimation: A above the seat (m).
+    #[serde(default = "nan")]
+    pub seat_height_estimation_m: f64,
+    /// With estimation: A short of the back wall (m).
+    #[serde(default = "nan")]
+    pub seat_depth_estimation_m: f64,
+    /// With estimation: A's axis against the groove's (deg).
+    #[serde(default = "nan")]
+    pub seat_axis_estimation_deg: f64,
+    /// With estimation: A lies in the groove touching nothing but B (every criterion but
+    /// the back wall's).
+    #[serde(default)]
+    pub seat_in_groove_estimation: bool,
+    /// With estimation: seated by the pre-release criterion (the verdict before the
+    /// physical seat test).
+    #[serde(default)]
+    pub seated_before_release_estimation: bool,
+    /// Without estimation: A across the groove (m).
+    #[serde(default = "nan")]
+    pub seat_lateral_nominal_m: f64,
+    /// Without estimation: A above the seat (m).
+    #[serde(default = "nan")]
+    pub seat_height_nominal_m: f64,
+    /// Without estimation: A short of the back wall (m).
+    #[serde(default = "nan")]
+    pub seat_depth_nominal_m: f64,
+    /// Without estimation: A's axis against the groove's (deg).
+    #[serde(default = "nan")]
+    pub seat_axis_nominal_deg: f64,
+    /// Without estimation: in the groove touching only B.
+    #[serde(default)]
+    pub seat_in_groove_nominal: bool,
+    /// Without estimation: seated by the pre-release criterion.
+    #[serde(default)]
+    pub seated_before_release_nominal: bool,
+}
+
+fn nan() -> f64 {
+    f64::NAN
+}
+
+/// A run's seat columns: lateral, height, depth, axis, in the groove, seated before the
+/// release.
+fn seat_columns(task: &Task, o: &RunOutcome) -> (f64, f64, f64, f64, bool, bool) {
+    let before = o.seat_before_release.is_some_and(|s| s.seated);
+    match (&o.seat, &task.goal) {
+        (Some(s), Some(g)) => (
+            s.lateral_m,
+            s.height_m,
+            s.depth_m,
+            s.axis_error_deg,
+            seated_at_depth(g, s, f64::INFINITY),
+            before,
+        ),
+        _ => (f64::NAN, f64::NAN, f64::NAN, f64::NAN, false, before),
+    }
 }
 
 /// The sigma of `dof` in the last plane-yaw update (NaN if none).
@@ -107,6 +170,8 @@ pub fn run_trial_on(
     let n = one(false)?;
     let final_error = (e.report.final_error_m, e.report.final_error_deg);
     let breakdown = classify(e.seated, e.failure.as_ref(), &e.execution, final_error);
+    let se = seat_columns(task, &e);
+    let sn = seat_columns(task, &n);
     Ok(TrialRow {
         trial: d.trial,
         sim_seed: d.sim_seed,
@@ -125,5 +190,17 @@ pub fn run_trial_on(
         sigma_tn_m: plane_yaw_sigma(&e, EstimatedDof::NormalOffset),
         peak_force_estimation_n: e.report.peak_force_n,
         wall_s: t0.elapsed().as_secs_f64(),
+        seat_lateral_estimation_m: se.0,
+        seat_height_estimation_m: se.1,
+        seat_depth_estimation_m: se.2,
+        seat_axis_estimation_deg: se.3,
+        seat_in_groove_estimation: se.4,
+        seated_before_release_estimation: se.5,
+        seat_lateral_nominal_m: sn.0,
+        seat_height_nominal_m: sn.1,
+        seat_depth_nominal_m: sn.2,
+        seat_axis_nominal_deg: sn.3,
+        seat_in_groove_nominal: sn.4,
+        seated_before_release_nominal: sn.5,
     })
 }
