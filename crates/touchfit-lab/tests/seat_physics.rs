@@ -1,8 +1,9 @@
 //! The physical seat test on real physics: the cradle task's A placed by the arm at a chosen
 //! pose on B (the arm's joints from closest IK), released at once, the hand
 //! withdrawn, and A scored where it comes to rest. The cases: propped 3 mm above the
-//! floor, pitched 3 deg, resting on the rim, in the groove 5 mm short of the back wall: none
-//! seated; in the groove against the wall: seated.
+//! floor (on shims), pitched 3 deg (on a shim), in the groove 5 mm short of the back wall:
+//! none seated; in the groove against the wall: seated. On the rim beside the groove A does
+//! not stay: it rolls in.
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use std::path::Path;
@@ -100,6 +101,11 @@ fn released_five_millimetres_short_of_the_wall_it_stays_short() {
     assert!(!s.seated, "{s:?}");
     assert!((s.depth_m - 0.005).abs() < 0.001, "{s:?}");
     assert!(s.height_m.abs() < 0.0005, "{s:?}");
+    let goal = cradle().0.goal.unwrap();
+    assert!(
+        matches!(NotSeated::of(&goal, &s), Some(NotSeated::Short { .. })),
+        "{s:?}"
+    );
 }
 
 #[test]
@@ -127,23 +133,16 @@ fn pitched_three_degrees_on_a_shim_it_is_not_seated() {
 }
 
 #[test]
-fn released_across_the_rims_it_rests_on_them_and_is_not_seated() {
-    // A across the groove at 60 deg to it, its middle over the groove's middle, one radius
-    // and a millimetre above B's top face: it lies on both rims.
-    let (task, _) = cradle();
-    let psi = 60f64.to_radians();
-    let along = Vector3::new(psi.sin(), 0.0, -psi.cos());
-    let x_ba = Pose::from_parts(
-        Translation3::from(Vector3::new(0.0, 0.0423, 0.0) - along * 0.15),
-        UnitQuaternion::from_axis_angle(&Vector3::y_axis(), std::f64::consts::PI - psi),
-    );
-    let s = place_and_release(&x_ba, &none);
-    assert!(!s.seated, "{s:?}");
-    assert!(s.axis_error_deg > 50.0, "{s:?}");
-    assert!(s.height_m > 0.03, "{s:?}");
-    let goal = task.goal.unwrap();
+fn released_on_the_rim_beside_the_groove_it_rolls_in_and_seats() {
+    // A along the groove but 5 cm to the side, lying on B's top face beside the groove (the
+    // strip between the groove's edge at 42.3 mm and B's side at 65 mm), half a millimetre
+    // above it. A cylinder on the rim is not at rest: released, it rolls into the groove. (A
+    // at rest on the rims, lying across the groove, is out of the arm's reach from here; the
+    // scoring of such a pose is tested in the crate's seat tests.)
+    let s = place_and_release(&near_goal(Vector3::new(0.05, 0.0428, -0.0005), 0.0), &none);
+    assert!(s.seated, "{s:?}");
     assert!(
-        matches!(NotSeated::of(&goal, &s), Some(NotSeated::Jammed { .. })),
+        s.lateral_m.abs() < 0.001 && s.height_m.abs() < 0.0005,
         "{s:?}"
     );
 }
