@@ -52,7 +52,7 @@ pub(crate) fn build(scene: &Scene) -> Result<Built, SimError> {
         None => scene,
         Some(d) => {
             check_plant(d)?;
-            physical = physical_scene(scene, d);
+            physical = scene.physical();
             &physical
         }
     };
@@ -146,19 +146,6 @@ fn check_sensor(scene: &Scene) -> Result<(), SimError> {
         s.velocity_noise >= 0.0,
         "must be >= 0",
     )
-}
-
-/// The scene the simulator builds under plant `d`: the physical arm (DH and inertial errors),
-/// the true grasp and held mass. The plant stays on it for the friction, stops and held
-/// centre of mass.
-fn physical_scene(scene: &Scene, d: &PlantDraw) -> Scene {
-    let mut s = scene.clone();
-    s.arm = d.physical_arm(&scene.arm);
-    if let Some(h) = s.held.as_mut() {
-        h.x_ea = d.physical_x_ea(&h.x_ea);
-        h.mass *= d.held_mass_scale;
-    }
-    s
 }
 
 /// A draw's numbers (a scene may come from a file): finite, positive scales, friction

@@ -27,12 +27,15 @@
 mod build;
 mod collider;
 mod convert;
+pub mod encoders;
 mod error;
 pub mod plant;
 mod robot;
 mod scene;
+pub mod stops;
 mod truth;
 
+pub use encoders::Encoders;
 pub use error::SimError;
 pub use plant::{JointStopHit, PlantDraw, PlantError, PlantProfile, PlantRanges};
 pub use robot::SimRobot;

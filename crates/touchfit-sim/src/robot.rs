@@ -9,18 +9,15 @@
 
 use crate::build::{build, Owner};
 use crate::convert::{pose_from_g, vec_from_g};
+use crate::encoders::Encoders;
 use crate::error::SimError;
-use crate::plant::{j2mp_inverse, JointStopHit, PlantDraw, PlantSensing};
-use crate::scene::{Scene, SensorModel};
+use crate::plant::{JointStopHit, PlantDraw};
+use crate::scene::Scene;
+use crate::stops::StopRecorder;
 use crate::truth::{ContactTruth, SimTruth};
-use ::nalgebra::SMatrix;
 use ::nalgebra::Vector3;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
 use rapier3d_f64::glamx::DVec3;
 use rapier3d_f64::prelude::*;
-use std::collections::VecDeque;
 use touchfit::{
     math::{Joints, Pose, DOF},
     model::ArmModel,
@@ -41,65 +38,20 @@ pub struct SimRobot {
     parts: Vec<(String, Pose)>,
     period: f64,
     substeps: usize,
-    sensor: SensorModel,
-    rng: ChaCha8Rng,
+    encoders: Encoders,
     ticks: u64,
     sensed: RobotState,
     /// A realistic plant's running parts (friction, stops, sensing); `None` for the ideal.
     plant: Option<PlantRuntime>,
 }
 
-/// Below this distance from a stop (rad) a joint counts as arriving at it ...
-const STOP_CONTACT_RAD: f64 = 1e-5;
-/// ... and it leaves the stop once farther than this, so that resting on a stop counts once.
-const STOP_RELEASE_RAD: f64 = 1e-3;
-
 /// What a realistic plant keeps from tick to tick.
 struct PlantRuntime {
     draw: PlantDraw,
     /// rapier's DOF index of each joint.
     dof_ids: [usize; DOF],
-    /// Joint limits of the stops, when enabled.
-    stops: Option<(Joints, Joints)>,
-    /// Whether each joint is at its lower (false) or upper (true) stop.
-    at_stop: [Option<bool>; DOF],
-    hits: Vec<JointStopHit>,
-    sensing: Option<SensingState>,
-}
-
-/// The realistic sensor: motor encoders behind the transmission, a delay line and the
-/// velocity filter.
-struct SensingState {
-    j2mp: SMatrix<f64, DOF, DOF>,
-    mp2j: SMatrix<f64, DOF, DOF>,
-    /// One motor count (rad of motor).
-    count: f64,
-    /// True joint positions, newest last; the front is what the encoders report now.
-    history: VecDeque<Joints>,
-    latency: usize,
-    /// The previous reading and the filtered velocity.
-    previous: Option<Joints>,
-    velocity: Joints,
-    /// Low-pass gain per tick, 1 - exp(-omega_p dt).
-    gain: f64,
-}
-
-impl SensingState {
-    fn new(s: &PlantSensing, period: f64) -> SensingState {
-        let j2mp = SMatrix::<f64, DOF, DOF>::from_fn(|r, c| s.j2mp[r][c]);
-        SensingState {
-            j2mp,
-            mp2j: j2mp_inverse(&s.j2mp).expect("checked when the scene was built"),
-            count: std::f64::consts::TAU / f64::from(s.encoder_counts_per_motor_rev),
-            history: VecDeque::with_capacity(s.latency_ticks as usize + 2),
-            latency: s.latency_ticks as usize,
-            previous: None,
-            velocity: Joints::zeros(),
-            // The exact discretisation of the first-order low-pass for a signal held over
-            // the period (libbarrett's filter is first order with this corner).
-            gain: 1.0 - (-s.velocity_low_pass_rad_s * period).exp(),
-        }
-    }
+    /// The stops' recorder, when enabled.
+    stops: Option<StopRecorder>,
 }
 
 impl std::fmt::Debug for SimRobot {
@@ -120,7 +72,6 @@ impl SimRobot {
     /// fixed parts at their true poses and the table (the stages are in the build module).
     pub fn new(scene: &Scene) -> Result<SimRobot, SimError> {
         let built = build(scene)?;
-        let s = &scene.sensor;
         let period = built.period;
         let mut sim = SimRobot {
             model: scene.arm.clone(),
@@ -131,8 +82,11 @@ impl SimRobot {
             parts: built.parts,
             period: built.period,
             substeps: scene.physics.substeps,
-            sensor: *s,
-            rng: ChaCha8Rng::seed_from_u64(s.seed),
+            encoders: Encoders::new(
+                &scene.sensor,
+                scene.plant.as_ref().and_then(|d| d.sensing.as_ref()),
+                period,
+            ),
             ticks: 0,
             sensed: RobotState {
                 time: 0.0,
@@ -150,10 +104,7 @@ impl SimRobot {
                 dof_ids,
                 stops: d
                     .joint_stops
-                    .then_some((scene.arm.joint_min, scene.arm.joint_max)),
-                at_stop: [None; DOF],
-                hits: Vec::new(),
-                sensing: d.sensing.as_ref().map(|s| SensingState::new(s, period)),
+                    .then(|| StopRecorder::new(scene.arm.joint_min, scene.arm.joint_max)),
             });
             sim.record_stops();
         }
@@ -192,80 +143,10 @@ impl SimRobot {
         (q, qd)
     }
 
-    /// Encoder readings: true value plus optional Gaussian noise, rounded to the encoder
-    /// resolution. Noise is drawn in a fixed order from the seeded generator.
+    /// The encoders' readings of the true joints now (see [`Encoders`]).
     fn sense(&mut self) -> RobotState {
-        if self.plant.as_ref().is_some_and(|p| p.sensing.is_some()) {
-            return self.sense_plant();
-        }
         let (q, qd) = self.true_joints();
-        let s = self.sensor;
-        let mut qs = q;
-        let mut qds = qd;
-        if s.position_noise > 0.0 {
-            let n = Normal::new(0.0, s.position_noise).expect("checked non-negative");
-            for v in qs.iter_mut() {
-                *v += n.sample(&mut self.rng);
-            }
-        }
-        if s.velocity_noise > 0.0 {
-            let n = Normal::new(0.0, s.velocity_noise).expect("checked non-negative");
-            for v in qds.iter_mut() {
-                *v += n.sample(&mut self.rng);
-            }
-        }
-        if s.quantum > 0.0 {
-            for v in qs.iter_mut() {
-                *v = (*v / s.quantum).round() * s.quantum;
-            }
-        }
-        RobotState {
-            time: self.ticks as f64 * self.period,
-            q: qs,
-            qd: qds,
-        }
-    }
-
-    /// A realistic plant's encoders: the true positions of `latency` ticks ago, the scene's
-    /// noise (same stream and order as the ideal plant), each motor's angle `j2mp q` rounded
-    /// to whole counts and mapped back to the joints; the velocity is the difference of
-    /// successive readings over the period through the first-order low-pass. The simulator's
-    /// joint velocity is never read here.
-    fn sense_plant(&mut self) -> RobotState {
-        let (q_now, _) = self.true_joints();
-        let noise = self.sensor.position_noise;
-        let period = self.period;
-        let time = self.ticks as f64 * period;
-        let mut draws = Joints::zeros();
-        if noise > 0.0 {
-            let n = Normal::new(0.0, noise).expect("checked non-negative");
-            for v in draws.iter_mut() {
-                *v = n.sample(&mut self.rng);
-            }
-        }
-        let s = self
-            .plant
-            .as_mut()
-            .and_then(|p| p.sensing.as_mut())
-            .expect("called with a plant sensor");
-        s.history.push_back(q_now);
-        while s.history.len() > s.latency + 1 {
-            s.history.pop_front();
-        }
-        let q_lagged = *s.history.front().expect("just pushed");
-        let motors = s.j2mp * (q_lagged + draws);
-        let counted = motors.map(|m| (m / s.count).round() * s.count);
-        let q = s.mp2j * counted;
-        if let Some(prev) = s.previous {
-            let raw = (q - prev) / period;
-            s.velocity += (raw - s.velocity) * s.gain;
-        }
-        s.previous = Some(q);
-        RobotState {
-            time,
-            q,
-            qd: s.velocity,
-        }
+        self.encoders.read(self.ticks, &q, &qd)
     }
 
     /// Sets each joint's dry-friction bound for the next physics step from the Stribeck
@@ -296,41 +177,12 @@ impl SimRobot {
         }
     }
 
-    /// Records joints arriving at their stops (with hysteresis: a joint resting on a stop
-    /// counts once).
+    /// Records joints arriving at their stops.
     fn record_stops(&mut self) {
         let (q, _) = self.true_joints();
         let time = self.ticks as f64 * self.period;
-        let Some(p) = self.plant.as_mut() else {
-            return;
-        };
-        let Some((min, max)) = p.stops else {
-            return;
-        };
-        for i in 0..DOF {
-            let (lo, hi) = (q[i] - min[i], max[i] - q[i]);
-            match p.at_stop[i] {
-                None => {
-                    let upper = if hi < STOP_CONTACT_RAD {
-                        Some(true)
-                    } else if lo < STOP_CONTACT_RAD {
-                        Some(false)
-                    } else {
-                        None
-                    };
-                    if let Some(upper) = upper {
-                        p.at_stop[i] = Some(upper);
-                        p.hits.push(JointStopHit {
-                            joint: i + 1,
-                            upper,
-                            time,
-                        });
-                    }
-                }
-                Some(true) if hi > STOP_RELEASE_RAD => p.at_stop[i] = None,
-                Some(false) if lo > STOP_RELEASE_RAD => p.at_stop[i] = None,
-                Some(_) => {}
-            }
+        if let Some(r) = self.plant.as_mut().and_then(|p| p.stops.as_mut()) {
+            r.record(time, &q);
         }
     }
 
@@ -344,7 +196,10 @@ impl SimRobot {
     /// Truth: for scoring and reports.
     #[must_use]
     pub fn joint_stop_hits(&self) -> &[JointStopHit] {
-        self.plant.as_ref().map_or(&[], |p| &p.hits)
+        self.plant
+            .as_ref()
+            .and_then(|p| p.stops.as_ref())
+            .map_or(&[], |s| s.hits())
     }
 
     /// Joint torque `tau[i]` as equal and opposite body torques about joint i's world axis

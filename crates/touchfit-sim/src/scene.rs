@@ -245,6 +245,23 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// The world a simulator builds for this scene: under a plant draw, the physical arm (its
+    /// DH and inertial errors, [`PlantDraw::physical_arm`]), the true grasp and held mass; the
+    /// plant stays on it for the friction, stops, sensing and held centre of mass. Without a
+    /// draw (the ideal plant), the scene as it stands.
+    #[must_use]
+    pub fn physical(&self) -> Scene {
+        let mut s = self.clone();
+        if let Some(d) = &self.plant {
+            s.arm = d.physical_arm(&self.arm);
+            if let Some(h) = s.held.as_mut() {
+                h.x_ea = d.physical_x_ea(&h.x_ea);
+                h.mass *= d.held_mass_scale;
+            }
+        }
+        s
+    }
+
     /// The WAM at `q0` in free space over the default table, friction 0.3, default sensor
     /// and physics settings, nothing held.
     #[must_use]

@@ -1,0 +1,266 @@
+//! The simulated WAM in MuJoCo: the scene's MJCF compiled and stepped, joint torques applied
+//! as generalised forces each control period, encoder readings out.
+
+use crate::error::MujocoError;
+use crate::mjcf::{scene_mjcf, GeomOwner};
+use mujoco_rs::prelude::{MjData, MjModel};
+use mujoco_rs::wrappers::mj_model::MjtObjBase;
+use nalgebra::{Quaternion, Translation3, UnitQuaternion, Vector3};
+use touchfit::math::{Joints, Pose, DOF};
+use touchfit::robot::{check_torques, Robot, RobotError, RobotState};
+use touchfit_sim::stops::StopRecorder;
+use touchfit_sim::JointStopHit;
+use touchfit_sim::{ContactTruth, Encoders, PlantDraw, Scene, SimTruth};
+
+/// The arm and its world in MuJoCo. Implements [`Robot`]: the executor sees only sensed
+/// joints. Ground truth for scoring is [`MujocoRobot::truth`], as from the rapier backend.
+pub struct MujocoRobot {
+    data: MjData<Box<MjModel>>,
+    /// A copy of the model whose joint friction is set for the next step, then swapped in
+    /// (the binding changes a live model's numbers only through unsafe code).
+    spare: Option<Box<MjModel>>,
+    /// Body ids of links 1..7.
+    links: [usize; DOF],
+    /// qpos and qvel addresses of joints 1..7.
+    qpos: [usize; DOF],
+    dofs: [usize; DOF],
+    /// Each geom id's owner.
+    owners: Vec<Option<GeomOwner>>,
+    held_x_ea: Option<Pose>,
+    parts: Vec<(String, Pose)>,
+    period: f64,
+    substeps: usize,
+    ticks: u64,
+    encoders: Encoders,
+    sensed: RobotState,
+    plant: Option<PlantDraw>,
+    stops: Option<StopRecorder>,
+}
+
+impl std::fmt::Debug for MujocoRobot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MujocoRobot")
+            .field("period", &self.period)
+            .field("substeps", &self.substeps)
+            .field("time", &self.sensed.time)
+            .field("parts", &self.parts.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl MujocoRobot {
+    /// Builds and compiles the world of `scene`: the arm at `scene.q0` at rest, the held
+    /// part, the fixed parts at their true poses and the table.
+    pub fn new(scene: &Scene) -> Result<MujocoRobot, MujocoError> {
+        let mjcf = scene_mjcf(scene)?;
+        let model =
+            MjModel::from_xml_string(&mjcf.xml).map_err(|e| MujocoError::Compile(e.to_string()))?;
+        let id = |kind: MjtObjBase, label: &'static str, name: &str| {
+            model.name_to_id(kind, name).ok_or(MujocoError::Missing {
+                kind: label,
+                name: name.to_string(),
+            })
+        };
+        let mut links = [0; DOF];
+        let mut qpos = [0; DOF];
+        let mut dofs = [0; DOF];
+        for i in 0..DOF {
+            links[i] = id(MjtObjBase::mjOBJ_BODY, "body", &format!("link{}", i + 1))?;
+            let j = id(MjtObjBase::mjOBJ_JOINT, "joint", &format!("joint{}", i + 1))?;
+            qpos[i] = model.jnt_qposadr()[j] as usize;
+            dofs[i] = model.jnt_dofadr()[j] as usize;
+        }
+        let mut owners = vec![None; model.ngeom() as usize];
+        for (name, owner) in &mjcf.geoms {
+            owners[id(MjtObjBase::mjOBJ_GEOM, "geom", name)?] = Some(*owner);
+        }
+        let physical = scene.physical();
+        let plant = scene.plant.clone();
+        let spare = plant.as_ref().map(|_| Box::new(model.clone()));
+        let mut data = MjData::new(Box::new(model));
+        for i in 0..DOF {
+            data.qpos_mut()[qpos[i]] = scene.q0[i];
+        }
+        data.forward();
+        let period = mjcf.period;
+        let mut robot = MujocoRobot {
+            data,
+            spare,
+            links,
+            qpos,
+            dofs,
+            owners,
+            held_x_ea: physical.held.as_ref().map(|h| h.x_ea),
+            parts: scene
+                .parts
+                .iter()
+                .map(|p| (p.name.clone(), p.x_wb))
+                .collect(),
+            period,
+            substeps: scene.physics.substeps,
+            ticks: 0,
+            encoders: Encoders::new(
+                &scene.sensor,
+                plant.as_ref().and_then(|d| d.sensing.as_ref()),
+                period,
+            ),
+            sensed: RobotState {
+                time: 0.0,
+                q: Joints::zeros(),
+                qd: Joints::zeros(),
+            },
+            stops: plant
+                .as_ref()
+                .filter(|d| d.joint_stops)
+                .map(|_| StopRecorder::new(scene.arm.joint_min, scene.arm.joint_max)),
+            plant,
+        };
+        robot.record_stops();
+        let (q, qd) = robot.true_joints();
+        robot.sensed = robot.encoders.read(0, &q, &qd);
+        Ok(robot)
+    }
+
+    fn true_joints(&self) -> (Joints, Joints) {
+        let (qp, qv) = (self.data.qpos(), self.data.qvel());
+        (
+            Joints::from_fn(|i, _| qp[self.qpos[i]]),
+            Joints::from_fn(|i, _| qv[self.dofs[i]]),
+        )
+    }
+
+    fn record_stops(&mut self) {
+        let (q, _) = self.true_joints();
+        let time = self.ticks as f64 * self.period;
+        if let Some(r) = self.stops.as_mut() {
+            r.record(time, &q);
+        }
+    }
+
+    /// Each joint's dry-friction bound for the next physics step, from the Stribeck curve at
+    /// its true velocity (MuJoCo's frictionloss is the same implicit, impulse-bounded dry
+    /// friction as the rapier backend's joint friction).
+    fn set_joint_friction(&mut self) {
+        let (Some(d), Some(mut spare)) = (self.plant.as_ref(), self.spare.take()) else {
+            return;
+        };
+        let (_, qd) = self.true_joints();
+        let loss = spare.dof_frictionloss_mut();
+        for i in 0..DOF {
+            loss[self.dofs[i]] = d.friction.dry_bound(i, qd[i]);
+        }
+        let old = self.data.swap_model(spare);
+        self.spare = Some(old);
+    }
+
+    /// The plant's draw (`None` for the ideal plant). Truth: for scoring and reports.
+    #[must_use]
+    pub fn plant(&self) -> Option<&PlantDraw> {
+        self.plant.as_ref()
+    }
+
+    /// Every arrival of a joint at one of its stops so far (empty without stops).
+    #[must_use]
+    pub fn joint_stop_hits(&self) -> &[JointStopHit] {
+        self.stops.as_ref().map_or(&[], StopRecorder::hits)
+    }
+
+    /// Ground truth for **scoring and tests only**, in the rapier backend's terms.
+    #[must_use]
+    pub fn truth(&self) -> SimTruth {
+        let (q, qd) = self.true_joints();
+        let (xpos, xquat) = (self.data.xpos(), self.data.xquat());
+        let link_poses: [Pose; DOF] = std::array::from_fn(|i| {
+            let (p, r) = (xpos[self.links[i]], xquat[self.links[i]]);
+            Pose::from_parts(
+                Translation3::new(p[0], p[1], p[2]),
+                UnitQuaternion::from_quaternion(Quaternion::new(r[0], r[1], r[2], r[3])),
+            )
+        });
+        let x_we = link_poses[DOF - 1];
+        SimTruth {
+            time: self.ticks as f64 * self.period,
+            q,
+            qd,
+            link_poses,
+            x_we,
+            x_wa: self.held_x_ea.map(|x_ea| x_we * x_ea),
+            parts: self.parts.clone(),
+            contacts: self.contacts(),
+        }
+    }
+
+    /// Contacts between the arm's side and an obstacle that carry force. MuJoCo's contact
+    /// normal points from geom1 to geom2 and its contact force (in the contact frame, normal
+    /// first) is the one geom1 exerts on geom2.
+    fn contacts(&self) -> Vec<ContactTruth> {
+        let mut out = Vec::new();
+        for (k, c) in self.data.contact().iter().enumerate() {
+            let owner = |g: i32| {
+                usize::try_from(g)
+                    .ok()
+                    .and_then(|g| self.owners.get(g).copied().flatten())
+            };
+            let (Some(o1), Some(o2)) = (owner(c.geom1), owner(c.geom2)) else {
+                continue;
+            };
+            let (arm, obstacle, arm_is_1) = match (o1, o2) {
+                (GeomOwner::Arm(a), GeomOwner::Obstacle(b)) => (a, b, true),
+                (GeomOwner::Obstacle(b), GeomOwner::Arm(a)) => (a, b, false),
+                _ => continue,
+            };
+            let f = self.data.contact_force(k);
+            if f[0] <= 0.0 {
+                continue;
+            }
+            let fr = &c.frame;
+            let axis = |r: usize| Vector3::new(fr[3 * r], fr[3 * r + 1], fr[3 * r + 2]);
+            let n12 = axis(0);
+            let on_2 = n12 * f[0] + axis(1) * f[1] + axis(2) * f[2];
+            let (force_on_arm, normal_w) = if arm_is_1 { (-on_2, -n12) } else { (on_2, n12) };
+            out.push(ContactTruth {
+                arm,
+                obstacle,
+                point_w: Vector3::new(c.pos[0], c.pos[1], c.pos[2]),
+                normal_w,
+                normal_force: f[0],
+                force_on_arm,
+                penetration: -c.dist,
+            });
+        }
+        out
+    }
+}
+
+impl Robot for MujocoRobot {
+    fn period(&self) -> f64 {
+        self.period
+    }
+
+    fn state(&self) -> RobotState {
+        self.sensed
+    }
+
+    fn apply_torques(&mut self, tau: &Joints) -> Result<RobotState, RobotError> {
+        check_torques(tau)?;
+        for _ in 0..self.substeps {
+            self.set_joint_friction();
+            let f = self.data.qfrc_applied_mut();
+            for i in 0..DOF {
+                f[self.dofs[i]] = tau[i];
+            }
+            self.data.step();
+        }
+        self.ticks += 1;
+        let (q, qd) = self.true_joints();
+        if let Some(i) = (0..DOF).find(|&i| !q[i].is_finite() || !qd[i].is_finite()) {
+            return Err(RobotError::Failure {
+                time: self.ticks as f64 * self.period,
+                message: format!("the physics diverged: joint {} state is not finite", i + 1),
+            });
+        }
+        self.record_stops();
+        self.sensed = self.encoders.read(self.ticks, &q, &qd);
+        Ok(self.sensed)
+    }
+}
