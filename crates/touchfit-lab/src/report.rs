@@ -80,6 +80,9 @@ pub struct EstimateReport {
     pub sigma: BTreeMap<String, f64>,
     /// Contact points used.
     pub points: usize,
+    /// The contact points used, in the world frame (m): where the executor located the
+    /// contacts from sensed joints alone (for the 3D replay and the top view).
+    pub contact_points_w: Vec<[f64; 3]>,
     /// RMS residual of the fit (m).
     pub rms_m: f64,
 }
@@ -131,6 +134,7 @@ impl EstimateReport {
                 .map(|(d, s)| (d.as_str().to_string(), *s))
                 .collect(),
             points: u.contact_points.len(),
+            contact_points_w: u.contact_points.iter().map(|p| [p.x, p.y, p.z]).collect(),
             rms_m: u.rms_m,
         }
     }
