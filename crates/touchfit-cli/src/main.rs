@@ -10,6 +10,8 @@ mod args;
 mod bench;
 mod cmd;
 mod plots;
+#[cfg(feature = "rerun")]
+mod replay;
 mod task_file;
 
 #[derive(Debug, Parser)]
@@ -41,6 +43,8 @@ enum Command {
     Mtd(cmd::mtd::MtdArgs),
     /// One simulated assembly of a task file, with report.json, log.csv and plots.
     Run(cmd::run::RunArgs),
+    /// The 3D recording (.rrd, for the Rerun viewer) of a finished run's output folder.
+    Replay(cmd::replay::ReplayArgs),
     /// Success rate against B's initial pose error, with and without estimation.
     Sweep(cmd::sweep::SweepArgs),
     /// Join the folders of a sweep's shards (`sweep --shard K/N`) into one sweep's output.
@@ -94,6 +98,7 @@ fn main() -> ExitCode {
         Command::Convert(a) => cmd::convert::run(&a),
         Command::Mtd(a) => cmd::mtd::run(&a),
         Command::Run(a) => cmd::run::run(&a),
+        Command::Replay(a) => cmd::replay::run(&a),
         Command::Sweep(a) => cmd::sweep::run(&a),
         Command::SweepMerge(a) => cmd::sweep_merge::run(&a),
         Command::Bench(a) => bench::run(&a),

@@ -160,3 +160,37 @@ fn scenario_picks_the_true_pose_and_an_unknown_one_is_named() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Without the `rerun` feature, `--rrd` and `replay` stop before any work and say how to
+/// build a binary that can write recordings.
+#[cfg(not(feature = "rerun"))]
+#[test]
+fn rrd_without_the_rerun_feature_says_how_to_build_it() {
+    let dir = std::env::temp_dir().join(format!("touchfit-run-norrd-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let rrd = dir.join("x.rrd");
+    for args in [
+        vec![
+            "run",
+            "--out",
+            dir.to_str().unwrap(),
+            "--rrd",
+            rrd.to_str().unwrap(),
+        ],
+        vec![
+            "replay",
+            dir.to_str().unwrap(),
+            "--rrd",
+            rrd.to_str().unwrap(),
+        ],
+    ] {
+        let out = touchfit().args(&args).output().unwrap();
+        assert!(!out.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("without the `rerun` feature") && err.contains("--features rerun"),
+            "{args:?}: {err}"
+        );
+        assert!(!dir.exists(), "{args:?}: ran although it cannot record");
+    }
+}

@@ -10,6 +10,7 @@ pub mod kinematics_demo;
 pub mod model;
 pub mod mtd;
 pub mod plots_selftest;
+pub mod replay;
 pub mod run;
 pub mod sweep;
 pub mod sweep_merge;

@@ -31,6 +31,10 @@ pub struct RunArgs {
     /// The simulated plant: ideal, realistic, or a plant profile TOML file.
     #[arg(long, default_value = "ideal")]
     pub plant: String,
+    /// Also write a 3D recording of the run for the Rerun viewer (`rerun FILE.rrd`); needs a
+    /// binary built with the `rerun` feature.
+    #[arg(long, value_name = "FILE")]
+    pub rrd: Option<PathBuf>,
 }
 
 /// Writes a run's report.json, forces.png and topview.png into `dir` (its logs are there
@@ -85,6 +89,10 @@ pub fn write_run_files(task: &Task, o: &RunOutcome, dir: &Path) -> Result<()> {
 
 /// Runs the command.
 pub fn run(a: &RunArgs) -> Result<()> {
+    if a.rrd.is_some() {
+        // Before the run: a binary without the feature says so at once.
+        crate::cmd::replay::require_rerun().context("--rrd")?;
+    }
     let LoadedTask { task, truth } = TaskFile::read(a.task.as_deref())?.load()?;
     let truth = truth.ok_or_else(|| LabError::NoTruth {
         task: task.name.clone(),
@@ -118,6 +126,11 @@ pub fn run(a: &RunArgs) -> Result<()> {
     };
     let o = touchfit_lab::run(&task, &truth, &opts)?;
     write_run_files(&task, &o, &a.out)?;
+    // From the files just written: the same path as `touchfit replay`.
+    let replay = match &a.rrd {
+        Some(rrd) => Some(crate::cmd::replay::write_rrd(&task, &truth, &a.out, rrd)?),
+        None => None,
+    };
     if a.json {
         println!("{}", serde_json::to_string_pretty(&o.report)?);
         return Ok(());
@@ -153,5 +166,13 @@ pub fn run(a: &RunArgs) -> Result<()> {
         "  wrote {}/report.json, log.csv, truth.csv, forces.png, topview.png",
         a.out.display()
     );
+    if let Some(s) = replay {
+        println!(
+            "  wrote {} ({} entities); view it with `rerun {}`",
+            s.rrd.display(),
+            s.entities.len(),
+            s.rrd.display()
+        );
+    }
     Ok(())
 }
