@@ -84,7 +84,7 @@ fn run_rrd_holds_the_scene_the_arm_the_estimates_and_the_contacts() {
         .sum();
     assert!(ticks > 100, "a real run: {ticks} ticks");
     // One arm frame per 10 ticks (50 Hz), and the last tick.
-    let frames = ticks.div_ceil(10) + usize::from((ticks - 1) % 10 != 0);
+    let frames = ticks.div_ceil(10) + usize::from(!(ticks - 1).is_multiple_of(10));
     for n in 1..=7 {
         let p = format!("world/arm/link{n}");
         let (temporal, _) = rows.get(&p).copied().unwrap_or_default();
