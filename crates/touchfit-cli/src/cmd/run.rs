@@ -31,6 +31,10 @@ pub struct RunArgs {
     /// The simulated plant: ideal, realistic, or a plant profile TOML file.
     #[arg(long, default_value = "ideal")]
     pub plant: String,
+    /// Also write a 3D recording of the run for the Rerun viewer (`rerun FILE.rrd`); needs a
+    /// binary built with the `rerun` feature.
+    #[arg(long, value_name = "FILE")]
+    pub rrd: Option<PathBuf>,
 }
 
 /// Writes a run's report.json, forces.png and topview.png into `dir` (its logs are there
@@ -91,6 +95,10 @@ fn write_plots(task: &Task, o: &RunOutcome, dir: &Path) -> Result<()> {
 
 /// Runs the command.
 pub fn run(a: &RunArgs) -> Result<()> {
+    if a.rrd.is_some() {
+        // Before the run: a binary without the feature says so at once.
+        crate::cmd::replay::require_rerun().context("--rrd")?;
+    }
     let file = TaskFile::read(a.task.as_deref())?;
     let LoadedTask { task, truth } = file.load()?;
     let truth = truth
@@ -127,6 +135,11 @@ pub fn run(a: &RunArgs) -> Result<()> {
     };
     let o = touchfit_lab::run(&task, &truth, &opts)?;
     write_run_files(&task, &o, &a.out)?;
+    // From the files just written: the same path as `touchfit replay`.
+    let replay = match &a.rrd {
+        Some(rrd) => Some(crate::cmd::replay::write_rrd(&task, &truth, &a.out, rrd)?),
+        None => None,
+    };
     if let Some(f) = o.failure.as_ref().filter(|f| f.is_non_finite()) {
         // Not an outcome: the run's numbers stopped meaning anything. report.json says so
         // (failure_kind `non-finite`) and the exit is non-zero.
@@ -174,5 +187,13 @@ pub fn run(a: &RunArgs) -> Result<()> {
         "  wrote {}/report.json, log.csv, truth.csv, forces.png, topview.png",
         a.out.display()
     );
+    if let Some(s) = replay {
+        println!(
+            "  wrote {} ({} entities); view it with `rerun {}`",
+            s.rrd.display(),
+            s.entities.len(),
+            s.rrd.display()
+        );
+    }
     Ok(())
 }
