@@ -166,6 +166,8 @@ fn run_files_read_back_and_bad_fields_are_named() {
     );
     let e = format!("{:#}", RunFiles::read(&dir).unwrap_err());
     assert!(e.contains("log.csv row 2: field 4"), "{e}");
+    // A good log again, so that the truth file's error is the one reported.
+    write(&dir, &format!("0.002,touch,{q},{tau},,,\n"), "");
     std::fs::write(dir.join("truth.csv"), "time,oops\n").unwrap();
     let e = format!("{:#}", RunFiles::read(&dir).unwrap_err());
     assert!(e.contains("truth.csv") && e.contains("column 2"), "{e}");
