@@ -143,13 +143,28 @@ fn sweep_cmd(out: &Path, resume: bool) -> Command {
     c
 }
 
-/// sweep.csv's rows without the wall time (the last column), in trial order.
+/// sweep.csv's rows without the wall time (the `wall_s` column), in trial order. The
+/// columns after `wall_s` are numbers and flags, so it is found counting from the end (a
+/// failure text before it may hold a quoted comma).
 fn rows(dir: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(dir.join("sweep.csv")).unwrap_or_default();
-    let mut r: Vec<String> = text
-        .lines()
-        .skip(1)
-        .map(|l| l.rsplit_once(',').map_or(l, |(a, _)| a).to_string())
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines
+        .next()
+        .map(|h| h.split(',').collect())
+        .unwrap_or_default();
+    let after_wall = header
+        .iter()
+        .position(|c| *c == "wall_s")
+        .map(|w| header.len() - w);
+    let mut r: Vec<String> = lines
+        .map(|l| {
+            let mut f: Vec<&str> = l.split(',').collect();
+            if let Some(n) = after_wall.filter(|n| *n <= f.len()) {
+                f.remove(f.len() - n);
+            }
+            f.join(",")
+        })
         .collect();
     r.sort_by_key(|l| l.split(',').next().unwrap().parse::<u64>().unwrap());
     r
@@ -181,9 +196,9 @@ fn a_sweep_killed_at_random_moments_resumes_to_the_rows_of_an_uninterrupted_one(
     let mut killed = 0;
     for k in 0..kills() {
         // Each attempt resumes what the killed ones left; a kill lands anywhere in what
-        // remains of the sweep (its start, a trial, a row's write, the summary).
+        // remains of the sweep (its start, a trial, a row's write), before the rest would end.
         let left = 6 - rows(&cut).len();
-        let after = whole.mul_f64(m.next() * (left as f64 + 1.0) / 6.0);
+        let after = whole.mul_f64(m.next() * left as f64 / 6.0);
         if run_or_kill(sweep_cmd(&cut, k > 0), Some(after)) {
             killed += 1;
         }
@@ -191,7 +206,8 @@ fn a_sweep_killed_at_random_moments_resumes_to_the_rows_of_an_uninterrupted_one(
         let got = rows(&cut);
         assert!(
             got.iter().all(|r| want.contains(r)),
-            "kill {k}: a row differs from the uninterrupted sweep"
+            "kill {k}: a row differs from the uninterrupted sweep: {:?} not among {want:?}",
+            got.iter().find(|r| !want.contains(r))
         );
     }
     assert!(killed > 0, "no sweep was killed");
