@@ -65,15 +65,21 @@ fn without_wall_times(dir: &Path) -> Value {
     v
 }
 
-/// sweep.csv's rows without the wall time column (the last), sorted by trial.
+/// sweep.csv's rows without the wall time column, sorted by trial. The columns after
+/// `wall_s` are numbers and flags, so it is found counting from the end (a failure text
+/// before it may hold a quoted comma).
 fn csv_rows(dir: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
-    let mut rows: Vec<(usize, String)> = text
-        .lines()
-        .skip(1)
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let w = header.iter().position(|c| *c == "wall_s").unwrap();
+    let after_wall = header.len() - w;
+    let mut rows: Vec<(usize, String)> = lines
         .map(|l| {
             let trial = l.split(',').next().unwrap().parse().unwrap();
-            (trial, l.rsplit_once(',').unwrap().0.to_string())
+            let mut f: Vec<&str> = l.split(',').collect();
+            f.remove(f.len() - after_wall);
+            (trial, f.join(","))
         })
         .collect();
     rows.sort();
