@@ -43,6 +43,13 @@ pub enum Breakdown {
         /// Step name (empty before any step).
         step: String,
     },
+    /// A plan would have brought an arm link too close to the table.
+    TableClearance {
+        /// Step name.
+        step: String,
+    },
+    /// An arm link touched the table or B (the task does not allow it).
+    ArmContact,
     /// A NaN or an infinity ended the run (a torque, a reading, an estimate, a pose).
     NonFinite {
         /// Step name (empty when found after the last step).
@@ -67,6 +74,13 @@ impl std::fmt::Display for Breakdown {
             Breakdown::PlanOrRobot { step } => {
                 write!(f, "planning or the robot failed in `{step}`")
             }
+            Breakdown::TableClearance { step } => {
+                write!(
+                    f,
+                    "the plan of `{step}` brought an arm link too close to the table"
+                )
+            }
+            Breakdown::ArmContact => f.write_str("an arm link touched the table or B"),
             Breakdown::NonFinite { step } => write!(f, "a number went non-finite in `{step}`"),
             Breakdown::EstimateGoodJammed => f.write_str("estimate good, insertion jammed"),
             Breakdown::EstimateOffJammed => {
@@ -95,6 +109,7 @@ pub fn classify(
                 step: String::new(),
             })
         }
+        Some(RunFailure::ArmContact { .. }) => return Some(Breakdown::ArmContact),
         _ => {
             let (m, deg) = final_error;
             return Some(if m < GOOD_ESTIMATE_M && deg < GOOD_ESTIMATE_DEG {
@@ -124,6 +139,7 @@ pub fn classify(
         ExecFailure::Estimation { .. } => Breakdown::NoUsableData { step },
         ExecFailure::Singular { .. } => Breakdown::Singular { step },
         ExecFailure::Unreachable { .. } => Breakdown::OutOfReach { step },
+        ExecFailure::TableClearance { .. } => Breakdown::TableClearance { step },
         ExecFailure::Ik(_)
         | ExecFailure::Plan(_)
         | ExecFailure::Path { .. }

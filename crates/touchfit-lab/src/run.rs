@@ -54,6 +54,15 @@ pub enum RunFailure {
     },
     /// The simulator failed after the release, before A came to rest.
     Release(String),
+    /// An arm link touched the table or B during the assembly, which the task does not
+    /// allow (`goal.allow_arm_contact`): on a real cell that is a collision, whatever
+    /// became of A.
+    ArmContact {
+        /// What the link touched: `the table` or the static part's name.
+        with: String,
+        /// The first such contact (s).
+        time: f64,
+    },
 }
 
 impl RunFailure {
@@ -68,6 +77,7 @@ impl RunFailure {
             RunFailure::Unscored => "unscored",
             RunFailure::NonFinite { .. } => "non-finite",
             RunFailure::Release(_) => "release",
+            RunFailure::ArmContact { .. } => "arm-contact",
         }
     }
 
@@ -78,7 +88,10 @@ impl RunFailure {
         match self {
             RunFailure::Exec(e) => e.is_non_finite(),
             RunFailure::NonFinite { .. } => true,
-            RunFailure::NotSeated(_) | RunFailure::Unscored | RunFailure::Release(_) => false,
+            RunFailure::NotSeated(_)
+            | RunFailure::Unscored
+            | RunFailure::Release(_)
+            | RunFailure::ArmContact { .. } => false,
         }
     }
 }
@@ -93,6 +106,12 @@ impl std::fmt::Display for RunFailure {
                 write!(f, "non-finite: {quantity} at t = {time:.3} s is not finite")
             }
             RunFailure::Release(e) => write!(f, "release: {e}"),
+            RunFailure::ArmContact { with, time } => {
+                write!(
+                    f,
+                    "arm contact: an arm link touched {with} at t = {time:.3} s"
+                )
+            }
         }
     }
 }
@@ -218,7 +237,9 @@ pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, 
         _ => None,
     };
     let release_error = settled.as_ref().and_then(|s| s.robot_error.clone());
-    let seated = seat.as_ref().is_some_and(|s| s.seated) && release_error.is_none();
+    let arm_contact = arm_contact(task, &measured.first_contacts);
+    let seated =
+        seat.as_ref().is_some_and(|s| s.seated) && release_error.is_none() && arm_contact.is_none();
     let failure = match (&execution.failure, &task.goal, &seat, release_error) {
         (Some(f), _, _, _) => Some(RunFailure::Exec(f.clone())),
         _ if !pose_finite => Some(RunFailure::NonFinite {
@@ -226,6 +247,7 @@ pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, 
             time: t.time,
         }),
         (None, Some(_), _, Some(e)) => Some(RunFailure::Release(e)),
+        (None, Some(_), _, None) if arm_contact.is_some() => arm_contact,
         (None, Some(g), Some(s), None) => NotSeated::of(g, s).map(RunFailure::NotSeated),
         _ => Some(RunFailure::Unscored),
     };
@@ -249,6 +271,32 @@ pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, 
         forces,
         spans,
     })
+}
+
+/// The first contact of an arm link with the table or B, as a failure, unless the task's
+/// goal allows it (or the task has no goal: nothing is scored then).
+fn arm_contact(task: &Task, first: &FirstContacts) -> Option<RunFailure> {
+    let goal = task.goal.as_ref()?;
+    if goal.allow_arm_contact {
+        return None;
+    }
+    let table = first
+        .arm_link_with_table
+        .map(|t| ("the table".to_string(), t));
+    let part = first
+        .arm_link_with_static_part
+        .map(|t| (format!("the static part `{}`", task.fixed.name), t));
+    let (with, time) = match (table, part) {
+        (Some(a), Some(b)) => {
+            if a.1 <= b.1 {
+                a
+            } else {
+                b
+            }
+        }
+        (a, b) => a.or(b)?,
+    };
+    Some(RunFailure::ArmContact { with, time })
 }
 
 /// The release and the wait for A to come to rest (see [`crate::release`]), when the task
@@ -378,5 +426,57 @@ fn report(
         plant: opts.plant.name().to_string(),
         plant_draw: measured.plant.clone(),
         joint_stop_hits: measured.stop_hits.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cradle(goal_extra: &str) -> Task {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tasks");
+        let text = std::fs::read_to_string(root.join("cradle.toml")).unwrap();
+        let text = text.replacen("[goal]", &format!("[goal]\n{goal_extra}"), 1);
+        touchfit::task::LoadedTask::from_toml_str(&text, "cradle.toml", &root)
+            .unwrap()
+            .task
+    }
+
+    #[test]
+    fn an_arm_contact_fails_the_run_unless_the_goal_allows_it() {
+        let t = cradle("");
+        assert_eq!(arm_contact(&t, &FirstContacts::default()), None);
+        let first = FirstContacts {
+            held_part_with_static_part: Some(1.0),
+            arm_link_with_table: Some(8.66),
+            arm_link_with_static_part: Some(9.5),
+            ..FirstContacts::default()
+        };
+        let f = arm_contact(&t, &first).unwrap();
+        assert_eq!(f.kind(), "arm-contact");
+        assert_eq!(
+            f.to_string(),
+            "arm contact: an arm link touched the table at t = 8.660 s"
+        );
+        // The earlier of the two contacts is named.
+        let part_first = FirstContacts {
+            arm_link_with_static_part: Some(2.0),
+            ..first
+        };
+        assert!(arm_contact(&t, &part_first)
+            .unwrap()
+            .to_string()
+            .contains("the static part `cradle` at t = 2.000 s"));
+        // The held part touching B or the table is no arm contact.
+        let held_only = FirstContacts {
+            held_part_with_static_part: Some(1.0),
+            held_part_with_table: Some(2.0),
+            ..FirstContacts::default()
+        };
+        assert_eq!(arm_contact(&t, &held_only), None);
+        assert_eq!(
+            arm_contact(&cradle("allow_arm_contact = true"), &first),
+            None
+        );
     }
 }

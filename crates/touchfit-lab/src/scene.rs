@@ -38,6 +38,8 @@ pub fn scene_for(
     let fixed_shape = PartShape::from_pieces(&task.fixed.pieces);
     let mut scene = Scene::wam_free(task.start_joints);
     scene.arm = task.arm.clone();
+    // The links' collision shapes are the outline the planner keeps clear of the table.
+    scene.links = (&task.keepout.outline).into();
     scene.held = Some(HeldPart {
         name: task.held.name.clone(),
         shape: held_shape,

@@ -187,13 +187,17 @@ pub struct LinkShapes {
 }
 
 impl Default for LinkShapes {
-    /// Sized from the WAM's outline, rounded: the shoulder pieces (links 1, 2) get no
-    /// collider (they sit at the shoulder, well above the table and away from parts); upper
-    /// arm and elbow 5 cm, forearm 4.5 cm, wrist 4 cm, tool plate 4.5 cm.
+    /// The WAM's outline the planner keeps clear of the table,
+    /// [`touchfit::kinematics::LinkOutline::wam`]: no collider for the shoulder pieces
+    /// (links 1, 2), upper arm and elbow 5 cm, forearm 4.5 cm, wrist 4 cm, tool plate 4.5 cm.
     fn default() -> Self {
-        LinkShapes {
-            radius: [0.0, 0.0, 0.05, 0.05, 0.045, 0.04, 0.045],
-        }
+        LinkShapes::from(&touchfit::kinematics::LinkOutline::wam())
+    }
+}
+
+impl From<&touchfit::kinematics::LinkOutline> for LinkShapes {
+    fn from(o: &touchfit::kinematics::LinkOutline) -> Self {
+        LinkShapes { radius: o.radius }
     }
 }
 

@@ -132,3 +132,67 @@ fn an_unreachable_step_is_named_before_any_motion() {
     let e = preflight(&t).unwrap_err().to_string();
     assert!(e.contains("approach") && e.contains("unreachable"), "{e}");
 }
+
+/// The cradle task cut after its first step (the approach, a free move down beside B), with
+/// `arm_extra` added to its `[arm]` section.
+fn cradle_approach(arm_extra: &str) -> Task {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tasks/cradle.toml"),
+    )
+    .unwrap();
+    let first = text.find("[[steps]]").unwrap();
+    let second = first + 1 + text[first + 1..].find("[[steps]]").unwrap();
+    let text = text[..second].replacen("[arm]", &format!("[arm]\n{arm_extra}"), 1);
+    Task::from_toml_str(&text, "cradle-approach.toml", Path::new(".")).unwrap()
+}
+
+/// Runs the task on the model-based double (no contact anywhere) and returns the lowest
+/// link's clearance over the sensed joints of every tick (m), or the failure.
+fn lowest_clearance(t: &Task) -> Result<f64, touchfit::task::ExecFailure> {
+    let period = 1.0 / t.arm.control.control_rate_hz;
+    let plant = ArmDynamics::new(&t.arm)
+        .with_armature(PidGains::from_model(&t.arm).stabilising_armature(period))
+        .with_payload(&touchfit::dynamics::Payload::point_mass(
+            t.held.mass,
+            (t.x_ea * nalgebra::Point3::new(0.0, 0.0, 0.15)).coords,
+        ));
+    let mut robot = ModelRobot::new(plant, t.start_joints, period, 4);
+    robot.joint_damping = touchfit::math::Joints::repeat(0.5);
+    let mut lowest = f64::INFINITY;
+    let ex = execute(t, &mut robot, &ExecOptions::default(), &mut |e| {
+        if let ExecEvent::Tick { record, .. } = e {
+            let c = t.keepout.lowest(&t.arm, &record.q).unwrap();
+            lowest = lowest.min(c.distance);
+        }
+    });
+    match ex.failure {
+        Some(f) => Err(f),
+        None => Ok(lowest),
+    }
+}
+
+#[test]
+fn the_approach_keeps_every_link_clear_of_the_table() {
+    // Issue 12: the closest-IK goal of the cradle's approach put the elbow on the table. With
+    // the keep-out (3 cm, the default) the executed approach keeps every link at least that
+    // high, less a few millimetres of tracking error; with none it comes within a centimetre.
+    let kept = lowest_clearance(&cradle_approach("")).unwrap();
+    assert!(kept > 0.025, "lowest link {kept} m above the table");
+    let free = lowest_clearance(&cradle_approach("table_clearance = 0.0")).unwrap();
+    assert!(
+        free < 0.01,
+        "without a keep-out the elbow came down to {free} m"
+    );
+}
+
+#[test]
+fn a_plan_no_posture_keeps_clear_fails_before_the_arm_moves() {
+    let t = cradle_approach("table_clearance = 0.3");
+    let e = lowest_clearance(&t).unwrap_err();
+    assert_eq!(e.reason(), "clearance", "{e}");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("approach") && msg.contains("table_clearance"),
+        "{msg}"
+    );
+}

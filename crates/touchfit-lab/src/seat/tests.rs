@@ -18,6 +18,7 @@ fn cradle_goal(position_tolerance: f64) -> AssemblyGoal {
         position_tolerance,
         axis_tolerance: 2f64.to_radians(),
         seat: SeatTolerances::default(),
+        allow_arm_contact: false,
     }
 }
 

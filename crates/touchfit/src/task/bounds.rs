@@ -51,6 +51,15 @@ pub const MIN_SPEED_SCALE: f64 = 0.01;
 /// Largest `stop_force` (N).
 pub const MAX_STOP_FORCE_N: f64 = 1e4;
 
+/// Default `arm.table_clearance` (m): 3 cm between every link's outline and the table, a
+/// margin for the arm's tracking error under load (millimetres to a centimetre at the elbow)
+/// and for a kinematic calibration off by millimetres.
+pub const DEFAULT_TABLE_CLEARANCE_M: f64 = 0.03;
+
+/// Largest `arm.table_clearance` (m): half a metre keeps the elbow of an arm reaching down
+/// to a table-height part out of reach of any plan; more than that is a typo.
+pub const MAX_TABLE_CLEARANCE_M: f64 = 0.5;
+
 /// Largest torque limit (N m): the WAM's shoulder motors give tens of N m.
 pub const MAX_TORQUE_LIMIT_NM: f64 = 1e3;
 

@@ -3,6 +3,7 @@
 use super::scenarios::Truth;
 use super::schema::{EstimatorKind, MotionSpec, ShapeSpec, StepKind, TableSpec};
 use crate::geometry::{CircleEdge, ConvexMesh, Plane, Segment};
+use crate::kinematics::TableKeepout;
 use crate::math::{Joints, Pose};
 use crate::model::ArmModel;
 use nalgebra::{Point3, Vector3};
@@ -59,6 +60,9 @@ pub struct AssemblyGoal {
     /// The physical seat test: how A must lie after the hand released it and it came to
     /// rest (`[goal]`'s `seat_*` keys).
     pub seat: SeatTolerances,
+    /// Whether an arm link may touch the table or B (`goal.allow_arm_contact`, default
+    /// false): without it such a contact fails the run whatever the seat test says.
+    pub allow_arm_contact: bool,
 }
 
 /// Tolerances of the physical seat test (the honest-plant issue, after the dissertation's
@@ -155,6 +159,10 @@ pub struct Task {
     pub motion: MotionSpec,
     /// The table.
     pub table: TableSpec,
+    /// The space every arm link keeps from the table (`arm.table_clearance`,
+    /// `arm.link_radii`, `table.height`): plans that would bring a link closer fail before
+    /// the arm moves.
+    pub keepout: TableKeepout,
     /// Part A, held.
     pub held: Part,
     /// The grasp: A's pose in the end-effector frame.

@@ -20,7 +20,7 @@ pub use executor::{
 };
 pub use load::read_task_text;
 pub use plan::{feature_plane_distance, plan_step, PlanError, PlannedContact, PlannedStep};
-pub use scenarios::{Reported, Scenario, Truth};
+pub use scenarios::{PlantChoice, Reported, Scenario, Truth, PLANT_NAMES};
 pub use schema::{
     EstimatorKind, FeatureSpec, MotionSpec, PoseSpec, ShapeSpec, StepKind, TableSpec,
 };

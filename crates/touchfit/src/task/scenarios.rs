@@ -21,6 +21,10 @@ pub struct Truth {
     pub encoder_resolution_rad: f64,
     /// Seed of the simulator's random draws.
     pub seed: u64,
+    /// The simulated plant the task asks for (`[truth] plant`): [`PlantChoice::Named`] for
+    /// `ideal` or `realistic`, else a plant file, its path resolved against the task file's
+    /// folder. `None`: the runner's default. A command line's `--plant` overrides it.
+    pub plant: Option<PlantChoice>,
     /// Named alternative true poses of B (`touchfit demo` runs each with and without
     /// estimation); empty when the task defines none.
     pub scenarios: Vec<Scenario>,
@@ -39,6 +43,18 @@ pub struct Scenario {
     pub reported: Option<Reported>,
 }
 
+/// A plant named in a task file (the simulator crate turns it into its plant profile).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum PlantChoice {
+    /// A built-in profile: `ideal` or `realistic`.
+    Named(String),
+    /// A plant profile file.
+    File(std::path::PathBuf),
+}
+
+/// The built-in plant names.
+pub const PLANT_NAMES: [&str; 2] = ["ideal", "realistic"];
+
 /// Outcomes a reference reported for a scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Reported {
@@ -49,7 +65,11 @@ pub struct Reported {
 }
 
 /// Validates the `[truth]` section.
-pub(super) fn truth(t: &TruthSpecFile, bad: Bad<'_>) -> Result<Truth, TaskError> {
+pub(super) fn truth(
+    t: &TruthSpecFile,
+    dir: &std::path::Path,
+    bad: Bad<'_>,
+) -> Result<Truth, TaskError> {
     within(
         t.friction,
         (0.0, bounds::MAX_FRICTION),
@@ -90,6 +110,26 @@ pub(super) fn truth(t: &TruthSpecFile, bad: Bad<'_>) -> Result<Truth, TaskError>
         encoder_noise_rad: t.encoder_noise_rad,
         encoder_resolution_rad: t.encoder_resolution_rad,
         seed: t.seed,
+        plant: t.plant.as_deref().map(|p| plant(p, dir, bad)).transpose()?,
         scenarios,
     })
+}
+
+/// `[truth] plant`: a built-in name, or a plant file that exists (relative to the task file).
+fn plant(p: &str, dir: &std::path::Path, bad: Bad<'_>) -> Result<PlantChoice, TaskError> {
+    if PLANT_NAMES.contains(&p) {
+        return Ok(PlantChoice::Named(p.to_string()));
+    }
+    let path = dir.join(p);
+    if p.trim().is_empty() || !path.is_file() {
+        return Err(bad(
+            "truth.plant".into(),
+            format!(
+                "`{p}` is neither {} nor a plant file ({} is not a file)",
+                PLANT_NAMES.join(" nor "),
+                path.display()
+            ),
+        ));
+    }
+    Ok(PlantChoice::File(path))
 }

@@ -169,6 +169,12 @@ pub(super) struct ArmSpecFile {
     pub(super) start_joints: [f64; DOF],
     #[serde(default, deserialize_with = "exact::option")]
     pub(super) torque_limits: Option<[f64; DOF]>,
+    /// Least clearance the plans keep between every link and the table (m).
+    #[serde(default)]
+    pub(super) table_clearance: Option<f64>,
+    /// The links' outline for that check: a capsule radius per link (m).
+    #[serde(default, deserialize_with = "exact::option")]
+    pub(super) link_radii: Option<[f64; DOF]>,
 }
 
 /// Speeds and the path discretisation.
@@ -225,6 +231,9 @@ pub(super) struct TruthSpecFile {
     pub(super) encoder_resolution_rad: f64,
     #[serde(default)]
     pub(super) seed: u64,
+    /// The simulated plant: `ideal`, `realistic` or a plant file's path.
+    #[serde(default)]
+    pub(super) plant: Option<String>,
     #[serde(default)]
     pub(super) scenarios: Vec<ScenarioSpecFile>,
 }
@@ -362,6 +371,9 @@ pub(super) struct GoalSpecFile {
     pub(super) seat_height_tolerance: f64,
     #[serde(default = "default_seat_depth_tolerance")]
     pub(super) seat_depth_tolerance: f64,
+    /// Whether an arm link may touch the table or B (default: no, such a run failed).
+    #[serde(default)]
+    pub(super) allow_arm_contact: bool,
 }
 
 fn default_seat_axis_tolerance_deg() -> f64 {

@@ -14,6 +14,7 @@ use crate::geometry::{
     cradle_pieces, cuboid, cylinder_prism, read_mesh, CircleEdge, ConvexMesh, GeometryError, Plane,
     Segment,
 };
+use crate::kinematics::{LinkOutline, TableKeepout};
 use crate::math::{Joints, Pose};
 use crate::model::ArmModel;
 use nalgebra::{Point3, Vector3};
@@ -56,6 +57,7 @@ pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTa
         "table.height",
         bad,
     )?;
+    let keepout = keepout(&f.arm, f.table.height, bad)?;
     let (held, x_ea) = held_part(&f.held, dir, bad)?;
     let (fixed, x_wb_nominal) = fixed_part(&f.fixed, dir, bad)?;
     stands_on_table(
@@ -68,7 +70,7 @@ pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTa
     let truth = f
         .truth
         .as_ref()
-        .map(|t| scenarios::truth(t, bad))
+        .map(|t| scenarios::truth(t, dir, bad))
         .transpose()?;
     if let Some(t) = &truth {
         stands_on_table(&fixed, &t.x_wb, f.table.height, "truth.x_wb", bad)?;
@@ -88,6 +90,7 @@ pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTa
             torque_limits,
             motion: f.motion,
             table: f.table,
+            keepout,
             held,
             x_ea,
             fixed,
@@ -132,6 +135,41 @@ fn stands_on_table(
         ));
     }
     Ok(())
+}
+
+/// `arm.table_clearance` (default [`bounds::DEFAULT_TABLE_CLEARANCE_M`]) and `arm.link_radii`
+/// (default the WAM's outline, [`LinkOutline::wam`]).
+fn keepout(a: &ArmSpecFile, table_z: f64, bad: Bad<'_>) -> Result<TableKeepout, TaskError> {
+    let margin = a
+        .table_clearance
+        .unwrap_or(bounds::DEFAULT_TABLE_CLEARANCE_M);
+    within(
+        margin,
+        (0.0, bounds::MAX_TABLE_CLEARANCE_M),
+        "m",
+        "arm.table_clearance",
+        bad,
+    )?;
+    let outline = match a.link_radii {
+        Some(r) => {
+            for (i, v) in r.iter().enumerate() {
+                within(
+                    *v,
+                    (0.0, bounds::MAX_PART_SIZE_M),
+                    "m",
+                    &format!("arm.link_radii[{i}]"),
+                    bad,
+                )?;
+            }
+            LinkOutline { radius: r }
+        }
+        None => LinkOutline::wam(),
+    };
+    Ok(TableKeepout {
+        outline,
+        table_z,
+        margin,
+    })
 }
 
 fn arm(

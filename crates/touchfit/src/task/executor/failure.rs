@@ -43,6 +43,26 @@ pub enum ExecFailure {
         /// Position or orientation.
         reason: SingularityReason,
     },
+    /// The step's plan would bring an arm link closer to the table than the task's
+    /// `arm.table_clearance`, with every posture the keep-out search tried.
+    #[error(
+        "step `{step}`: the plan brings link {link} within {distance_m:.3} m of the table \
+         {} (arm.table_clearance = {margin_m} m)",
+        knot.map_or("on the joint-space link from where the arm is".to_string(), |k| format!("at knot {k}"))
+    )]
+    TableClearance {
+        /// Step name.
+        step: String,
+        /// The lowest link, 1..=7.
+        link: usize,
+        /// The path knot; `None` for the joint-space link from where the arm is to the
+        /// plan's first knot (4.4).
+        knot: Option<usize>,
+        /// Its clearance (m; negative: below the table).
+        distance_m: f64,
+        /// The clearance the task asks for (m).
+        margin_m: f64,
+    },
     /// The robot (or the simulator) failed while following the step.
     #[error("step `{step}`: robot: {source}")]
     Robot {
@@ -94,13 +114,14 @@ pub enum EstimationFailure {
 }
 
 impl ExecFailure {
-    /// A short machine-readable reason: unreachable, singular, plan, robot, non-finite,
-    /// estimation.
+    /// A short machine-readable reason: unreachable, singular, clearance, plan, robot,
+    /// non-finite, estimation.
     #[must_use]
     pub fn reason(&self) -> &'static str {
         match self {
             ExecFailure::Unreachable { .. } => "unreachable",
             ExecFailure::Singular { .. } => "singular",
+            ExecFailure::TableClearance { .. } => "clearance",
             ExecFailure::Ik(_) | ExecFailure::Plan(_) | ExecFailure::Path { .. } => "plan",
             ExecFailure::Robot { .. } => "robot",
             ExecFailure::NonFinite { .. } => "non-finite",
@@ -117,6 +138,7 @@ impl ExecFailure {
             ExecFailure::Path { step, .. }
             | ExecFailure::Unreachable { step, .. }
             | ExecFailure::Singular { step, .. }
+            | ExecFailure::TableClearance { step, .. }
             | ExecFailure::Robot { step, .. }
             | ExecFailure::NonFinite { step, .. }
             | ExecFailure::Estimation { step, .. } => Some(step),

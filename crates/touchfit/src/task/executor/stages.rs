@@ -6,7 +6,7 @@
 use super::contact::contact_point_a;
 use super::{ExecEvent, ExecFailure, StepContext};
 use crate::control::{FollowOptions, FollowReport, Phase, StopCriteria, TickRecord};
-use crate::kinematics::{fk, WamIk};
+use crate::kinematics::{closest_clear_ik, fk, Clearance, WamIk};
 use crate::math::{Joints, Pose};
 use crate::path::{
     convert_path, patch, time_knots, Conversion, ConvertOptions, Goal, JointSpline, PatchMode,
@@ -30,7 +30,10 @@ pub(super) fn plan(
 
 /// Stage convert: the step's goal is the IK solution closest to where the arm is now (the
 /// path starts there), then backwards from it (3.2.1); a singular or unreachable segment
-/// ends the step.
+/// ends the step. When that plan brings a link closer to the table than the task's keep-out
+/// allows, the goal becomes the closest solution that clears it ([`closest_clear_ik`]) and
+/// the path is converted again; a plan that still does not clear ends the step
+/// ([`ExecFailure::TableClearance`]) before the arm moves.
 pub(super) fn convert(
     task: &Task,
     ik: &WamIk,
@@ -38,11 +41,89 @@ pub(super) fn convert(
     planned: &PlannedStep,
     q_now: &Joints,
 ) -> Result<Conversion, ExecFailure> {
+    let conv = convert_from(task, ik, step, planned, &Goal::Closest(*q_now))?;
+    let Some(low) = too_low(task, &conv, q_now) else {
+        return Ok(conv);
+    };
+    let clear_goal = closest_clear_ik(
+        &task.arm,
+        ik,
+        planned.path.goal(),
+        q_now,
+        CLEAR_GOAL_STEP,
+        &task.keepout,
+    );
+    let Some(goal) = clear_goal else {
+        return Err(clearance_failure(task, step, low));
+    };
+    let conv = convert_from(task, ik, step, planned, &Goal::Joints(goal.joints))?;
+    match too_low(task, &conv, q_now) {
+        None => Ok(conv),
+        Some(low) => Err(clearance_failure(task, step, low)),
+    }
+}
+
+/// theta3 grid spacing (rad) of the search for a goal that clears the table.
+const CLEAR_GOAL_STEP: f64 = 0.01;
+
+/// How much lower than where it is now a link may be planned (m) when the arm already stands
+/// within the keep-out's margin (a sagging elbow at the margin must not fail the next step on
+/// its own first knot).
+const CLEARANCE_ALLOWANCE_M: f64 = 0.005;
+
+/// The first place of `conv` (`None` for the joint-space link from `q_now` to its first
+/// knot, else the path knot) whose lowest link is below what the step may reach: the keep-out's
+/// margin, or where the arm is now less [`CLEARANCE_ALLOWANCE_M`] when that is lower.
+fn too_low(task: &Task, conv: &Conversion, q_now: &Joints) -> Option<(Option<usize>, Clearance)> {
+    let keep = &task.keepout;
+    let now = keep.lowest(&task.arm, q_now)?;
+    let required = keep.margin.min(now.distance - CLEARANCE_ALLOWANCE_M);
+    let low = |q: &Joints| keep.lowest(&task.arm, q).filter(|c| c.distance < required);
+    // The joint-space link to the first knot (the patch of 4.4), sampled.
+    if let Some(first) = conv.joints.first() {
+        for k in 1..=LINK_SAMPLES {
+            let s = k as f64 / LINK_SAMPLES as f64;
+            if let Some(c) = low(&(q_now + (first - q_now) * s)) {
+                return Some((None, c));
+            }
+        }
+    }
+    conv.joints
+        .iter()
+        .enumerate()
+        .find_map(|(k, q)| low(q).map(|c| (Some(conv.valid_from + k), c)))
+}
+
+/// Samples of the joint-space link from the current joints to a plan's first knot.
+const LINK_SAMPLES: usize = 16;
+
+fn clearance_failure(
+    task: &Task,
+    step: &Step,
+    (knot, c): (Option<usize>, Clearance),
+) -> ExecFailure {
+    ExecFailure::TableClearance {
+        step: step.name.clone(),
+        link: c.link,
+        knot,
+        distance_m: c.distance,
+        margin_m: task.keepout.margin,
+    }
+}
+
+/// The path of `planned` converted backwards from `goal`, with its failures named.
+fn convert_from(
+    task: &Task,
+    ik: &WamIk,
+    step: &Step,
+    planned: &PlannedStep,
+    goal: &Goal,
+) -> Result<Conversion, ExecFailure> {
     let conv = match convert_path(
         &task.arm,
         ik,
         &planned.path,
-        &Goal::Closest(*q_now),
+        goal,
         &ConvertOptions::default(),
     ) {
         Ok(c) => c,

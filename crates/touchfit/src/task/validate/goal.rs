@@ -47,5 +47,6 @@ pub(super) fn goal(g: &GoalSpecFile, bad: Bad<'_>) -> Result<AssemblyGoal, TaskE
                 bad,
             )?,
         },
+        allow_arm_contact: g.allow_arm_contact,
     })
 }

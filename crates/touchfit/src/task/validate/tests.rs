@@ -155,3 +155,80 @@ fn the_seat_tolerances_default_to_the_issues_and_are_checked() {
     .to_string();
     assert!(e.contains("seat_lateral_tolerance"), "{e}");
 }
+
+#[test]
+fn the_keepout_defaults_to_the_wams_outline_three_centimetres_above_the_table() {
+    let t = load(CRADLE).unwrap();
+    assert_eq!(t.keepout.outline, crate::kinematics::LinkOutline::wam());
+    assert_eq!(t.keepout.table_z, t.table.height);
+    assert!((t.keepout.margin - 0.03).abs() < 1e-15);
+    let arm =
+        "[arm]\ntable_clearance = 0.05\nlink_radii = [0.0, 0.0, 0.06, 0.06, 0.05, 0.05, 0.05]";
+    let t = load(&CRADLE.replacen("[arm]", arm, 1)).unwrap();
+    assert!((t.keepout.margin - 0.05).abs() < 1e-15);
+    assert_eq!(t.keepout.outline.radius[2], 0.06);
+    for (key, v) in [
+        ("table_clearance", "-0.01"),
+        ("table_clearance", "nan"),
+        ("table_clearance", "2.0"),
+        ("link_radii", "[0.0, 0.0, -0.06, 0.06, 0.05, 0.05, 0.05]"),
+        ("link_radii", "[0.0, 0.0, 0.06, 0.06, 0.05, 0.05]"),
+    ] {
+        let e = load(&CRADLE.replacen("[arm]", &format!("[arm]\n{key} = {v}"), 1))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(&format!("arm.{key}")) || e.contains(key),
+            "{key} = {v}: {e}"
+        );
+    }
+}
+
+#[test]
+fn arm_contact_is_a_failure_unless_the_goal_allows_it() {
+    let g = load(CRADLE).unwrap().goal.unwrap();
+    assert!(!g.allow_arm_contact);
+    let t = load(&CRADLE.replacen("[goal]", "[goal]\nallow_arm_contact = true", 1)).unwrap();
+    assert!(t.goal.unwrap().allow_arm_contact);
+    let e = load(&CRADLE.replacen("[goal]", "[goal]\nallow_arm_contact = 1", 1))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("allow_arm_contact"), "{e}");
+}
+
+#[test]
+fn the_task_file_names_its_plant() {
+    use crate::task::PlantChoice;
+    let truth = |text: &str| load_all(text).map(|l| l.truth.unwrap());
+    assert_eq!(
+        truth(CRADLE).unwrap().plant,
+        Some(PlantChoice::Named("realistic".into()))
+    );
+    let without = CRADLE.replacen("plant = \"realistic\"\n", "", 1);
+    assert_eq!(truth(&without).unwrap().plant, None);
+    let ideal = CRADLE.replacen("plant = \"realistic\"", "plant = \"ideal\"", 1);
+    assert_eq!(
+        truth(&ideal).unwrap().plant,
+        Some(PlantChoice::Named("ideal".into()))
+    );
+    // A file, relative to the task file's folder.
+    let dir = std::env::temp_dir().join(format!("touchfit-plant-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("my_plant.toml"), "name = \"mine\"\n").unwrap();
+    let file = CRADLE.replacen("plant = \"realistic\"", "plant = \"my_plant.toml\"", 1);
+    let got = LoadedTask::from_toml_str(&file, "cradle.toml", &dir)
+        .unwrap()
+        .truth
+        .unwrap()
+        .plant;
+    assert_eq!(got, Some(PlantChoice::File(dir.join("my_plant.toml"))));
+    let _ = std::fs::remove_dir_all(&dir);
+    for bad in ["\"realistc\"", "\"\"", "3"] {
+        let text = CRADLE.replacen("plant = \"realistic\"", &format!("plant = {bad}"), 1);
+        let e = truth(&text).unwrap_err().to_string();
+        assert!(
+            e.contains("truth.plant") || e.contains("plant"),
+            "{bad}: {e}"
+        );
+    }
+}
