@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --bin touchfit
 tmp=$(mktemp -d)
-target/release/touchfit demo --out "$tmp/demo" --json > /dev/null
+target/release/touchfit demo --task tasks/cradle.toml --out "$tmp/demo" --json > /dev/null
 cp "$tmp/demo/demo.json" tests/reference/demo.json
 target/release/touchfit sweep tasks/cradle.toml --trials 200 --max-offset-m 0.07 \
   --max-angle-deg 30 --seed 1 --out "$tmp/sweep" > /dev/null

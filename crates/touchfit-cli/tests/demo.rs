@@ -28,7 +28,31 @@ fn demo_seats_every_scenario_with_estimation_and_the_large_ones_fail_without() {
     let on_disk: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("demo.json")).unwrap()).unwrap();
     assert_eq!(on_disk, r);
-    let sc = r["scenarios"].as_array().unwrap();
+    // Both plants side by side, the ideal first.
+    let plants: Vec<&str> = r["plants"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["plant"].as_str().unwrap())
+        .collect();
+    assert_eq!(plants, ["ideal", "realistic"]);
+    for p in r["plants"].as_array().unwrap() {
+        check_plant(&dir.join(p["plant"].as_str().unwrap()), p);
+    }
+    let md = std::fs::read_to_string(dir.join("demo.md")).unwrap();
+    // The header and a row per scenario and plant.
+    assert_eq!(
+        md.lines().filter(|l| l.starts_with("| ")).count(),
+        7,
+        "{md}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// One plant's part of demo.json and its run folders.
+fn check_plant(dir: &Path, p: &serde_json::Value) {
+    let plant = p["plant"].as_str().unwrap();
+    let sc = p["scenarios"].as_array().unwrap();
     let names: Vec<&str> = sc.iter().map(|s| s["name"].as_str().unwrap()).collect();
     assert_eq!(names, ["small", "large", "opposite"]);
     for s in sc {
@@ -36,13 +60,13 @@ fn demo_seats_every_scenario_with_estimation_and_the_large_ones_fail_without() {
         let e = &s["estimation"];
         assert_eq!(
             e["seated"], true,
-            "{name} with estimation: {}",
+            "{plant}: {name} with estimation: {}",
             e["failure"]
         );
         // The final estimate of x_wb: within 2 mm and 0.5 deg of the truth.
         let em = e["final_error_m"].as_f64().unwrap();
         let ed = e["final_error_deg"].as_f64().unwrap();
-        assert!(em < 0.002 && ed < 0.5, "{name}: {em} m, {ed} deg");
+        assert!(em < 0.002 && ed < 0.5, "{plant}: {name}: {em} m, {ed} deg");
         // Every estimated DOF reports a finite, positive sigma.
         let sig = e["sigma"].as_object().unwrap();
         assert!(sig.keys().any(|k| k.starts_with("rz")), "{name}: {sig:?}");
@@ -67,14 +91,11 @@ fn demo_seats_every_scenario_with_estimation_and_the_large_ones_fail_without() {
     }
     // Without estimation the two large errors do not seat, as in the dissertation.
     for s in &sc[1..] {
-        assert_eq!(s["nominal"]["seated"], false, "{}", s["name"]);
-        assert!(s["nominal"]["failure"].as_str().unwrap().contains("jammed"));
+        assert_eq!(s["nominal"]["seated"], false, "{plant}: {}", s["name"]);
+        assert!(
+            s["nominal"]["failure"].is_string(),
+            "{plant}: {}",
+            s["name"]
+        );
     }
-    let md = std::fs::read_to_string(dir.join("demo.md")).unwrap();
-    assert_eq!(
-        md.lines().filter(|l| l.starts_with("| ")).count(),
-        4,
-        "{md}"
-    );
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,6 +1,8 @@
 //! The demo: each of a task's scenarios (for the cradle, the dissertation's three
 //! experiments, Eqs. 68, 71 and 74, as the true pose of B) run with and without estimation,
-//! scored from the truth, beside what the dissertation reported (the Chapter 5 table).
+//! scored from the truth, beside what the dissertation reported (the Chapter 5 table), on
+//! one or more simulated plants side by side (`touchfit demo` runs the ideal and the
+//! realistic plant).
 
 use crate::report::sigmas_by_step;
 use crate::run::{require_goal, run, RunFailure, RunOptions, RunOutcome};
@@ -16,7 +18,7 @@ use touchfit::task::{Reported, Task, Truth};
 use touchfit_sim::PlantProfile;
 
 /// The version of demo.json's layout.
-pub const DEMO_SCHEMA_VERSION: u32 = 2;
+pub const DEMO_SCHEMA_VERSION: u32 = 3;
 
 /// A row of the table: one scenario with and without estimation.
 #[derive(Debug)]
@@ -33,7 +35,16 @@ pub struct DemoRow {
     pub estimation: RunOutcome,
 }
 
-/// The run directory of a cell under the demo's output folder.
+/// The rows of one plant.
+#[derive(Debug)]
+pub struct PlantRows {
+    /// The plant's name (`ideal`, `realistic`, or a plant file's `name`).
+    pub plant: String,
+    /// One row per scenario.
+    pub rows: Vec<DemoRow>,
+}
+
+/// The run directory of a cell under a plant's output folder.
 #[must_use]
 pub fn cell_dir(out: &Path, scenario: &str, estimation: bool) -> std::path::PathBuf {
     out.join(format!(
@@ -42,9 +53,44 @@ pub fn cell_dir(out: &Path, scenario: &str, estimation: bool) -> std::path::Path
     ))
 }
 
-/// Runs every scenario of the task with and without estimation on the current rayon pool
-/// (a task without scenarios gives one row for its `[truth]` pose). With `out`, each run's
-/// logs go to [`cell_dir`].
+/// The output folder of a plant's runs under the demo's: `OUT/<plant>`.
+#[must_use]
+pub fn plant_dir(out: &Path, plant: &str) -> std::path::PathBuf {
+    out.join(plant)
+}
+
+/// Runs every scenario of the task with and without estimation on each plant of `plants`,
+/// all cells at once on the current rayon pool (a task without scenarios gives one row for
+/// its `[truth]` pose). With `out`, each run's logs go to
+/// [`cell_dir`]`(`[`plant_dir`]`(out, plant), ..)`. Plants must have distinct names.
+pub fn run_demo(
+    task: &Task,
+    truth: &Truth,
+    seed: u64,
+    out: Option<&Path>,
+    plants: &[PlantProfile],
+) -> Result<Vec<PlantRows>, LabError> {
+    for (k, p) in plants.iter().enumerate() {
+        if plants[..k].iter().any(|q| q.name() == p.name()) {
+            return Err(LabError::DuplicatePlant {
+                name: p.name().to_string(),
+            });
+        }
+    }
+    plants
+        .par_iter()
+        .map(|p| {
+            let dir = out.map(|o| plant_dir(o, p.name()));
+            Ok(PlantRows {
+                plant: p.name().to_string(),
+                rows: run_scenarios_on(task, truth, seed, dir.as_deref(), p)?,
+            })
+        })
+        .collect()
+}
+
+/// Runs every scenario of the task with and without estimation on the ideal plant
+/// ([`run_scenarios_on`]).
 pub fn run_scenarios(
     task: &Task,
     truth: &Truth,
@@ -54,8 +100,9 @@ pub fn run_scenarios(
     run_scenarios_on(task, truth, seed, out, &PlantProfile::Ideal)
 }
 
-/// [`run_scenarios`] on the plant `plant` (every cell draws it from the same seed, so the
-/// runs with and without estimation of a scenario share one plant).
+/// Every scenario with and without estimation on the plant `plant` (every cell draws it
+/// from the same seed, so the runs with and without estimation of a scenario share one
+/// plant). With `out`, each run's logs go to [`cell_dir`].
 pub fn run_scenarios_on(
     task: &Task,
     truth: &Truth,
@@ -122,6 +169,19 @@ pub struct DemoRecord {
     pub seed: u64,
     /// Wall time of the whole demo (s).
     pub wall_time_s: f64,
+    /// Each plant's rows, in the order they ran.
+    pub plants: Vec<DemoPlant>,
+}
+
+/// One plant's part of demo.json.
+#[derive(Debug, Clone, Serialize)]
+pub struct DemoPlant {
+    /// The plant's name.
+    pub plant: String,
+    /// Outcomes that agree with the reported ones, of those reported ([`agreement`]).
+    pub agree: usize,
+    /// Outcomes reported.
+    pub reported: usize,
     /// The rows.
     pub scenarios: Vec<DemoScenario>,
 }
@@ -199,27 +259,39 @@ impl DemoCell {
     }
 }
 
-/// demo.json's content.
+/// demo.json of a finished demo.
 #[must_use]
-pub fn demo_record(task: &Task, seed: u64, rows: &[DemoRow], wall_s: f64) -> DemoRecord {
+pub fn demo_record(task: &Task, seed: u64, plants: &[PlantRows], wall_s: f64) -> DemoRecord {
     DemoRecord {
         schema_version: DEMO_SCHEMA_VERSION,
         task: task.name.clone(),
         seed,
         wall_time_s: wall_s,
-        scenarios: rows
+        plants: plants
             .iter()
-            .map(|r| DemoScenario {
-                name: r.name.clone(),
-                source: r.source.clone(),
-                reported: r.reported.map(|x| ReportedRecord {
-                    nominal: x.nominal,
-                    estimation: x.estimation,
-                }),
-                nominal: DemoCell::of(&r.nominal),
-                estimation: DemoCell::of(&r.estimation),
+            .map(|p| {
+                let (agree, reported) = agreement(&p.rows);
+                DemoPlant {
+                    plant: p.plant.clone(),
+                    agree,
+                    reported,
+                    scenarios: p.rows.iter().map(scenario_record).collect(),
+                }
             })
             .collect(),
+    }
+}
+
+fn scenario_record(r: &DemoRow) -> DemoScenario {
+    DemoScenario {
+        name: r.name.clone(),
+        source: r.source.clone(),
+        reported: r.reported.map(|x| ReportedRecord {
+            nominal: x.nominal,
+            estimation: x.estimation,
+        }),
+        nominal: DemoCell::of(&r.nominal),
+        estimation: DemoCell::of(&r.estimation),
     }
 }
 
@@ -276,49 +348,61 @@ fn rest_cell(run: &RunOutcome) -> String {
     }
 }
 
-/// The table as Markdown. The last two columns are A's resting pose after the release
-/// (lateral / height / depth errors, axis error; see [`RestSeat`]).
+/// The table as Markdown: a row per scenario and plant, the plants of a scenario side by
+/// side. The last two columns are A's resting pose after the release (lateral / height /
+/// depth errors, axis error; see [`RestSeat`]).
 #[must_use]
-pub fn table_markdown(task: &Task, rows: &[DemoRow]) -> String {
+pub fn table_markdown(task: &Task, plants: &[PlantRows]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| scenario | initial error of B | without estimation | reported | with estimation | reported | final estimate error | peak force (with) | A at rest without | A at rest with |"
+        "| scenario | plant | initial error of B | without estimation | reported | with estimation | reported | final estimate error | peak force (with) | A at rest without | A at rest with |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
-    for r in rows {
-        let e = &r.estimation.report;
-        let reason = |run: &RunOutcome| match (&run.report.failure, run.seated) {
-            (Some(f), false) => format!(" ({f})"),
-            _ => String::new(),
-        };
-        let _ = writeln!(
-            s,
-            "| {} ({}) | {:.1} mm / {:.1} deg | {}{} | {} | {}{} | {} | {:.2} mm / {:.3} deg | {:.0} N | {} | {} |",
-            r.name,
-            r.source,
-            e.initial_error_m * 1e3,
-            e.initial_error_deg,
-            yes(r.nominal.seated),
-            reason(&r.nominal),
-            r.reported.map_or("-", |x| yes(x.nominal)),
-            yes(r.estimation.seated),
-            reason(&r.estimation),
-            r.reported.map_or("-", |x| yes(x.estimation)),
-            e.final_error_m * 1e3,
-            e.final_error_deg,
-            e.peak_force_n,
-            rest_cell(&r.nominal),
-            rest_cell(&r.estimation),
-        );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let n = plants.iter().map(|p| p.rows.len()).max().unwrap_or(0);
+    for i in 0..n {
+        for p in plants {
+            if let Some(r) = p.rows.get(i) {
+                row_markdown(&mut s, &p.plant, r);
+            }
+        }
     }
-    let (agree, total) = agreement(rows);
-    if total > 0 {
-        let _ = writeln!(
-            s,
-            "\n{agree} of {total} outcomes agree with the reported ones (task `{}`).",
-            task.name
-        );
+    for p in plants {
+        let (agree, total) = agreement(&p.rows);
+        if total > 0 {
+            let _ = writeln!(
+                s,
+                "\n{} plant: {agree} of {total} outcomes agree with the reported ones (task `{}`).",
+                p.plant, task.name
+            );
+        }
     }
     s
+}
+
+fn row_markdown(s: &mut String, plant: &str, r: &DemoRow) {
+    let e = &r.estimation.report;
+    let reason = |run: &RunOutcome| match (&run.report.failure, run.seated) {
+        (Some(f), false) => format!(" ({f})"),
+        _ => String::new(),
+    };
+    let _ = writeln!(
+        s,
+        "| {} ({}) | {plant} | {:.1} mm / {:.1} deg | {}{} | {} | {}{} | {} | {:.2} mm / {:.3} deg | {:.0} N | {} | {} |",
+        r.name,
+        r.source,
+        e.initial_error_m * 1e3,
+        e.initial_error_deg,
+        yes(r.nominal.seated),
+        reason(&r.nominal),
+        r.reported.map_or("-", |x| yes(x.nominal)),
+        yes(r.estimation.seated),
+        reason(&r.estimation),
+        r.reported.map_or("-", |x| yes(x.estimation)),
+        e.final_error_m * 1e3,
+        e.final_error_deg,
+        e.peak_force_n,
+        rest_cell(&r.nominal),
+        rest_cell(&r.estimation),
+    );
 }

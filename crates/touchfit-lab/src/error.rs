@@ -24,6 +24,12 @@ pub enum LabError {
         /// Task name.
         task: String,
     },
+    /// Two plants of one demo have the same name (their runs would share folders).
+    #[error("two plants are both named `{name}`: a demo's plants need distinct names")]
+    DuplicatePlant {
+        /// The name.
+        name: String,
+    },
     /// A step cannot be planned or reached from the nominal pose (checked before any motion).
     #[error("task {task}: {failure} (checked before any motion)")]
     Preflight {

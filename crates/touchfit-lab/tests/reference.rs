@@ -1,12 +1,13 @@
-//! Same seed, same result: the demo run through the library reproduces
-//! tests/reference/demo.json (made before the architecture change; refreshed only by
+//! Same seed, same result: the demo run through the library on both plants (ideal and
+//! realistic) reproduces tests/reference/demo.json (made before the architecture change; refreshed only by
 //! scripts/refresh-reference.sh) in every field but the wall times and the schema version:
 //! bit for bit in an optimised build (see [`EXACT`]).
 
 use serde_json::Value;
 use std::path::Path;
 use touchfit::task::LoadedTask;
-use touchfit_lab::demo::{demo_record, run_scenarios};
+use touchfit_lab::demo::{demo_record, run_demo};
+use touchfit_lab::PlantProfile;
 
 fn strip(v: Value) -> Value {
     match v {
@@ -66,7 +67,9 @@ fn the_demo_reproduces_the_reference_record() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let loaded = LoadedTask::from_file(root.join("tasks/cradle.toml")).unwrap();
     let (task, truth) = (loaded.task, loaded.truth.unwrap());
-    let rows = run_scenarios(&task, &truth, truth.seed, None).unwrap();
+    // Both plants, as `touchfit demo` runs them: same seed, same result under each.
+    let plants = [PlantProfile::Ideal, PlantProfile::realistic()];
+    let rows = run_demo(&task, &truth, truth.seed, None, &plants).unwrap();
     let got = serde_json::to_value(demo_record(&task, truth.seed, &rows, 0.0)).unwrap();
     let want: Value = serde_json::from_str(
         &std::fs::read_to_string(root.join("tests/reference/demo.json")).unwrap(),

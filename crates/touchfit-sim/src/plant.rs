@@ -93,6 +93,30 @@ impl PlantProfile {
         }
     }
 
+    /// The plant a task file names (`[truth] plant`).
+    pub fn from_choice(c: &touchfit::task::PlantChoice) -> Result<PlantProfile, PlantError> {
+        match c {
+            touchfit::task::PlantChoice::Named(n) => PlantProfile::from_arg(n),
+            touchfit::task::PlantChoice::File(p) => Ok(PlantProfile::Realistic(Box::new(
+                PlantRanges::from_toml_file(p)?,
+            ))),
+        }
+    }
+
+    /// The plant of a run: the command line's `--plant` when given, else the task file's
+    /// `[truth] plant`, else the realistic profile (the default of `run`, `demo` and
+    /// `sweep`).
+    pub fn resolve(
+        arg: Option<&str>,
+        task_choice: Option<&touchfit::task::PlantChoice>,
+    ) -> Result<PlantProfile, PlantError> {
+        match (arg, task_choice) {
+            (Some(a), _) => PlantProfile::from_arg(a),
+            (None, Some(c)) => PlantProfile::from_choice(c),
+            (None, None) => Ok(PlantProfile::realistic()),
+        }
+    }
+
     /// The profile's name for reports: `ideal`, or the ranges' `name`.
     #[must_use]
     pub fn name(&self) -> &str {

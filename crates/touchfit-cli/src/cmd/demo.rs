@@ -12,7 +12,7 @@ use clap::Args;
 use std::path::PathBuf;
 use std::time::Instant;
 use touchfit::task::LoadedTask;
-use touchfit_lab::demo::{cell_dir, demo_record, run_scenarios_on, table_markdown};
+use touchfit_lab::demo::{cell_dir, demo_record, plant_dir, run_demo, table_markdown};
 use touchfit_lab::LabError;
 
 /// Arguments of `touchfit demo`.
@@ -34,9 +34,11 @@ pub struct DemoArgs {
     /// Print demo.json's content on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
-    /// The simulated plant: ideal, realistic, or a plant profile TOML file.
-    #[arg(long, default_value = "ideal")]
-    pub plant: String,
+    /// Run on this plant alone: ideal, realistic, or a plant profile TOML file (default: the
+    /// ideal plant beside the task's `[truth] plant`, realistic unless the task says
+    /// otherwise).
+    #[arg(long)]
+    pub plant: Option<String>,
 }
 
 /// Runs the command.
@@ -64,16 +66,32 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         .num_threads(jobs)
         .build()
         .context("cannot start the worker threads")?;
-    let plant = touchfit_lab::PlantProfile::from_arg(&a.plant).context("--plant")?;
-    let rows = pool.install(|| run_scenarios_on(&task, &truth, seed, Some(&a.out), &plant))?;
-    for r in &rows {
-        for (o, estimation) in [(&r.estimation, true), (&r.nominal, false)] {
-            write_run_files(&task, o, &cell_dir(&a.out, &r.name, estimation))?;
+    // `--plant`: that plant alone. Else the ideal plant (the regression baseline) beside the
+    // task's plant (`[truth] plant`, realistic by default).
+    let plants = match a.plant.as_deref() {
+        Some(arg) => vec![touchfit_lab::PlantProfile::from_arg(arg).context("--plant")?],
+        None => {
+            let task_plant = touchfit_lab::PlantProfile::resolve(None, truth.plant.as_ref())
+                .with_context(|| format!("{}: truth.plant", file.origin))?;
+            if matches!(task_plant, touchfit_lab::PlantProfile::Ideal) {
+                vec![task_plant]
+            } else {
+                vec![touchfit_lab::PlantProfile::Ideal, task_plant]
+            }
+        }
+    };
+    let plant_rows = pool.install(|| run_demo(&task, &truth, seed, Some(&a.out), &plants))?;
+    for p in &plant_rows {
+        for r in &p.rows {
+            for (o, estimation) in [(&r.estimation, true), (&r.nominal, false)] {
+                let dir = cell_dir(&plant_dir(&a.out, &p.plant), &r.name, estimation);
+                write_run_files(&task, o, &dir)?;
+            }
         }
     }
     let wall = t0.elapsed().as_secs_f64();
-    let record = demo_record(&task, seed, &rows, wall);
-    let md = table_markdown(&task, &rows);
+    let record = demo_record(&task, seed, &plant_rows, wall);
+    let md = table_markdown(&task, &plant_rows);
     let json_path = a.out.join("demo.json");
     std::fs::write(&json_path, serde_json::to_string_pretty(&record)?)
         .with_context(|| format!("cannot write {}", json_path.display()))?;
@@ -84,7 +102,11 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         return Ok(());
     }
     println!("{md}");
-    for s in &record.scenarios {
+    for (p, s) in record
+        .plants
+        .iter()
+        .flat_map(|p| p.scenarios.iter().map(move |s| (&p.plant, s)))
+    {
         let sig: Vec<String> = s
             .estimation
             .sigma
@@ -97,11 +119,15 @@ pub fn run(a: &DemoArgs) -> Result<()> {
                 }
             })
             .collect();
-        println!("{}: sigma of the estimates: {}", s.name, sig.join(", "));
+        println!(
+            "{} ({p}): sigma of the estimates: {}",
+            s.name,
+            sig.join(", ")
+        );
     }
     println!(
-        "\n{} simulated assemblies in {wall:.1} s wall time; reports, logs and plots in {}/<scenario>-<estimation|nominal>/, the table in {}/demo.md",
-        rows.len() * 2,
+        "\n{} simulated assemblies in {wall:.1} s wall time; reports, logs and plots in {}/<plant>/<scenario>-<estimation|nominal>/, the table in {}/demo.md",
+        plant_rows.iter().map(|p| p.rows.len() * 2).sum::<usize>(),
         a.out.display(),
         a.out.display()
     );

@@ -28,9 +28,10 @@ pub struct RunArgs {
     /// Print the report as JSON on stdout.
     #[arg(long)]
     pub json: bool,
-    /// The simulated plant: ideal, realistic, or a plant profile TOML file.
-    #[arg(long, default_value = "ideal")]
-    pub plant: String,
+    /// The simulated plant: ideal, realistic, or a plant profile TOML file (default: the
+    /// task's `[truth] plant`, else realistic).
+    #[arg(long)]
+    pub plant: Option<String>,
     /// Also write a 3D recording of the run for the Rerun viewer (`rerun FILE.rrd`); needs a
     /// binary built with the `rerun` feature.
     #[arg(long, value_name = "FILE")]
@@ -131,7 +132,8 @@ pub fn run(a: &RunArgs) -> Result<()> {
         seed,
         x_wb_true,
         logs: Some(a.out.clone()),
-        plant: touchfit_lab::PlantProfile::from_arg(&a.plant).context("--plant")?,
+        plant: touchfit_lab::PlantProfile::resolve(a.plant.as_deref(), truth.plant.as_ref())
+            .context("--plant")?,
     };
     let o = touchfit_lab::run(&task, &truth, &opts)?;
     write_run_files(&task, &o, &a.out)?;

@@ -23,9 +23,10 @@ use touchfit_lab::LabError;
 pub struct SweepArgs {
     /// The task file (TOML), e.g. tasks/cradle.toml (default: the built-in cradle task).
     pub task: Option<PathBuf>,
-    /// The simulated plant: ideal, realistic, or a plant profile TOML file.
-    #[arg(long, default_value = "ideal")]
-    pub plant: String,
+    /// The simulated plant: ideal, realistic, or a plant profile TOML file (default: the
+    /// task's `[truth] plant`, else realistic).
+    #[arg(long)]
+    pub plant: Option<String>,
     /// Number of trials (each runs with and without estimation).
     #[arg(long, value_parser = crate::args::count_in::<1, { touchfit_lab::sweep::MAX_TRIALS }>)]
     pub trials: usize,
@@ -109,7 +110,8 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         .with_context(|| file.origin.clone())?;
     touchfit_lab::require_goal(&task).with_context(|| file.origin.clone())?;
     preflight(&task).map_err(|failure| LabError::preflight(&task.name, failure))?;
-    let plant = touchfit_lab::PlantProfile::from_arg(&a.plant).context("--plant")?;
+    let plant = touchfit_lab::PlantProfile::resolve(a.plant.as_deref(), truth.plant.as_ref())
+        .context("--plant")?;
     let meta = SweepMeta::of(&task.name, &spec)
         .with_task_file(&file.origin, &file.sha256())
         .with_plant(&plant_id(&plant));
