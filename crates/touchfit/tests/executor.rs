@@ -178,6 +178,18 @@ fn the_approach_keeps_every_link_clear_of_the_table() {
     // high, less a few millimetres of tracking error; with none it comes within a centimetre.
     let kept = lowest_clearance(&cradle_approach("")).unwrap();
     assert!(kept > 0.025, "lowest link {kept} m above the table");
+    // From starts a few milliradians off (as a sagging arm's sensed joints are), the goal
+    // that clears is found and reached as well: a grid IK solution used as an exact goal
+    // missed the knot's orientation by 2e-5 rad in half the trials of a sweep.
+    for (k, d) in [0.002, -0.003, 0.004, -0.001].iter().enumerate() {
+        let mut shifted = cradle_approach("");
+        let mut q = shifted.start_joints;
+        q[1] += d;
+        q[3 + k % 2] -= d;
+        shifted.start_joints = q;
+        let c = lowest_clearance(&shifted).unwrap_or_else(|e| panic!("start {q:?}: {e}"));
+        assert!(c > 0.025, "start {q:?}: lowest link {c} m above the table");
+    }
     let free = lowest_clearance(&cradle_approach("table_clearance = 0.0")).unwrap();
     assert!(
         free < 0.01,

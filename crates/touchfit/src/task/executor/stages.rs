@@ -56,7 +56,10 @@ pub(super) fn convert(
     let Some(goal) = clear_goal else {
         return Err(clearance_failure(task, step, low));
     };
-    let conv = convert_from(task, ik, step, planned, &Goal::Joints(goal.joints))?;
+    // The grid solution is the reference of a closest-IK goal rather than the goal itself:
+    // the analytic IK on a grid theta3 can be 1e-5 rad off the knot's orientation, more than
+    // an exact goal may be, and the refined search from it lands on the same posture.
+    let conv = convert_from(task, ik, step, planned, &Goal::Closest(goal.joints))?;
     match too_low(task, &conv, q_now) {
         None => Ok(conv),
         Some(low) => Err(clearance_failure(task, step, low)),
