@@ -82,3 +82,11 @@ pub const MAX_TASK_FILE_BYTES: u64 = 16 << 20;
 
 /// Most steps in a task.
 pub const MAX_STEPS: usize = 1_000;
+
+/// Largest declared calibration or grasp uncertainty of a length (m): beyond a few
+/// centimetres the model is not a calibration of the arm at all, and the linear propagation
+/// of the ranges to the estimates would mean nothing.
+pub const MAX_CALIBRATION_LENGTH_M: f64 = 0.05;
+
+/// Largest declared calibration or grasp uncertainty of an angle (deg), for the same reason.
+pub const MAX_CALIBRATION_ANGLE_DEG: f64 = 5.0;

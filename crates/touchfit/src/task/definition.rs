@@ -1,5 +1,6 @@
 //! The validated task: parts with their features and convex pieces, the steps, the goal.
 
+use super::calibration::Calibration;
 use super::scenarios::Truth;
 use super::schema::{EstimatorKind, MotionSpec, ShapeSpec, StepKind, TableSpec};
 use crate::geometry::{CircleEdge, ConvexMesh, Plane, Segment};
@@ -159,6 +160,9 @@ pub struct Task {
     pub held: Part,
     /// The grasp: A's pose in the end-effector frame.
     pub x_ea: Pose,
+    /// The user's stated accuracy of the DH table and the grasp (zero when the task file
+    /// declares none): the estimators' systematic sigma.
+    pub calibration: Calibration,
     /// Part B, static.
     pub fixed: Part,
     /// B's nominal pose, the planner's starting estimate (Eq. 65).

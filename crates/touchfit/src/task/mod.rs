@@ -2,6 +2,7 @@
 //! B's feature frames, and the executor, the outer loop of Fig. 10.
 
 pub mod bounds;
+pub mod calibration;
 mod checks;
 mod definition;
 mod error;
@@ -12,6 +13,7 @@ mod scenarios;
 mod schema;
 mod validate;
 
+pub use calibration::Calibration;
 pub use definition::{AssemblyGoal, Feature, LoadedTask, Part, SeatTolerances, Step, Task};
 pub use error::TaskError;
 pub use executor::{

@@ -169,6 +169,30 @@ pub(super) struct ArmSpecFile {
     pub(super) start_joints: [f64; DOF],
     #[serde(default, deserialize_with = "exact::option")]
     pub(super) torque_limits: Option<[f64; DOF]>,
+    /// The user's stated accuracy of the DH table (see `Calibration`).
+    #[serde(default)]
+    pub(super) calibration: Option<DhCalibrationSpecFile>,
+}
+
+/// `[arm] calibration = { dh_length_m, dh_angle_deg }`: half-widths of uniform ranges.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct DhCalibrationSpecFile {
+    #[serde(default)]
+    pub(super) dh_length_m: f64,
+    #[serde(default)]
+    pub(super) dh_angle_deg: f64,
+}
+
+/// `[held] grasp_uncertainty = { translation_m, rotation_deg }`: half-widths of uniform
+/// ranges per axis of A's frame.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct GraspUncertaintySpecFile {
+    #[serde(default)]
+    pub(super) translation_m: f64,
+    #[serde(default)]
+    pub(super) rotation_deg: f64,
 }
 
 /// Speeds and the path discretisation.
@@ -200,6 +224,8 @@ pub(super) struct PartSpecFile {
     pub(super) x_ea: Option<PoseSpec>,
     #[serde(default)]
     pub(super) x_wb_nominal: Option<PoseSpec>,
+    #[serde(default)]
+    pub(super) grasp_uncertainty: Option<GraspUncertaintySpecFile>,
     #[serde(default)]
     pub(super) features: BTreeMap<String, FeatureSpec>,
 }

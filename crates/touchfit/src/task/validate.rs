@@ -22,6 +22,7 @@ use std::path::Path;
 
 pub(super) use super::checks::{num, positive_at_most, within, Bad};
 
+mod calibration;
 mod goal;
 use goal::goal;
 
@@ -57,6 +58,12 @@ pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTa
         bad,
     )?;
     let (held, x_ea) = held_part(&f.held, dir, bad)?;
+    let calibration = calibration::calibration(
+        f.arm.calibration.as_ref(),
+        f.held.grasp_uncertainty.as_ref(),
+        f.fixed.grasp_uncertainty.is_some(),
+        bad,
+    )?;
     let (fixed, x_wb_nominal) = fixed_part(&f.fixed, dir, bad)?;
     stands_on_table(
         &fixed,
@@ -90,6 +97,7 @@ pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTa
             table: f.table,
             held,
             x_ea,
+            calibration,
             fixed,
             x_wb_nominal,
             goal,

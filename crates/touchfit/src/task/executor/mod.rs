@@ -19,6 +19,7 @@ mod plane_yaw;
 mod preflight;
 mod records;
 mod stages;
+mod systematic;
 
 pub use failure::{EstimationFailure, ExecFailure};
 pub use preflight::{preflight, step_feature_distance};

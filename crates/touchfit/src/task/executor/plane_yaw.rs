@@ -4,10 +4,14 @@
 
 use super::contact::{contact_point_a, face_of};
 use super::stages::StepData;
+use super::systematic::{sigma_parts, systematic_sigmas, DofReading};
 use super::{EstimatedDof, EstimationFailure, ExecOptions, UpdateRecord};
-use crate::estimate::{ar1_widening, fit_plane_orthogonal, update_from_plane_fit};
+use crate::estimate::{
+    ar1_widening, fit_plane_orthogonal, update_from_plane_fit, FacePlane, PlaneFit,
+};
 use crate::kinematics::fk;
 use crate::math::{Joints, Pose};
+use crate::model::ArmModel;
 use crate::task::EstimatorKind;
 use nalgebra::{Point3, Vector3};
 
@@ -22,18 +26,98 @@ pub(super) fn estimate(
     let d_b = step.direction.ok_or(EstimationFailure::NoDirection)?;
     let n_w = d.x_wb.rotation * plane_b.normal.into_inner();
     let in_contact = samples_in_contact(d, opts, &p_a, &d_b, &n_w);
+    let table_normal = Vector3::z();
+    let input = SolveInput {
+        d,
+        in_contact: &in_contact,
+        p_a: &p_a,
+        face: &face,
+        table_normal: &table_normal,
+    };
+    let nominal = solve(&input, &task.arm, &task.x_ea)?;
+    let Solved {
+        points,
+        fit,
+        last,
+        x_new,
+        sigma_angle,
+    } = nominal;
+    let residuals: Vec<f64> = points.iter().map(|p| fit.signed_distance(p)).collect();
+    let rms = (residuals.iter().map(|r| r * r).sum::<f64>() / residuals.len() as f64).sqrt();
+    // The least-squares covariance assumes independent residuals; along a slide they are not
+    // (the part's small tracking wobble, friction), so the sigmas are widened by the AR(1)
+    // effective sample size of the residuals in time order.
+    let widen = ar1_widening(&residuals);
+    let stat = [
+        (EstimatedDof::TableYaw, sigma_angle * widen),
+        (
+            EstimatedDof::NormalOffset,
+            fit.offset_sigma_at(&last) * widen,
+        ),
+    ];
+    // The systematic part: the declared calibration ranges through the same fit on the
+    // same samples; the offset is read at the last contact point, where the update keeps
+    // the face in contact and where the statistical offset sigma is evaluated.
+    let readings = [
+        DofReading::Rotation {
+            axis_w: table_normal,
+        },
+        DofReading::Offset {
+            face: &face,
+            p_w: last,
+        },
+    ];
+    let sys = systematic_sigmas(task, &x_new, &readings, &|arm, x_ea| {
+        solve(&input, arm, x_ea).ok().map(|s| s.x_new)
+    });
+    let [sigma, sigma_statistical, sigma_systematic] = sigma_parts(&stat, &sys);
+    Ok(UpdateRecord {
+        step: step.name.clone(),
+        estimator: EstimatorKind::PlaneYaw,
+        x_wb: x_new,
+        sigma,
+        sigma_statistical,
+        sigma_systematic,
+        contact_points: points,
+        rms_m: rms,
+    })
+}
+
+/// What the fit needs besides the model: the step's data, the samples in contact, the
+/// contact point fixed at the start (the fallback), the face and the table normal.
+struct SolveInput<'a> {
+    d: &'a StepData<'a>,
+    in_contact: &'a [&'a Joints],
+    p_a: &'a Point3<f64>,
+    face: &'a FacePlane,
+    table_normal: &'a Vector3<f64>,
+}
+
+/// The fit's outcome.
+struct Solved {
+    points: Vec<Vector3<f64>>,
+    fit: PlaneFit,
+    last: Vector3<f64>,
+    x_new: Pose,
+    sigma_angle: f64,
+}
+
+/// The contact points of the samples and the fit through them, with the arm model `arm`
+/// and the grasp `x_ea` (the task's for the update; perturbed ones for the systematic
+/// sigma).
+fn solve(i: &SolveInput<'_>, arm: &ArmModel, x_ea: &Pose) -> Result<Solved, EstimationFailure> {
+    let (task, step, d) = (i.d.task, i.d.step, i.d);
     // Each sample's contact point is the extreme point of A's feature towards the face for
     // that sample's sensed orientation (Eqs. 58-61): the part tilts and yaws a little under
     // the torque-limited wrist as it slides, and a point fixed in A's frame would drift
     // along the rim. The face's direction comes from the estimate, so the fit runs twice:
     // on the prior's normal, then on the fitted one.
-    let table_normal = Vector3::z();
     let points_for = |x_wb_n: &Pose| -> Vec<Vector3<f64>> {
-        in_contact
+        i.in_contact
             .iter()
             .map(|q| {
-                let x_wa = fk(&task.arm, q) * task.x_ea;
-                let p = contact_point_a(task, step, &(x_wb_n.inverse() * x_wa)).unwrap_or(p_a);
+                let x_wa = fk(arm, q) * x_ea;
+                let p = contact_point_a(task, step, &(x_wb_n.inverse() * x_wa)).unwrap_or(*i.p_a);
                 x_wa.transform_point(&p).coords
             })
             .collect()
@@ -42,36 +126,22 @@ pub(super) fn estimate(
     let mut solved = None;
     for _pass in 0..2 {
         let points = points_for(&x_prior);
-        let fit =
-            fit_plane_orthogonal(&points, &[table_normal], None).map_err(EstimationFailure::Fit)?;
+        let fit = fit_plane_orthogonal(&points, &[*i.table_normal], None)
+            .map_err(EstimationFailure::Fit)?;
         let last = *points.last().expect("the fit needs points");
         let (x_new, _angle, sigma_angle) =
-            update_from_plane_fit(d.x_wb, &face, &fit, &table_normal, &last)
+            update_from_plane_fit(d.x_wb, i.face, &fit, i.table_normal, &last)
                 .map_err(EstimationFailure::Fit)?;
         x_prior = x_new;
-        solved = Some((points, fit, last, x_new, sigma_angle));
+        solved = Some(Solved {
+            points,
+            fit,
+            last,
+            x_new,
+            sigma_angle,
+        });
     }
-    let (points, fit, last, x_new, sigma_angle) = solved.expect("the loop runs at least once");
-    let residuals: Vec<f64> = points.iter().map(|p| fit.signed_distance(p)).collect();
-    let rms = (residuals.iter().map(|r| r * r).sum::<f64>() / residuals.len() as f64).sqrt();
-    // The least-squares covariance assumes independent residuals; along a slide they are not
-    // (the part's small tracking wobble, friction), so the sigmas are widened by the AR(1)
-    // effective sample size of the residuals in time order.
-    let widen = ar1_widening(&residuals);
-    Ok(UpdateRecord {
-        step: step.name.clone(),
-        estimator: EstimatorKind::PlaneYaw,
-        x_wb: x_new,
-        sigma: vec![
-            (EstimatedDof::TableYaw, sigma_angle * widen),
-            (
-                EstimatedDof::NormalOffset,
-                fit.offset_sigma_at(&last) * widen,
-            ),
-        ],
-        contact_points: points,
-        rms_m: rms,
-    })
+    Ok(solved.expect("the loop runs at least once"))
 }
 
 /// The sensed samples in contact with the face. Without a force sensor contact shows as the
@@ -102,3 +172,6 @@ fn samples_in_contact<'a>(
         .map(|(q, _)| q)
         .collect()
 }
+
+#[cfg(test)]
+mod tests;

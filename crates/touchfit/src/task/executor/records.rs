@@ -40,8 +40,18 @@ pub struct UpdateRecord {
     pub estimator: EstimatorKind,
     /// x_wb after the update.
     pub x_wb: Pose,
-    /// Standard deviation per updated DOF (m for translations, rad for rotations).
+    /// Standard deviation per updated DOF (m for translations, rad for rotations): the
+    /// total, the root sum of squares of [`sigma_statistical`](Self::sigma_statistical)
+    /// and [`sigma_systematic`](Self::sigma_systematic).
     pub sigma: Vec<(EstimatedDof, f64)>,
+    /// The statistical part, from the data alone: the least-squares covariance widened for
+    /// correlated residuals (plane-yaw), or the spread of the reading before the stop
+    /// (contact-translation). It assumes the model (DH table, grasp) exact.
+    pub sigma_statistical: Vec<(EstimatedDof, f64)>,
+    /// The systematic part: the task's declared calibration and grasp ranges
+    /// ([`Calibration`](crate::task::Calibration)) propagated to the DOF through the same
+    /// estimate on the same sensed joints; 0 when the task declares none.
+    pub sigma_systematic: Vec<(EstimatedDof, f64)>,
     /// Contact points used (world, m).
     pub contact_points: Vec<Vector3<f64>>,
     /// RMS residual of the fit (m), 0 for single-contact updates.
@@ -52,8 +62,24 @@ impl UpdateRecord {
     /// The sigma of one DOF, if this update estimated it.
     #[must_use]
     pub fn sigma_of(&self, dof: EstimatedDof) -> Option<f64> {
-        self.sigma.iter().find(|(d, _)| *d == dof).map(|(_, s)| *s)
+        find(&self.sigma, dof)
     }
+
+    /// The statistical part of the sigma of one DOF.
+    #[must_use]
+    pub fn sigma_statistical_of(&self, dof: EstimatedDof) -> Option<f64> {
+        find(&self.sigma_statistical, dof)
+    }
+
+    /// The systematic part of the sigma of one DOF.
+    #[must_use]
+    pub fn sigma_systematic_of(&self, dof: EstimatedDof) -> Option<f64> {
+        find(&self.sigma_systematic, dof)
+    }
+}
+
+fn find(list: &[(EstimatedDof, f64)], dof: EstimatedDof) -> Option<f64> {
+    list.iter().find(|(d, _)| *d == dof).map(|(_, s)| *s)
 }
 
 /// What happened in one step.
