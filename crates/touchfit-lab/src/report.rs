@@ -5,11 +5,11 @@ use crate::seat::{RestSeat, Seat};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use touchfit::math::{pose_to_row_major, Pose};
-use touchfit::task::{Execution, StepRecord, UpdateRecord};
+use touchfit::task::{EstimatedDof, Execution, StepRecord, UpdateRecord};
 use touchfit_sim::{JointStopHit, PlantDraw};
 
 /// The version of report.json's layout; raised whenever a field changes meaning or goes.
-pub const REPORT_SCHEMA_VERSION: u32 = 2;
+pub const REPORT_SCHEMA_VERSION: u32 = 3;
 
 /// report.json.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -79,8 +79,15 @@ pub struct EstimateReport {
     pub estimator: String,
     /// x_wb after the update, row-major.
     pub x_wb: Vec<f64>,
-    /// Standard deviation per estimated DOF: `t_n` (m), `rz` (rad).
+    /// Standard deviation per estimated DOF: `t_n` (m), `rz` (rad). The total: the root
+    /// sum of squares of `sigma_statistical` and `sigma_systematic` (since schema version 3;
+    /// before, the statistical part alone).
     pub sigma: BTreeMap<String, f64>,
+    /// The statistical part (from the data alone, the model taken as exact).
+    pub sigma_statistical: BTreeMap<String, f64>,
+    /// The systematic part: the task's declared calibration and grasp ranges propagated to
+    /// the DOF (0 when the task declares none).
+    pub sigma_systematic: BTreeMap<String, f64>,
     /// Contact points used.
     pub points: usize,
     /// The contact points used, in the world frame (m): where the executor located the
@@ -131,16 +138,21 @@ impl EstimateReport {
             step: u.step.clone(),
             estimator: serde_name(&u.estimator),
             x_wb: row_major(&u.x_wb),
-            sigma: u
-                .sigma
-                .iter()
-                .map(|(d, s)| (d.as_str().to_string(), *s))
-                .collect(),
+            sigma: by_dof(&u.sigma),
+            sigma_statistical: by_dof(&u.sigma_statistical),
+            sigma_systematic: by_dof(&u.sigma_systematic),
             points: u.contact_points.len(),
             contact_points_w: u.contact_points.iter().map(|p| [p.x, p.y, p.z]).collect(),
             rms_m: u.rms_m,
         }
     }
+}
+
+/// Sigmas keyed by the DOF's short name.
+fn by_dof(list: &[(EstimatedDof, f64)]) -> BTreeMap<String, f64> {
+    list.iter()
+        .map(|(d, s)| (d.as_str().to_string(), *s))
+        .collect()
 }
 
 impl StepReport {
@@ -159,7 +171,7 @@ impl StepReport {
     }
 }
 
-/// The sigmas of every update, keyed `dof (step)` (demo.json's `sigma`).
+/// The total sigmas of every update, keyed `dof (step)` (demo.json's `sigma`).
 #[must_use]
 pub fn sigmas_by_step(execution: &Execution) -> BTreeMap<String, f64> {
     let mut m = BTreeMap::new();

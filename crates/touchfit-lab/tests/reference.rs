@@ -2,6 +2,12 @@
 //! tests/reference/demo.json (made before the architecture change; refreshed only by
 //! scripts/refresh-reference.sh) in every field but the wall times and the schema version:
 //! bit for bit in an optimised build (see [`EXACT`]).
+//!
+//! The one deliberate exception: demo.json's `sigma` is the total since the systematic part
+//! was added (the task's declared calibration ranges, issue 12), and the reference holds the
+//! statistical sigmas of before. So `sigma` is left out of the field-by-field comparison, and
+//! instead every update's statistical part must reproduce the reference's `sigma` and the
+//! total must be the root sum of squares of its parts.
 
 use serde_json::Value;
 use std::path::Path;
@@ -12,7 +18,12 @@ fn strip(v: Value) -> Value {
     match v {
         Value::Object(m) => Value::Object(
             m.into_iter()
-                .filter(|(k, _)| !matches!(k.as_str(), "wall_time_s" | "wall_s" | "schema_version"))
+                .filter(|(k, _)| {
+                    !matches!(
+                        k.as_str(),
+                        "wall_time_s" | "wall_s" | "schema_version" | "sigma"
+                    )
+                })
                 .map(|(k, v)| (k, strip(v)))
                 .collect(),
         ),
@@ -72,6 +83,25 @@ fn the_demo_reproduces_the_reference_record() {
         &std::fs::read_to_string(root.join("tests/reference/demo.json")).unwrap(),
     )
     .unwrap();
+    for (i, row) in rows.iter().enumerate() {
+        for (mode, o) in [("nominal", &row.nominal), ("estimation", &row.estimation)] {
+            let mut stat = serde_json::Map::new();
+            for u in &o.execution.updates {
+                for (k, (d, s)) in u.sigma_statistical.iter().enumerate() {
+                    stat.insert(format!("{} ({})", d.as_str(), u.step), (*s).into());
+                    let (total, sys) = (u.sigma[k].1, u.sigma_systematic[k].1);
+                    assert!(sys > 0.0, "{mode} {}: no systematic part", u.step);
+                    let rss = s.hypot(sys);
+                    assert!((total - rss).abs() <= 1e-15 * rss, "{total} against {rss}");
+                }
+            }
+            let at = format!("demo.scenarios[{i}].{mode}.sigma (statistical part)");
+            let want_sigma = &want["scenarios"][i][mode]["sigma"];
+            if let Some(d) = first_difference(&Value::Object(stat), want_sigma, &at) {
+                panic!("the demo differs from tests/reference/demo.json at {d}");
+            }
+        }
+    }
     let (got, want) = (strip(got), strip(want));
     if let Some(d) = first_difference(&got, &want, "demo") {
         panic!("the demo differs from tests/reference/demo.json at {d}");

@@ -10,6 +10,7 @@ mod merge;
 mod output;
 mod shard;
 mod trial;
+mod uncertainty;
 
 pub use bins::{bins, in_bin, Bin};
 pub use depth::{depth_rates, DepthRate, DEPTH_TOLERANCES_M};
@@ -17,7 +18,10 @@ pub use draw::{draw, true_pose, Draw, DRAW_DESCRIPTION};
 pub use merge::{merge, read_shard, write_merged, MergeError, Merged, ShardDir};
 pub use output::{read_rows, SweepMeta, SweepOutput};
 pub use shard::Shard;
-pub use trial::{run_trial, run_trial_on, TrialRow};
+pub use trial::{plane_yaw_errors, run_trial, run_trial_on, TrialRow};
+pub use uncertainty::{
+    error_over_sigma, quantile, sigma_consistency, ErrorOverSigma, SigmaConsistency,
+};
 
 use crate::stats::{median, rate, wilson_interval, Z95};
 use crate::LabError;
@@ -28,7 +32,7 @@ use touchfit::task::{Task, Truth};
 use touchfit_sim::PlantProfile;
 
 /// The version of sweep.json's layout.
-pub const SWEEP_SCHEMA_VERSION: u32 = 2;
+pub const SWEEP_SCHEMA_VERSION: u32 = 3;
 
 /// Most trials one sweep (or the whole of a sharded sweep) may ask for: its draws are made
 /// before the first trial runs, so an unbounded count would allocate without end.
@@ -211,8 +215,12 @@ pub struct SweepSummary {
     pub estimation_below_90_percent_from_angle_deg: Option<f64>,
     /// Estimation seats at least as often as the nominal plan in every bin.
     pub estimation_at_least_nominal_in_every_bin: bool,
-    /// Median over seated estimation runs of |rotation error| / its sigma.
+    /// Median over seated estimation runs of |rotation error| / its sigma (the total).
     pub median_rotation_error_over_sigma: f64,
+    /// |error| / sigma of the plane-yaw update's DOFs over every trial with the update,
+    /// for the total sigma and its statistical part (since schema version 3, when the
+    /// sigmas became totals).
+    pub sigma_consistency: SigmaConsistency,
     /// Bins over the offset (m).
     pub by_offset: Vec<Bin>,
     /// Bins over |angle| (deg).
@@ -288,6 +296,7 @@ pub fn summarise_rows(
                 .chain(ba.iter())
                 .all(|b| b.success_with >= b.success_without),
             median_rotation_error_over_sigma: median(consistent),
+            sigma_consistency: sigma_consistency(&rows),
             by_offset: bo,
             by_angle: ba,
         },

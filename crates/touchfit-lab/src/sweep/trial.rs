@@ -7,7 +7,8 @@ use crate::seat::seated_at_depth;
 use crate::LabError;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
-use touchfit::task::{EstimatedDof, EstimatorKind, Task, Truth};
+use touchfit::math::Pose;
+use touchfit::task::{EstimatedDof, EstimatorKind, Feature, Task, Truth, UpdateRecord};
 use touchfit_sim::PlantProfile;
 
 /// One finished trial: a row of sweep.csv.
@@ -89,6 +90,31 @@ pub struct TrialRow {
     /// Without estimation: seated by the pre-release criterion.
     #[serde(default)]
     pub seated_before_release_nominal: bool,
+    // What the sigmas include (columns added after the seat's; older sweeps read them as
+    // NaN). `sigma_rz_deg` and `sigma_tn_m` are the totals, the root sum of squares of these
+    // parts. NaN where the estimation run made no plane-yaw update.
+    /// Statistical part of `sigma_rz_deg` (deg): from the fit alone, the model taken as exact.
+    #[serde(default = "nan")]
+    pub sigma_rz_statistical_deg: f64,
+    /// Systematic part of `sigma_rz_deg` (deg): the task's declared calibration and grasp
+    /// ranges propagated to the yaw.
+    #[serde(default = "nan")]
+    pub sigma_rz_systematic_deg: f64,
+    /// Statistical part of `sigma_tn_m` (m).
+    #[serde(default = "nan")]
+    pub sigma_tn_statistical_m: f64,
+    /// Systematic part of `sigma_tn_m` (m).
+    #[serde(default = "nan")]
+    pub sigma_tn_systematic_m: f64,
+    /// The final estimate's rotation error about the table normal, estimate minus truth
+    /// (deg, signed): the error `sigma_rz_deg` describes.
+    #[serde(default = "nan")]
+    pub error_rz_deg: f64,
+    /// The final estimate's error of the plane-yaw face's position along its outward normal
+    /// at the update's last contact point, estimate minus truth (m, signed; positive: the
+    /// estimated face lies outside the true one): the error `sigma_tn_m` describes.
+    #[serde(default = "nan")]
+    pub error_tn_m: f64,
 }
 
 fn nan() -> f64 {
@@ -112,15 +138,58 @@ fn seat_columns(task: &Task, o: &RunOutcome) -> (f64, f64, f64, f64, bool, bool)
     }
 }
 
-/// The sigma of `dof` in the last plane-yaw update (NaN if none).
-fn plane_yaw_sigma(o: &RunOutcome, dof: EstimatedDof) -> f64 {
+/// The last plane-yaw update of a run.
+fn last_plane_yaw(o: &RunOutcome) -> Option<&UpdateRecord> {
     o.execution
         .updates
         .iter()
         .rev()
         .find(|u| u.estimator == EstimatorKind::PlaneYaw)
-        .and_then(|u| u.sigma_of(dof))
-        .unwrap_or(f64::NAN)
+}
+
+/// The sigma of `dof` in the last plane-yaw update (NaN if none): the total, the
+/// statistical and the systematic part.
+fn plane_yaw_sigma(o: &RunOutcome, dof: EstimatedDof) -> [f64; 3] {
+    let Some(u) = last_plane_yaw(o) else {
+        return [f64::NAN; 3];
+    };
+    [
+        u.sigma_of(dof),
+        u.sigma_statistical_of(dof),
+        u.sigma_systematic_of(dof),
+    ]
+    .map(|s| s.unwrap_or(f64::NAN))
+}
+
+/// Scoring (the truth is allowed here): the final estimate's signed errors in the DOFs of
+/// the last plane-yaw update, `(yaw in deg, face offset in m)`, see
+/// [`TrialRow::error_rz_deg`] and [`TrialRow::error_tn_m`]; NaN without such an update.
+#[must_use]
+pub fn plane_yaw_errors(task: &Task, o: &RunOutcome, x_wb_true: &Pose) -> (f64, f64) {
+    let x_wb = &o.execution.x_wb_final;
+    let yaw = (x_wb.rotation * x_wb_true.rotation.inverse())
+        .scaled_axis()
+        .z
+        .to_degrees();
+    let Some(u) = last_plane_yaw(o) else {
+        return (f64::NAN, f64::NAN);
+    };
+    let face = task
+        .steps
+        .iter()
+        .find(|s| s.name == u.step)
+        .and_then(|s| task.feature_b(s.feature_b.as_deref()?));
+    let (Some(Feature::Plane(face)), Some(p)) = (face, u.contact_points.last()) else {
+        return (yaw, f64::NAN);
+    };
+    let (c_e, n_e) = (x_wb * face.point, x_wb.rotation * face.normal.into_inner());
+    let (c_t, n_t) = (
+        x_wb_true * face.point,
+        x_wb_true.rotation * face.normal.into_inner(),
+    );
+    // The estimated face at the contact, then its distance outside the true face.
+    let q = p - n_e * n_e.dot(&(p - c_e.coords));
+    (yaw, n_t.dot(&(q - c_t.coords)))
 }
 
 fn failure_text(o: &RunOutcome) -> String {
@@ -172,6 +241,9 @@ pub fn run_trial_on(
     let breakdown = classify(e.seated, e.failure.as_ref(), &e.execution, final_error);
     let se = seat_columns(task, &e);
     let sn = seat_columns(task, &n);
+    let rz = plane_yaw_sigma(&e, EstimatedDof::TableYaw).map(f64::to_degrees);
+    let tn = plane_yaw_sigma(&e, EstimatedDof::NormalOffset);
+    let (error_rz_deg, error_tn_m) = plane_yaw_errors(task, &e, &x_wb);
     Ok(TrialRow {
         trial: d.trial,
         sim_seed: d.sim_seed,
@@ -186,8 +258,8 @@ pub fn run_trial_on(
         breakdown: breakdown.map(|b| b.to_string()).unwrap_or_default(),
         estimate_error_m: e.report.final_error_m,
         estimate_error_deg: e.report.final_error_deg,
-        sigma_rz_deg: plane_yaw_sigma(&e, EstimatedDof::TableYaw).to_degrees(),
-        sigma_tn_m: plane_yaw_sigma(&e, EstimatedDof::NormalOffset),
+        sigma_rz_deg: rz[0],
+        sigma_tn_m: tn[0],
         peak_force_estimation_n: e.report.peak_force_n,
         wall_s: t0.elapsed().as_secs_f64(),
         seat_lateral_estimation_m: se.0,
@@ -202,5 +274,11 @@ pub fn run_trial_on(
         seat_axis_nominal_deg: sn.3,
         seat_in_groove_nominal: sn.4,
         seated_before_release_nominal: sn.5,
+        sigma_rz_statistical_deg: rz[1],
+        sigma_rz_systematic_deg: rz[2],
+        sigma_tn_statistical_m: tn[1],
+        sigma_tn_systematic_m: tn[2],
+        error_rz_deg,
+        error_tn_m,
     })
 }
