@@ -1,7 +1,8 @@
 //! Same seed, same result: the demo run through the library on both plants (ideal and
-//! realistic) reproduces tests/reference/demo.json (made before the architecture change; refreshed only by
+//! realistic) reproduces tests/reference/demo.json (refreshed only by
 //! scripts/refresh-reference.sh) in every field but the wall times and the schema version:
-//! bit for bit in an optimised build (see [`EXACT`]).
+//! bit for bit in an optimised build (see [`EXACT`]). Every sigma must also be the root sum
+//! of squares of its statistical and systematic parts.
 
 use serde_json::Value;
 use std::path::Path;
@@ -75,6 +76,20 @@ fn the_demo_reproduces_the_reference_record() {
         &std::fs::read_to_string(root.join("tests/reference/demo.json")).unwrap(),
     )
     .unwrap();
+    // Every sigma is the root sum of squares of its parts, and the cradle's declared
+    // calibration gives every estimate a systematic part.
+    for row in rows.iter().flat_map(|p| &p.rows) {
+        for o in [&row.nominal, &row.estimation] {
+            for u in &o.execution.updates {
+                for (k, (_, s)) in u.sigma_statistical.iter().enumerate() {
+                    let (total, sys) = (u.sigma[k].1, u.sigma_systematic[k].1);
+                    assert!(sys > 0.0, "{}: no systematic part", u.step);
+                    let rss = s.hypot(sys);
+                    assert!((total - rss).abs() <= 1e-15 * rss, "{total} against {rss}");
+                }
+            }
+        }
+    }
     let (got, want) = (strip(got), strip(want));
     if let Some(d) = first_difference(&got, &want, "demo") {
         panic!("the demo differs from tests/reference/demo.json at {d}");
