@@ -15,6 +15,8 @@ fn demo_seats_every_scenario_with_estimation_and_the_large_ones_fail_without() {
             task.to_str().unwrap(),
             "--out",
             dir.to_str().unwrap(),
+            "--plant",
+            "realistic",
             "--json",
         ])
         .output()
@@ -28,22 +30,23 @@ fn demo_seats_every_scenario_with_estimation_and_the_large_ones_fail_without() {
     let on_disk: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("demo.json")).unwrap()).unwrap();
     assert_eq!(on_disk, r);
-    // Both plants side by side, the ideal first.
+    // One plant when --plant names it (without, the ideal plant runs beside the task's: the
+    // library's reference test runs both, and CI checks the release binary's demo for both).
     let plants: Vec<&str> = r["plants"]
         .as_array()
         .unwrap()
         .iter()
         .map(|p| p["plant"].as_str().unwrap())
         .collect();
-    assert_eq!(plants, ["ideal", "realistic"]);
+    assert_eq!(plants, ["realistic"]);
     for p in r["plants"].as_array().unwrap() {
         check_plant(&dir.join(p["plant"].as_str().unwrap()), p);
     }
     let md = std::fs::read_to_string(dir.join("demo.md")).unwrap();
-    // The header and a row per scenario and plant.
+    // The header and a row per scenario.
     assert_eq!(
         md.lines().filter(|l| l.starts_with("| ")).count(),
-        7,
+        4,
         "{md}"
     );
     let _ = std::fs::remove_dir_all(&dir);
