@@ -382,8 +382,10 @@ pub fn table_markdown(task: &Task, plants: &[PlantRows]) -> String {
 
 fn row_markdown(s: &mut String, plant: &str, r: &DemoRow) {
     let e = &r.estimation.report;
+    // The verdict is the cell's first word: a failure text that repeats it ("not seated:
+    // 47 mm short") keeps only what follows.
     let reason = |run: &RunOutcome| match (&run.report.failure, run.seated) {
-        (Some(f), false) => format!(" ({f})"),
+        (Some(f), false) => format!(" ({})", f.strip_prefix("not seated: ").unwrap_or(f)),
         _ => String::new(),
     };
     let _ = writeln!(

@@ -1,9 +1,10 @@
 //! `touchfit demo`: the main job. The dissertation's table of Chapter 5 reproduced in the
 //! simulator: each of the task's scenarios (for the cradle, the three experiments, Eqs. 68,
 //! 71 and 74, as the true pose of B) assembled with and without estimation, scored from the
-//! simulator's truth, printed as a table beside what the dissertation reported, and written
-//! to `OUT/demo.json` and `OUT/demo.md` with every run's report, logs and plots in
-//! `OUT/<scenario>-<estimation|nominal>/`.
+//! simulator's truth, on the ideal plant beside the task's (or on `--plant` alone), printed
+//! as a table beside what the dissertation reported, and written to `OUT/demo.json` and
+//! `OUT/demo.md` with every run's report, logs and plots in
+//! `OUT/<plant>/<scenario>-<estimation|nominal>/`.
 
 use crate::cmd::run::write_run_files;
 use crate::task_file::TaskFile;
