@@ -15,6 +15,21 @@ fn task() -> Task {
         .unwrap()
 }
 
+/// The model-based double of the task's arm at its start joints, with the held part as a
+/// point mass and a little joint damping.
+fn model_robot(t: &Task) -> ModelRobot {
+    let period = 1.0 / t.arm.control.control_rate_hz;
+    let plant = ArmDynamics::new(&t.arm)
+        .with_armature(PidGains::from_model(&t.arm).stabilising_armature(period))
+        .with_payload(&touchfit::dynamics::Payload::point_mass(
+            t.held.mass,
+            (t.x_ea * nalgebra::Point3::new(0.0, 0.0, 0.15)).coords,
+        ));
+    let mut robot = ModelRobot::new(plant, t.start_joints, period, 4);
+    robot.joint_damping = touchfit::math::Joints::repeat(0.5);
+    robot
+}
+
 #[test]
 fn guarded_move_and_slide_recover_the_face() {
     let t = task();
@@ -30,15 +45,7 @@ fn guarded_move_and_slide_recover_the_face() {
     let Feature::Point(tip_a) = t.feature_a("tip").unwrap() else {
         panic!()
     };
-    let period = 1.0 / t.arm.control.control_rate_hz;
-    let plant = ArmDynamics::new(&t.arm)
-        .with_armature(PidGains::from_model(&t.arm).stabilising_armature(period))
-        .with_payload(&touchfit::dynamics::Payload::point_mass(
-            t.held.mass,
-            (t.x_ea * nalgebra::Point3::new(0.0, 0.0, 0.15)).coords,
-        ));
-    let mut robot = ModelRobot::new(plant, t.start_joints, period, 4);
-    robot.joint_damping = touchfit::math::Joints::repeat(0.5);
+    let mut robot = model_robot(&t);
     robot.wall = Some(PenaltyWall {
         point_w: face_w.point.coords,
         normal_w: face_w.normal.into_inner(),
@@ -149,15 +156,7 @@ fn cradle_approach(arm_extra: &str) -> Task {
 /// Runs the task on the model-based double (no contact anywhere) and returns the lowest
 /// link's clearance over the sensed joints of every tick (m), or the failure.
 fn lowest_clearance(t: &Task) -> Result<f64, touchfit::task::ExecFailure> {
-    let period = 1.0 / t.arm.control.control_rate_hz;
-    let plant = ArmDynamics::new(&t.arm)
-        .with_armature(PidGains::from_model(&t.arm).stabilising_armature(period))
-        .with_payload(&touchfit::dynamics::Payload::point_mass(
-            t.held.mass,
-            (t.x_ea * nalgebra::Point3::new(0.0, 0.0, 0.15)).coords,
-        ));
-    let mut robot = ModelRobot::new(plant, t.start_joints, period, 4);
-    robot.joint_damping = touchfit::math::Joints::repeat(0.5);
+    let mut robot = model_robot(t);
     let mut lowest = f64::INFINITY;
     let ex = execute(t, &mut robot, &ExecOptions::default(), &mut |e| {
         if let ExecEvent::Tick { record, .. } = e {

@@ -5,7 +5,7 @@
 use super::dh::Frame;
 use super::fk::link_frames;
 use super::ik::WamIk;
-use super::search::ClosestIk;
+use super::search::{best_over_theta3, ClosestIk};
 use crate::math::{manhattan, Joints, Pose, DOF};
 use crate::model::ArmModel;
 
@@ -123,27 +123,9 @@ pub fn closest_clear_ik(
     step: f64,
     keepout: &TableKeepout,
 ) -> Option<ClosestIk> {
-    let (lo, hi) = ik.theta3_range();
-    if !(step.is_finite() && step > 0.0) {
-        return None;
-    }
-    let frame = Frame::from_pose(x_we);
-    let n = ((hi - lo) / step).floor() as usize + 1;
-    let mut best: Option<(Joints, f64, f64)> = None;
-    for i in 0..n {
-        let t3 = lo + step * i as f64;
-        for q in ik.solve_frame(&frame, t3, reference).iter() {
-            let d = manhattan(q, reference);
-            if best.is_none_or(|(_, _, bd)| d < bd) && keepout.clears(model, q) {
-                best = Some((*q, t3, d));
-            }
-        }
-    }
-    best.map(|(joints, theta3, manhattan)| ClosestIk {
-        joints,
-        theta3,
-        manhattan,
-        evaluations: n,
+    // The largest score is the smallest Manhattan distance among the postures that clear.
+    best_over_theta3(ik, x_we, reference, step, |q| {
+        keepout.clears(model, q).then(|| -manhattan(q, reference))
     })
 }
 

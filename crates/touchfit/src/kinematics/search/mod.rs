@@ -17,6 +17,7 @@ use crate::math::{Joints, Pose};
 use grid::{Evaluator, Grid};
 
 pub use baselines::closest_ik_exhaustive;
+pub(crate) use posture::best_over_theta3;
 pub use posture::{grasp_posture, grasp_posture_score, max_manipulability};
 
 /// Which search over theta3.

@@ -34,7 +34,9 @@ pub fn grasp_posture(
     reference: &Joints,
     step: f64,
 ) -> Option<ClosestIk> {
-    best_over_theta3(ik, x_we, reference, step, |q| grasp_posture_score(model, q))
+    best_over_theta3(ik, x_we, reference, step, |q| {
+        Some(grasp_posture_score(model, q))
+    })
 }
 
 /// The solution of maximum manipulability `sqrt(det(J J^T))` over the theta3 grid and all
@@ -47,15 +49,19 @@ pub fn max_manipulability(
     reference: &Joints,
     step: f64,
 ) -> Option<ClosestIk> {
-    best_over_theta3(ik, x_we, reference, step, |q| manipulability(model, q))
+    best_over_theta3(ik, x_we, reference, step, |q| {
+        Some(manipulability(model, q))
+    })
 }
 
-fn best_over_theta3(
+/// Over the theta3 grid of spacing `step` and every IK branch, the solution of the largest
+/// `score`; solutions scored `None` are not candidates.
+pub(crate) fn best_over_theta3(
     ik: &WamIk,
     x_we: &Pose,
     reference: &Joints,
     step: f64,
-    score: impl Fn(&Joints) -> f64,
+    score: impl Fn(&Joints) -> Option<f64>,
 ) -> Option<ClosestIk> {
     let (lo, hi) = ik.theta3_range();
     if !(step.is_finite() && step > 0.0) {
@@ -67,7 +73,7 @@ fn best_over_theta3(
     for i in 0..n {
         let t3 = lo + step * i as f64;
         for q in ik.solve_frame(&frame, t3, reference).iter() {
-            let s = score(q);
+            let Some(s) = score(q) else { continue };
             if best.is_none_or(|(_, _, bs)| s > bs) {
                 best = Some((*q, t3, s));
             }
