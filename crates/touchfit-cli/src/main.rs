@@ -9,6 +9,7 @@ use std::process::ExitCode;
 mod args;
 mod bench;
 mod cmd;
+mod engine;
 mod plots;
 #[cfg(feature = "rerun")]
 mod replay;
@@ -49,6 +50,8 @@ enum Command {
     Sweep(cmd::sweep::SweepArgs),
     /// Join the folders of a sweep's shards (`sweep --shard K/N`) into one sweep's output.
     SweepMerge(cmd::sweep_merge::SweepMergeArgs),
+    /// Two sweeps of the same trials on two engines or plants, compared trial by trial.
+    SweepCompare(cmd::sweep_compare::SweepCompareArgs),
     /// Speed figures measured side by side in one run (medians and ratios).
     Bench(bench::BenchArgs),
     /// The arm model: export it as URDF, or check a model file (URDF or TOML).
@@ -101,6 +104,7 @@ fn main() -> ExitCode {
         Command::Replay(a) => cmd::replay::run(&a),
         Command::Sweep(a) => cmd::sweep::run(&a),
         Command::SweepMerge(a) => cmd::sweep_merge::run(&a),
+        Command::SweepCompare(a) => cmd::sweep_compare::run(&a),
         Command::Bench(a) => bench::run(&a),
         Command::Model(a) => cmd::model::run(&a),
         Command::PlotsSelftest(a) => cmd::plots_selftest::run(&a),

@@ -2,8 +2,9 @@
 //! experiments, Eqs. 68, 71 and 74, as the true pose of B) run with and without estimation,
 //! scored from the truth, beside what the dissertation reported (the Chapter 5 table), on
 //! one or more simulated plants side by side (`touchfit demo` runs the ideal and the
-//! realistic plant).
+//! realistic plant), on one physics engine or on several (`touchfit demo --engine both`).
 
+use crate::engine::{engine_dir, EngineRef};
 use crate::report::sigmas_by_step;
 use crate::run::{require_goal, run, RunFailure, RunOptions, RunOutcome};
 use crate::seat::{RestSeat, Seat};
@@ -35,11 +36,13 @@ pub struct DemoRow {
     pub estimation: RunOutcome,
 }
 
-/// The rows of one plant.
+/// The rows of one plant on one engine.
 #[derive(Debug)]
 pub struct PlantRows {
     /// The plant's name (`ideal`, `realistic`, or a plant file's `name`).
     pub plant: String,
+    /// The physics engine's name (`rapier`, `mujoco`).
+    pub engine: String,
     /// One row per scenario.
     pub rows: Vec<DemoRow>,
 }
@@ -59,16 +62,19 @@ pub fn plant_dir(out: &Path, plant: &str) -> std::path::PathBuf {
     out.join(plant)
 }
 
-/// Runs every scenario of the task with and without estimation on each plant of `plants`,
-/// all cells at once on the current rayon pool (a task without scenarios gives one row for
-/// its `[truth]` pose). With `out`, each run's logs go to
-/// [`cell_dir`]`(`[`plant_dir`]`(out, plant), ..)`. Plants must have distinct names.
+/// Runs every scenario of the task with and without estimation on each plant of `plants`
+/// and each engine of `engines` (rapier when empty), all cells at once on the current rayon
+/// pool (a task without scenarios gives one row for its `[truth]` pose). The rows come
+/// engine by engine, each engine's plants in order. With `out`, each run's logs go to
+/// [`cell_dir`]`(`[`plant_dir`]`(`[`engine_dir`]`(out, engine), plant), ..)`. Plants must
+/// have distinct names.
 pub fn run_demo(
     task: &Task,
     truth: &Truth,
     seed: u64,
     out: Option<&Path>,
     plants: &[PlantProfile],
+    engines: &[EngineRef],
 ) -> Result<Vec<PlantRows>, LabError> {
     for (k, p) in plants.iter().enumerate() {
         if plants[..k].iter().any(|q| q.name() == p.name()) {
@@ -77,13 +83,24 @@ pub fn run_demo(
             });
         }
     }
-    plants
+    let default = [EngineRef::default()];
+    let engines = if engines.is_empty() {
+        &default[..]
+    } else {
+        engines
+    };
+    let worlds: Vec<(&EngineRef, &PlantProfile)> = engines
+        .iter()
+        .flat_map(|e| plants.iter().map(move |p| (e, p)))
+        .collect();
+    worlds
         .par_iter()
-        .map(|p| {
-            let dir = out.map(|o| plant_dir(o, p.name()));
+        .map(|&(e, p)| {
+            let dir = out.map(|o| plant_dir(&engine_dir(o, e.name()), p.name()));
             Ok(PlantRows {
                 plant: p.name().to_string(),
-                rows: run_scenarios_on(task, truth, seed, dir.as_deref(), p)?,
+                engine: e.name().to_string(),
+                rows: run_scenarios_with(task, truth, seed, dir.as_deref(), p, e)?,
             })
         })
         .collect()
@@ -100,15 +117,28 @@ pub fn run_scenarios(
     run_scenarios_on(task, truth, seed, out, &PlantProfile::Ideal)
 }
 
-/// Every scenario with and without estimation on the plant `plant` (every cell draws it
-/// from the same seed, so the runs with and without estimation of a scenario share one
-/// plant). With `out`, each run's logs go to [`cell_dir`].
+/// Every scenario with and without estimation on the plant `plant` on rapier
+/// ([`run_scenarios_with`]).
 pub fn run_scenarios_on(
     task: &Task,
     truth: &Truth,
     seed: u64,
     out: Option<&Path>,
     plant: &PlantProfile,
+) -> Result<Vec<DemoRow>, LabError> {
+    run_scenarios_with(task, truth, seed, out, plant, &EngineRef::default())
+}
+
+/// Every scenario with and without estimation on the plant `plant` (every cell draws it
+/// from the same seed, so the runs with and without estimation of a scenario share one
+/// plant), simulated by `engine`. With `out`, each run's logs go to [`cell_dir`].
+pub fn run_scenarios_with(
+    task: &Task,
+    truth: &Truth,
+    seed: u64,
+    out: Option<&Path>,
+    plant: &PlantProfile,
+    engine: &EngineRef,
 ) -> Result<Vec<DemoRow>, LabError> {
     require_goal(task)?;
     let scenarios: Vec<(String, String, Option<Reported>, Pose)> = if truth.scenarios.is_empty() {
@@ -133,6 +163,7 @@ pub fn run_scenarios_on(
                 x_wb_true: Some(*x_wb),
                 logs: out.map(|o| cell_dir(o, name, estimation)),
                 plant: plant.clone(),
+                engine: engine.clone(),
             };
             run(task, truth, &opts).map_err(|e| LabError::Scenario {
                 scenario: name.clone(),
@@ -173,11 +204,13 @@ pub struct DemoRecord {
     pub plants: Vec<DemoPlant>,
 }
 
-/// One plant's part of demo.json.
+/// One plant's part of demo.json (on one engine).
 #[derive(Debug, Clone, Serialize)]
 pub struct DemoPlant {
     /// The plant's name.
     pub plant: String,
+    /// The physics engine's name.
+    pub engine: String,
     /// Outcomes that agree with the reported ones, of those reported ([`agreement`]).
     pub agree: usize,
     /// Outcomes reported.
@@ -273,6 +306,7 @@ pub fn demo_record(task: &Task, seed: u64, plants: &[PlantRows], wall_s: f64) ->
                 let (agree, reported) = agreement(&p.rows);
                 DemoPlant {
                     plant: p.plant.clone(),
+                    engine: p.engine.clone(),
                     agree,
                     reported,
                     scenarios: p.rows.iter().map(scenario_record).collect(),
@@ -348,22 +382,32 @@ fn rest_cell(run: &RunOutcome) -> String {
     }
 }
 
-/// The table as Markdown: a row per scenario and plant, the plants of a scenario side by
-/// side. The last two columns are A's resting pose after the release (lateral / height /
-/// depth errors, axis error; see [`RestSeat`]).
+/// The table as Markdown: a row per scenario and plant (and engine), the plants of a
+/// scenario side by side. The last two columns are A's resting pose after the release
+/// (lateral / height / depth errors, axis error; see [`RestSeat`]). A table of rapier's runs
+/// only has no engine column.
 #[must_use]
 pub fn table_markdown(task: &Task, plants: &[PlantRows]) -> String {
     let mut s = String::new();
+    let engines = plants.iter().any(|p| p.engine != "rapier");
     let _ = writeln!(
         s,
-        "| scenario | plant | initial error of B | without estimation | reported | with estimation | reported | final estimate error | peak force (with) | A at rest without | A at rest with |"
+        "| scenario | {} | initial error of B | without estimation | reported | with estimation | reported | final estimate error | peak force (with) | A at rest without | A at rest with |",
+        if engines { "plant / engine" } else { "plant" }
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let label = |p: &PlantRows| {
+        if engines {
+            format!("{} / {}", p.plant, p.engine)
+        } else {
+            p.plant.clone()
+        }
+    };
     let n = plants.iter().map(|p| p.rows.len()).max().unwrap_or(0);
     for i in 0..n {
         for p in plants {
             if let Some(r) = p.rows.get(i) {
-                row_markdown(&mut s, &p.plant, r);
+                row_markdown(&mut s, &label(p), r);
             }
         }
     }
@@ -372,8 +416,10 @@ pub fn table_markdown(task: &Task, plants: &[PlantRows]) -> String {
         if total > 0 {
             let _ = writeln!(
                 s,
-                "\n{} plant: {agree} of {total} outcomes agree with the reported ones (task `{}`).",
-                p.plant, task.name
+                "\n{} plant{}: {agree} of {total} outcomes agree with the reported ones (task `{}`).",
+                p.plant,
+                if engines { format!(" on {}", p.engine) } else { String::new() },
+                task.name
             );
         }
     }

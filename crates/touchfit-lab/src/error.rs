@@ -41,6 +41,17 @@ pub enum LabError {
     /// The simulator refused the scene.
     #[error("simulator: {0}")]
     Sim(#[from] touchfit_sim::SimError),
+    /// The engine could not let go of the held part.
+    #[error("release of the held part: {0}")]
+    Release(String),
+    /// The engine failed to build or run the world (another engine's error, as text).
+    #[error("{engine}: {message}")]
+    Engine {
+        /// The engine's name.
+        engine: &'static str,
+        /// What it said.
+        message: String,
+    },
     /// The simulator lost the held part.
     #[error("the simulator holds no part")]
     NoHeldPart,

@@ -12,6 +12,7 @@
 
 mod breakdown;
 pub mod demo;
+mod engine;
 mod error;
 pub mod files;
 pub mod logs;
@@ -25,6 +26,7 @@ pub mod stats;
 pub mod sweep;
 
 pub use breakdown::{classify, Breakdown};
+pub use engine::{engine_dir, Engine, EngineRef, Rapier};
 pub use error::LabError;
 pub use run::{require_goal, run, ForceSample, RunFailure, RunOptions, RunOutcome, StepSpan};
 pub use scene::{plant_seed, scene_for};

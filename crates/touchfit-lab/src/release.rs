@@ -14,9 +14,8 @@ use touchfit::dynamics::ArmDynamics;
 use touchfit::kinematics::{fk, jacobian_world};
 use touchfit::math::{Joints, Pose};
 use touchfit::model::ArmModel;
-use touchfit::robot::Robot;
 use touchfit::task::Task;
-use touchfit_sim::{ArmBody, ContactTruth, Obstacle, SimRobot};
+use touchfit_sim::{ArmBody, ContactTruth, Obstacle, SimWorld};
 
 /// How the hand withdraws and when A counts as at rest. Chosen before looking at any
 /// outcome; the defaults' reasons are on each field.
@@ -157,12 +156,13 @@ fn withdraw_joints(model: &ArmModel, q0: &Joints, target: &Pose) -> Joints {
 /// Releases A, withdraws the hand and waits for A to come to rest (see [`ReleaseOptions`]).
 pub fn release_and_settle(
     task: &Task,
-    sim: &mut SimRobot,
+    sim: &mut dyn SimWorld,
     opts: &ReleaseOptions,
 ) -> Result<Settled, LabError> {
     let dt = sim.period();
     let start = sim.state();
-    sim.release_held()?;
+    sim.release_held()
+        .map_err(|e| LabError::Release(e.to_string()))?;
     let x_we0 = fk(&task.arm, &start.q);
     let back = x_we0.rotation * Vector3::z() * (-opts.withdraw_back_m);
     let target = Pose::from_parts(

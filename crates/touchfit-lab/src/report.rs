@@ -62,6 +62,8 @@ pub struct RunReport {
     pub wall_time_s: f64,
     /// The plant profile's name (`ideal`, `realistic` or a plant file's `name`).
     pub plant: String,
+    /// The physics engine that simulated the run (`rapier`, `mujoco`).
+    pub engine: String,
     /// The plant's drawn values (absent for the ideal plant).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub plant_draw: Option<PlantDraw>,

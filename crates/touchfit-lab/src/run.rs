@@ -4,6 +4,7 @@
 //! The executor receives the [`Task`] and a [`Robot`](touchfit::robot::Robot) only; the
 //! [`Truth`] goes to the scene and to scoring.
 
+use crate::engine::EngineRef;
 use crate::logs::{LogWriter, TruthWriter};
 use crate::release::{release_and_settle, ReleaseOptions, Settled};
 use crate::report::{row_major, EstimateReport, RunReport, StepReport, REPORT_SCHEMA_VERSION};
@@ -17,7 +18,7 @@ use touchfit::math::Pose;
 use touchfit::task::{
     execute, preflight, ExecEvent, ExecFailure, ExecOptions, Execution, Task, Truth,
 };
-use touchfit_sim::{JointStopHit, PlantDraw, PlantProfile, SimRobot};
+use touchfit_sim::{JointStopHit, PlantDraw, PlantProfile, SimWorld};
 
 /// Options of one run.
 #[derive(Debug, Clone, Default)]
@@ -33,6 +34,8 @@ pub struct RunOptions {
     /// The simulated plant (default: the ideal plant); a realistic one is drawn from the
     /// run's seed (see [`plant_seed`](crate::scene::plant_seed)).
     pub plant: PlantProfile,
+    /// The physics engine (default: rapier).
+    pub engine: EngineRef,
 }
 
 /// Why a run did not seat, as data.
@@ -177,7 +180,7 @@ pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, 
     preflight(task).map_err(|failure| LabError::preflight(&task.name, failure))?;
     let x_wb_true = opts.x_wb_true.unwrap_or(truth.x_wb);
     let (scene, x_aac) = scene_for(task, truth, &x_wb_true, opts.seed, &opts.plant);
-    let sim = SimRobot::new(&scene)?;
+    let sim = opts.engine.world(&scene)?;
     let (mut truth_w, log) = open_logs(opts.logs.as_ref(), &task.name)?;
     let mut robot = Scored::new(sim, truth_w.as_mut().map(|w| (w, x_aac, x_wb_true)));
     let mut rec = Recorder {
@@ -199,7 +202,7 @@ pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, 
         stop_hits: robot.sim.joint_stop_hits().to_vec(),
     };
     let t = robot.sim.truth();
-    let settled = settle(task, &execution, &mut robot.sim)?;
+    let settled = settle(task, &execution, robot.sim.as_mut())?;
     drop(robot);
     let Recorder {
         log,
@@ -304,7 +307,7 @@ fn arm_contact(task: &Task, first: &FirstContacts) -> Option<RunFailure> {
 fn settle(
     task: &Task,
     execution: &Execution,
-    sim: &mut SimRobot,
+    sim: &mut dyn SimWorld,
 ) -> Result<Option<Settled>, LabError> {
     if task.goal.is_none() || matches!(execution.failure, Some(ExecFailure::Robot { .. })) {
         return Ok(None);
@@ -424,6 +427,7 @@ fn report(
         sim_time_s: execution.end_time,
         wall_time_s: measured.wall_s,
         plant: opts.plant.name().to_string(),
+        engine: opts.engine.name().to_string(),
         plant_draw: measured.plant.clone(),
         joint_stop_hits: measured.stop_hits.clone(),
     }

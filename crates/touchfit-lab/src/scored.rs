@@ -7,7 +7,7 @@ use nalgebra::{Point3, Vector3};
 use serde::Serialize;
 use touchfit::math::{Joints, Pose};
 use touchfit::robot::{Robot, RobotError, RobotState};
-use touchfit_sim::{ArmBody, ContactTruth, Obstacle, SimRobot, SimTruth};
+use touchfit_sim::{ArmBody, ContactTruth, Obstacle, SimTruth, SimWorld};
 
 /// The kind of a contact in the simulator's truth.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -60,8 +60,8 @@ pub const TRUTH_EVERY: usize = 10;
 
 /// The simulator wrapped for scoring. The executor sees it as a plain [`Robot`].
 pub struct Scored<'w> {
-    /// The simulator.
-    pub sim: SimRobot,
+    /// The simulated world (any engine's).
+    pub sim: Box<dyn SimWorld>,
     /// Largest contact force between the parts so far (N).
     pub peak_force: f64,
     first: [Option<f64>; 5],
@@ -89,7 +89,10 @@ impl<'w> Scored<'w> {
     /// Wraps `sim`; with `truth_log`, writes truth.csv rows every [`TRUTH_EVERY`] periods with
     /// A (its centroid frame `x_aac` taken back to A's frame) in B's true frame `x_wb`.
     #[must_use]
-    pub fn new(sim: SimRobot, truth_log: Option<(&'w mut TruthWriter, Pose, Pose)>) -> Self {
+    pub fn new(
+        sim: Box<dyn SimWorld>,
+        truth_log: Option<(&'w mut TruthWriter, Pose, Pose)>,
+    ) -> Self {
         Scored {
             sim,
             peak_force: 0.0,

@@ -70,7 +70,7 @@ fn the_demo_reproduces_the_reference_record() {
     let (task, truth) = (loaded.task, loaded.truth.unwrap());
     // Both plants, as `touchfit demo` runs them: same seed, same result under each.
     let plants = [PlantProfile::Ideal, PlantProfile::realistic()];
-    let rows = run_demo(&task, &truth, truth.seed, None, &plants).unwrap();
+    let rows = run_demo(&task, &truth, truth.seed, None, &plants, &[]).unwrap();
     let got = serde_json::to_value(demo_record(&task, truth.seed, &rows, 0.0)).unwrap();
     let want: Value = serde_json::from_str(
         &std::fs::read_to_string(root.join("tests/reference/demo.json")).unwrap(),

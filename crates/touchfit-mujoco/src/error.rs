@@ -30,4 +30,7 @@ pub enum MujocoError {
         /// Its name.
         name: String,
     },
+    /// The held part cannot be released.
+    #[error("release of the held part: {0}")]
+    Release(String),
 }

@@ -19,3 +19,27 @@ mod robot;
 pub use error::MujocoError;
 #[cfg(feature = "engine")]
 pub use robot::MujocoRobot;
+
+/// MuJoCo as a [`touchfit_lab::Engine`]: `touchfit run|demo|sweep --engine mujoco`, or
+/// `RunOptions { engine: EngineRef::new(Mujoco), .. }` in a library caller's code.
+#[cfg(feature = "engine")]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Mujoco;
+
+#[cfg(feature = "engine")]
+impl touchfit_lab::Engine for Mujoco {
+    fn name(&self) -> &'static str {
+        "mujoco"
+    }
+    fn world(
+        &self,
+        scene: &touchfit_sim::Scene,
+    ) -> Result<Box<dyn touchfit_sim::SimWorld>, touchfit_lab::LabError> {
+        MujocoRobot::new(scene)
+            .map(|r| Box::new(r) as Box<dyn touchfit_sim::SimWorld>)
+            .map_err(|e| touchfit_lab::LabError::Engine {
+                engine: "mujoco",
+                message: e.to_string(),
+            })
+    }
+}

@@ -18,6 +18,11 @@
 //! - Contacts only between the arm's side (links, A) and the obstacles' side (B, table), by
 //!   contype/conaffinity bits, as the rapier backend turns self-contacts off.
 //!
+//! After A's release ([`released_mjcf`]) the same world has A as a free body (MuJoCo's
+//! `freejoint`) with the mass properties every engine gives it
+//! ([`touchfit_sim::ReleasedBody`]), colliding with the links, B and the table, and link 7
+//! without A's mass.
+//!
 //! Mesh vertices are written in the body frame they belong to (the world for B, link 7 for A)
 //! and the mesh geoms carry no pose, so MuJoCo's re-centring of meshes on their inertial frame
 //! cannot move them.
@@ -27,7 +32,7 @@ use nalgebra::{Matrix3, Point3, UnitQuaternion, Vector3};
 use std::fmt::Write as _;
 use touchfit::kinematics::dh_transform;
 use touchfit::math::{Pose, DOF};
-use touchfit_sim::{ArmBody, Obstacle, PartShape, Scene};
+use touchfit_sim::{ArmBody, Obstacle, PartShape, ReleasedBody, Scene};
 
 /// An MJCF document and what each of its collision geoms is.
 #[derive(Debug, Clone, PartialEq)]
@@ -47,6 +52,9 @@ pub enum GeomOwner {
     Arm(ArmBody),
     /// A fixed part or the table.
     Obstacle(Obstacle),
+    /// The held part after its release: the arm's side against the obstacles, an obstacle
+    /// ([`Obstacle::Held`]) against the links.
+    Released,
 }
 
 /// Contact softness of every geom: MuJoCo's time constant may not be below two physics steps
@@ -65,10 +73,32 @@ fn period_step(scene: &Scene) -> f64 {
 /// Collision bits: arm geoms collide with obstacle geoms only.
 const ARM_BITS: &str = r#"contype="1" conaffinity="0""#;
 const OBSTACLE_BITS: &str = r#"contype="0" conaffinity="1""#;
+/// The released part collides with both sides.
+const RELEASED_BITS: &str = r#"contype="1" conaffinity="1""#;
+
+/// Where the held part is in the document.
+#[derive(Clone, Copy)]
+enum HeldAs<'a> {
+    /// On link 7 at `x_ea`, its mass in link 7's.
+    OnLink7,
+    /// A free body at this world pose, with these mass properties.
+    Free(&'a Pose, &'a ReleasedBody),
+}
 
 /// Builds the MJCF of `scene`'s physical world (under a plant draw, the drawn arm and grasp:
 /// [`Scene::physical`]).
 pub fn scene_mjcf(scene: &Scene) -> Result<Mjcf, MujocoError> {
+    document(scene, HeldAs::OnLink7)
+}
+
+/// The MJCF of `scene`'s physical world after the release of the held part: A a free body
+/// named `released` (joint `released`) at the world pose `x_wa`, with the mass properties
+/// `body` in A's frame; link 7 without A's mass.
+pub fn released_mjcf(scene: &Scene, x_wa: &Pose, body: &ReleasedBody) -> Result<Mjcf, MujocoError> {
+    document(scene, HeldAs::Free(x_wa, body))
+}
+
+fn document(scene: &Scene, held: HeldAs<'_>) -> Result<Mjcf, MujocoError> {
     let scene = scene.physical();
     check(&scene)?;
     let period = 1.0 / scene.arm.control.control_rate_hz;
@@ -91,8 +121,11 @@ pub fn scene_mjcf(scene: &Scene) -> Result<Mjcf, MujocoError> {
         num(scene.friction),
         num(2.0 * dt)
     );
-    let body = arm_xml(&scene, &mut w)?;
-    let world = world_geoms(&scene, &mut w)?;
+    let body = arm_xml(&scene, &mut w, held)?;
+    let mut world = world_geoms(&scene, &mut w)?;
+    if let (HeldAs::Free(x_wa, b), Some(h)) = (held, &scene.held) {
+        released_body(&mut w, &mut world, x_wa, b, &h.shape)?;
+    }
     let _ = writeln!(w.xml, "  <asset>\n{}  </asset>", w.assets);
     let _ = writeln!(w.xml, "  <worldbody>\n{world}{body}  </worldbody>");
     let _ = writeln!(w.xml, "</mujoco>");
@@ -117,6 +150,7 @@ impl Writer {
         let bits = match owner {
             GeomOwner::Arm(_) => ARM_BITS,
             GeomOwner::Obstacle(_) => OBSTACLE_BITS,
+            GeomOwner::Released => RELEASED_BITS,
         };
         let _ = writeln!(out, r#"{:indent$}<geom name="{name}" {attrs} {bits}/>"#, "");
         self.geoms.push((name.to_string(), owner));
@@ -275,7 +309,7 @@ pub fn body_of_link(scene: &Scene, i: usize) -> (Pose, Vector3<f64>, Vector3<f64
 }
 
 /// The arm's nested bodies, link 1 outermost.
-fn arm_xml(scene: &Scene, w: &mut Writer) -> Result<String, MujocoError> {
+fn arm_xml(scene: &Scene, w: &mut Writer, held: HeldAs<'_>) -> Result<String, MujocoError> {
     let mut out = String::new();
     for i in 0..DOF {
         let ind = 4 + 2 * i;
@@ -287,7 +321,10 @@ fn arm_xml(scene: &Scene, w: &mut Writer) -> Result<String, MujocoError> {
             i + 1,
             pose_attrs(&body)
         );
-        let (mass, com, inertia) = link_inertial(scene, i);
+        let (mass, com, inertia) = match held {
+            HeldAs::OnLink7 => link_inertial(scene, i),
+            HeldAs::Free(..) => bare_inertial(scene, i),
+        };
         let _ = writeln!(
             out,
             r#"{:ind$}  <inertial pos="{}" mass="{}" fullinertia="{} {} {} {} {} {}"/>"#,
@@ -308,7 +345,7 @@ fn arm_xml(scene: &Scene, w: &mut Writer) -> Result<String, MujocoError> {
             joint_xml(scene, i, &axis, &anchor)
         );
         link_geom(scene, i, w, &mut out, ind + 2);
-        if i == DOF - 1 {
+        if i == DOF - 1 && matches!(held, HeldAs::OnLink7) {
             if let Some(h) = &scene.held {
                 w.shape(
                     &mut out,
@@ -383,6 +420,47 @@ pub fn link_inertial(scene: &Scene, i: usize) -> (f64, Vector3<f64>, Matrix3<f64
         (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * mass
     };
     (m, c, i1 + shift(c1 - c, m1) + shift(at - c, h.mass))
+}
+
+/// Link i's own mass, centre of mass and inertia (nothing held).
+fn bare_inertial(scene: &Scene, i: usize) -> (f64, Vector3<f64>, Matrix3<f64>) {
+    let l = &scene.arm.links[i];
+    (l.mass, l.com, l.inertia)
+}
+
+/// The released part: a free body at `x_wa` with `b`'s mass properties and A's geoms.
+fn released_body(
+    w: &mut Writer,
+    out: &mut String,
+    x_wa: &Pose,
+    b: &ReleasedBody,
+    shape: &PartShape,
+) -> Result<(), MujocoError> {
+    let i = &b.inertia_a;
+    let _ = writeln!(out, r#"    <body name="released" {}>"#, pose_attrs(x_wa));
+    let _ = writeln!(out, r#"      <freejoint name="released"/>"#);
+    let _ = writeln!(
+        out,
+        r#"      <inertial pos="{}" mass="{}" fullinertia="{} {} {} {} {} {}"/>"#,
+        vec3(&b.com_a),
+        num(b.mass),
+        num(i[(0, 0)]),
+        num(i[(1, 1)]),
+        num(i[(2, 2)]),
+        num(i[(0, 1)]),
+        num(i[(0, 2)]),
+        num(i[(1, 2)])
+    );
+    w.shape(
+        out,
+        6,
+        "held",
+        GeomOwner::Released,
+        shape,
+        &Pose::identity(),
+    )?;
+    let _ = writeln!(out, "    </body>");
+    Ok(())
 }
 
 /// Link i's collider, as the rapier backend builds it (none for a zero radius).

@@ -1,16 +1,21 @@
 //! The simulated WAM in MuJoCo: the scene's MJCF compiled and stepped, joint torques applied
-//! as generalised forces each control period, encoder readings out.
+//! as generalised forces each control period, encoder readings out. The release of A swaps in
+//! the world's second document ([`released_mjcf`]), A a free body there, and carries the
+//! arm's state over.
 
 use crate::error::MujocoError;
-use crate::mjcf::{scene_mjcf, GeomOwner};
+use crate::mjcf::{released_mjcf, scene_mjcf, GeomOwner, Mjcf};
 use mujoco_rs::prelude::{MjData, MjModel};
+use mujoco_rs::wrappers::mj_data::MjtWarning;
 use mujoco_rs::wrappers::mj_model::MjtObjBase;
 use nalgebra::{Quaternion, Translation3, UnitQuaternion, Vector3};
 use touchfit::math::{Joints, Pose, DOF};
 use touchfit::robot::{check_torques, Robot, RobotError, RobotState};
 use touchfit_sim::stops::StopRecorder;
-use touchfit_sim::JointStopHit;
-use touchfit_sim::{ContactTruth, Encoders, PlantDraw, Scene, SimTruth};
+use touchfit_sim::{ArmBody, JointStopHit, Obstacle};
+use touchfit_sim::{
+    ContactTruth, Encoders, PlantDraw, ReleasedBody, Scene, SimTruth, SimWorld, WorldError,
+};
 
 /// The arm and its world in MuJoCo. Implements [`Robot`]: the executor sees only sensed
 /// joints. Ground truth for scoring is [`MujocoRobot::truth`], as from the rapier backend.
@@ -19,14 +24,14 @@ pub struct MujocoRobot {
     /// A copy of the model whose joint friction is set for the next step, then swapped in
     /// (the binding changes a live model's numbers only through unsafe code).
     spare: Option<Box<MjModel>>,
-    /// Body ids of links 1..7.
-    links: [usize; DOF],
-    /// qpos and qvel addresses of joints 1..7.
-    qpos: [usize; DOF],
-    dofs: [usize; DOF],
-    /// Each geom id's owner.
-    owners: Vec<Option<GeomOwner>>,
+    ids: Ids,
+    /// The scene, for the document after the release.
+    scene: Scene,
     held_x_ea: Option<Pose>,
+    /// After the release: the free body's mass properties.
+    released: Option<ReleasedBody>,
+    /// MuJoCo's count of bad accelerations (it resets the state on one) before this tick.
+    bad_qacc: i32,
     parts: Vec<(String, Pose)>,
     period: f64,
     substeps: usize,
@@ -53,43 +58,23 @@ impl MujocoRobot {
     /// part, the fixed parts at their true poses and the table.
     pub fn new(scene: &Scene) -> Result<MujocoRobot, MujocoError> {
         let mjcf = scene_mjcf(scene)?;
-        let model =
-            MjModel::from_xml_string(&mjcf.xml).map_err(|e| MujocoError::Compile(e.to_string()))?;
-        let id = |kind: MjtObjBase, label: &'static str, name: &str| {
-            model.name_to_id(kind, name).ok_or(MujocoError::Missing {
-                kind: label,
-                name: name.to_string(),
-            })
-        };
-        let mut links = [0; DOF];
-        let mut qpos = [0; DOF];
-        let mut dofs = [0; DOF];
-        for i in 0..DOF {
-            links[i] = id(MjtObjBase::mjOBJ_BODY, "body", &format!("link{}", i + 1))?;
-            let j = id(MjtObjBase::mjOBJ_JOINT, "joint", &format!("joint{}", i + 1))?;
-            qpos[i] = model.jnt_qposadr()[j] as usize;
-            dofs[i] = model.jnt_dofadr()[j] as usize;
-        }
-        let mut owners = vec![None; model.ngeom() as usize];
-        for (name, owner) in &mjcf.geoms {
-            owners[id(MjtObjBase::mjOBJ_GEOM, "geom", name)?] = Some(*owner);
-        }
+        let (model, ids) = compile(&mjcf, false)?;
         let physical = scene.physical();
         let plant = scene.plant.clone();
         let spare = plant.as_ref().map(|_| Box::new(model.clone()));
         let mut data = MjData::new(Box::new(model));
         for i in 0..DOF {
-            data.qpos_mut()[qpos[i]] = scene.q0[i];
+            data.qpos_mut()[ids.qpos[i]] = scene.q0[i];
         }
         data.forward();
         let period = mjcf.period;
         let mut robot = MujocoRobot {
             data,
             spare,
-            links,
-            qpos,
-            dofs,
-            owners,
+            ids,
+            scene: scene.clone(),
+            released: None,
+            bad_qacc: 0,
             held_x_ea: physical.held.as_ref().map(|h| h.x_ea),
             parts: scene
                 .parts
@@ -124,8 +109,8 @@ impl MujocoRobot {
     fn true_joints(&self) -> (Joints, Joints) {
         let (qp, qv) = (self.data.qpos(), self.data.qvel());
         (
-            Joints::from_fn(|i, _| qp[self.qpos[i]]),
-            Joints::from_fn(|i, _| qv[self.dofs[i]]),
+            Joints::from_fn(|i, _| qp[self.ids.qpos[i]]),
+            Joints::from_fn(|i, _| qv[self.ids.dofs[i]]),
         )
     }
 
@@ -147,7 +132,7 @@ impl MujocoRobot {
         let (_, qd) = self.true_joints();
         let loss = spare.dof_frictionloss_mut();
         for i in 0..DOF {
-            loss[self.dofs[i]] = d.friction.dry_bound(i, qd[i]);
+            loss[self.ids.dofs[i]] = d.friction.dry_bound(i, qd[i]);
         }
         let old = self.data.swap_model(spare);
         self.spare = Some(old);
@@ -170,21 +155,26 @@ impl MujocoRobot {
     pub fn truth(&self) -> SimTruth {
         let (q, qd) = self.true_joints();
         let (xpos, xquat) = (self.data.xpos(), self.data.xquat());
-        let link_poses: [Pose; DOF] = std::array::from_fn(|i| {
-            let (p, r) = (xpos[self.links[i]], xquat[self.links[i]]);
+        let pose = |b: usize| {
+            let (p, r) = (xpos[b], xquat[b]);
             Pose::from_parts(
                 Translation3::new(p[0], p[1], p[2]),
                 UnitQuaternion::from_quaternion(Quaternion::new(r[0], r[1], r[2], r[3])),
             )
-        });
+        };
+        let link_poses: [Pose; DOF] = std::array::from_fn(|i| pose(self.ids.links[i]));
         let x_we = link_poses[DOF - 1];
+        let x_wa = match self.ids.released {
+            Some((body, _, _)) => Some(pose(body)),
+            None => self.held_x_ea.map(|x_ea| x_we * x_ea),
+        };
         SimTruth {
             time: self.ticks as f64 * self.period,
             q,
             qd,
             link_poses,
             x_we,
-            x_wa: self.held_x_ea.map(|x_ea| x_we * x_ea),
+            x_wa,
             parts: self.parts.clone(),
             contacts: self.contacts(),
         }
@@ -199,14 +189,20 @@ impl MujocoRobot {
             let owner = |g: i32| {
                 usize::try_from(g)
                     .ok()
-                    .and_then(|g| self.owners.get(g).copied().flatten())
+                    .and_then(|g| self.ids.owners.get(g).copied().flatten())
             };
             let (Some(o1), Some(o2)) = (owner(c.geom1), owner(c.geom2)) else {
                 continue;
             };
+            // The released part is the arm's side against an obstacle and an obstacle
+            // against a link.
             let (arm, obstacle, arm_is_1) = match (o1, o2) {
                 (GeomOwner::Arm(a), GeomOwner::Obstacle(b)) => (a, b, true),
                 (GeomOwner::Obstacle(b), GeomOwner::Arm(a)) => (a, b, false),
+                (GeomOwner::Released, GeomOwner::Obstacle(b)) => (ArmBody::Held, b, true),
+                (GeomOwner::Obstacle(b), GeomOwner::Released) => (ArmBody::Held, b, false),
+                (GeomOwner::Arm(a), GeomOwner::Released) => (a, Obstacle::Held, true),
+                (GeomOwner::Released, GeomOwner::Arm(a)) => (a, Obstacle::Held, false),
                 _ => continue,
             };
             let f = self.data.contact_force(k);
@@ -247,11 +243,23 @@ impl Robot for MujocoRobot {
             self.set_joint_friction();
             let f = self.data.qfrc_applied_mut();
             for i in 0..DOF {
-                f[self.dofs[i]] = tau[i];
+                f[self.ids.dofs[i]] = tau[i];
             }
             self.data.step();
         }
         self.ticks += 1;
+        // On a bad acceleration MuJoCo resets the state to the model's reference
+        // configuration and carries on: that is a divergence, not a motion.
+        let bad = self.data.warning()[MjtWarning::mjWARN_BADQACC as usize].number;
+        if bad > self.bad_qacc {
+            self.bad_qacc = bad;
+            return Err(RobotError::Failure {
+                time: self.ticks as f64 * self.period,
+                message: "the physics diverged: MuJoCo found a bad acceleration and reset the \
+                          state"
+                    .into(),
+            });
+        }
         let (q, qd) = self.true_joints();
         if let Some(i) = (0..DOF).find(|&i| !q[i].is_finite() || !qd[i].is_finite()) {
             return Err(RobotError::Failure {
@@ -262,5 +270,154 @@ impl Robot for MujocoRobot {
         self.record_stops();
         self.sensed = self.encoders.read(self.ticks, &q, &qd);
         Ok(self.sensed)
+    }
+}
+
+/// Ids and addresses in a compiled model.
+struct Ids {
+    /// Body ids of links 1..7.
+    links: [usize; DOF],
+    /// qpos and qvel addresses of joints 1..7.
+    qpos: [usize; DOF],
+    dofs: [usize; DOF],
+    /// Each geom id's owner.
+    owners: Vec<Option<GeomOwner>>,
+    /// The released part's body id and its free joint's qpos and qvel addresses (after the
+    /// release).
+    released: Option<(usize, usize, usize)>,
+}
+
+/// Compiles `mjcf` and finds the ids the robot needs (with `released`, the free body too).
+fn compile(mjcf: &Mjcf, released: bool) -> Result<(MjModel, Ids), MujocoError> {
+    let model =
+        MjModel::from_xml_string(&mjcf.xml).map_err(|e| MujocoError::Compile(e.to_string()))?;
+    let id = |kind: MjtObjBase, label: &'static str, name: &str| {
+        model.name_to_id(kind, name).ok_or(MujocoError::Missing {
+            kind: label,
+            name: name.to_string(),
+        })
+    };
+    let mut links = [0; DOF];
+    let mut qpos = [0; DOF];
+    let mut dofs = [0; DOF];
+    for i in 0..DOF {
+        links[i] = id(MjtObjBase::mjOBJ_BODY, "body", &format!("link{}", i + 1))?;
+        let j = id(MjtObjBase::mjOBJ_JOINT, "joint", &format!("joint{}", i + 1))?;
+        qpos[i] = model.jnt_qposadr()[j] as usize;
+        dofs[i] = model.jnt_dofadr()[j] as usize;
+    }
+    let mut owners = vec![None; model.ngeom() as usize];
+    for (name, owner) in &mjcf.geoms {
+        owners[id(MjtObjBase::mjOBJ_GEOM, "geom", name)?] = Some(*owner);
+    }
+    let released = if released {
+        let body = id(MjtObjBase::mjOBJ_BODY, "body", "released")?;
+        let joint = id(MjtObjBase::mjOBJ_JOINT, "joint", "released")?;
+        let (qadr, vadr) = (model.jnt_qposadr()[joint], model.jnt_dofadr()[joint]);
+        Some((body, qadr as usize, vadr as usize))
+    } else {
+        None
+    };
+    let ids = Ids {
+        links,
+        qpos,
+        dofs,
+        owners,
+        released,
+    };
+    Ok((model, ids))
+}
+
+impl MujocoRobot {
+    /// Lets go of the held part (see [`SimWorld::release_held`]): the world's document after
+    /// the release is compiled, the arm's joint state carried over, and A placed as a free
+    /// body where it is, with the velocity of link 7 at that place.
+    pub fn release_held(&mut self) -> Result<(), MujocoError> {
+        let refuse = |reason: &str| MujocoError::Release(reason.to_string());
+        let Some(x_ea) = self.held_x_ea else {
+            return Err(refuse("nothing is held: there is no part to release"));
+        };
+        if self.released.is_some() {
+            return Err(refuse("the held part was released already"));
+        }
+        let body = ReleasedBody::of(&self.scene)
+            .map_err(|e| refuse(&e.to_string()))?
+            .ok_or_else(|| refuse("nothing is held: there is no part to release"))?;
+        // Link 7's velocity now: its frame origin's (world) and its angular velocity.
+        self.data.forward();
+        let link7 = self.ids.links[DOF - 1];
+        let v = self
+            .data
+            .object_velocity(MjtObjBase::mjOBJ_XBODY, link7, false);
+        let (w7, v7) = (
+            Vector3::new(v[0], v[1], v[2]),
+            Vector3::new(v[3], v[4], v[5]),
+        );
+        let truth = self.truth();
+        let x_wa = truth.x_we * x_ea;
+        let (q, qd) = self.true_joints();
+        let mjcf = released_mjcf(&self.scene, &x_wa, &body)?;
+        let (model, ids) = compile(&mjcf, true)?;
+        let spare = self.plant.as_ref().map(|_| Box::new(model.clone()));
+        let mut data = MjData::new(Box::new(model));
+        for i in 0..DOF {
+            data.qpos_mut()[ids.qpos[i]] = q[i];
+            data.qvel_mut()[ids.dofs[i]] = qd[i];
+        }
+        let (_, adr, dof) = ids.released.expect("compiled with the released body");
+        let p = x_wa.translation.vector;
+        let r = x_wa.rotation.quaternion();
+        data.qpos_mut()[adr..adr + 7].copy_from_slice(&[p.x, p.y, p.z, r.w, r.i, r.j, r.k]);
+        // A free joint's velocity: its frame origin's, in the world, then the angular
+        // velocity in the body's own axes.
+        let v_a = v7 + w7.cross(&(p - truth.x_we.translation.vector));
+        let w_a = x_wa.rotation.inverse() * w7;
+        data.qvel_mut()[dof..dof + 6].copy_from_slice(&[v_a.x, v_a.y, v_a.z, w_a.x, w_a.y, w_a.z]);
+        data.forward();
+        self.data = data;
+        self.spare = spare;
+        self.ids = ids;
+        self.released = Some(body);
+        self.bad_qacc = 0;
+        Ok(())
+    }
+
+    /// The released part's linear velocity at its centre of mass and its angular velocity,
+    /// in the world (see [`SimWorld::released_velocity`]).
+    #[must_use]
+    pub fn released_velocity(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let ((_, adr, dof), b) = (self.ids.released?, self.released.as_ref()?);
+        // From the state itself (the bodies' velocities lag it by a physics step).
+        let (qp, qv) = (self.data.qpos(), self.data.qvel());
+        let r = UnitQuaternion::from_quaternion(Quaternion::new(
+            qp[adr + 3],
+            qp[adr + 4],
+            qp[adr + 5],
+            qp[adr + 6],
+        ));
+        let v0 = Vector3::new(qv[dof], qv[dof + 1], qv[dof + 2]);
+        let w = r * Vector3::new(qv[dof + 3], qv[dof + 4], qv[dof + 5]);
+        Some((v0 + w.cross(&(r * b.com_a)), w))
+    }
+}
+
+impl SimWorld for MujocoRobot {
+    fn engine(&self) -> &'static str {
+        "mujoco"
+    }
+    fn truth(&self) -> SimTruth {
+        MujocoRobot::truth(self)
+    }
+    fn plant(&self) -> Option<&PlantDraw> {
+        MujocoRobot::plant(self)
+    }
+    fn joint_stop_hits(&self) -> &[JointStopHit] {
+        MujocoRobot::joint_stop_hits(self)
+    }
+    fn release_held(&mut self) -> Result<(), WorldError> {
+        MujocoRobot::release_held(self).map_err(Into::into)
+    }
+    fn released_velocity(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        MujocoRobot::released_velocity(self)
     }
 }

@@ -547,3 +547,37 @@ fn set_up_multibody(world: &mut PhysicsWorld, bodies: &[RigidBodyHandle; DOF + 1
     mb.forward_kinematics(&world.bodies, false);
     mb.update_rigid_bodies(&mut world.bodies, true);
 }
+
+/// The held part of `scene` (its physical scene) as a free body, in A's frame: the shape's
+/// mass properties at unit density scaled to the part's mass, the plant's centre-of-mass
+/// offset added, exactly as [`SimRobot::release_held`](crate::SimRobot::release_held) gives
+/// them to the released body.
+pub(crate) fn released_mass(scene: &Scene) -> Result<Option<crate::world::ReleasedBody>, SimError> {
+    let Some(h) = &scene.held else {
+        return Ok(None);
+    };
+    if !(h.mass > 0.0 && h.mass.is_finite()) {
+        return Err(SimError::BadSetting {
+            name: "held.mass".into(),
+            value: h.mass,
+            reason: "must be positive for the part to be released as a free body".into(),
+        });
+    }
+    let c = collider_for(&h.shape, &h.name, &Pose::identity(), 0.0)?.build();
+    let mut props = c.shape().mass_properties(1.0).transform_by(c.position());
+    props.set_mass(h.mass, true);
+    if let Some(d) = &scene.plant {
+        props.local_com += vec_to_g(&Vector3::from(d.held_com_offset_m));
+    }
+    let m = props.reconstruct_inertia_matrix();
+    let col = |v: DVec3| Vector3::new(v.x, v.y, v.z);
+    Ok(Some(crate::world::ReleasedBody {
+        mass: h.mass,
+        com_a: col(props.local_com),
+        inertia_a: ::nalgebra::Matrix3::from_columns(&[
+            col(m.x_axis),
+            col(m.y_axis),
+            col(m.z_axis),
+        ]),
+    }))
+}

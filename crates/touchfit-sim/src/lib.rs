@@ -34,6 +34,7 @@ mod robot;
 mod scene;
 pub mod stops;
 mod truth;
+mod world;
 
 pub use encoders::Encoders;
 pub use error::SimError;
@@ -44,3 +45,4 @@ pub use scene::{
     SensorModel, Table,
 };
 pub use truth::{ArmBody, ContactTruth, Obstacle, SimTruth};
+pub use world::{ReleasedBody, SimWorld, WorldError};

@@ -75,3 +75,62 @@ fn a_release_needs_a_held_part_with_mass() {
         .to_string();
     assert!(e.contains("nothing is held"), "{e}");
 }
+
+#[test]
+fn the_released_body_has_the_shapes_analytic_inertia() {
+    use touchfit::math::Pose;
+    use touchfit_sim::{PartShape, PlantProfile, ReleasedBody};
+    // A solid cylinder along A's z: m r^2 / 2 about its axis, m (3 r^2 + l^2) / 12 across.
+    let s = scene_with_peg(0.3);
+    let b = ReleasedBody::of(&s).unwrap().unwrap();
+    let (r, l) = (common::PEG_RADIUS, common::PEG_LENGTH);
+    assert_eq!(b.mass, 0.3);
+    assert!(b.com_a.norm() < 1e-12, "{:?}", b.com_a);
+    let across = 0.3 * (3.0 * r * r + l * l) / 12.0;
+    let want = nalgebra::Matrix3::from_diagonal(&Vector3::new(across, across, 0.3 * r * r / 2.0));
+    assert!(
+        (b.inertia_a - want).norm() < 1e-12 * want.norm().max(1.0),
+        "{}",
+        b.inertia_a
+    );
+    // Two equal boxes 2 cm either side of A's y axis: centroid on the axis, and the parallel
+    // axis theorem across them.
+    let (hx, hy, hz) = (0.01, 0.02, 0.03);
+    let piece = |x: f64| {
+        (
+            Pose::translation(x, 0.0, 0.0),
+            PartShape::Cuboid {
+                half_extents: [hx, hy, hz],
+            },
+        )
+    };
+    let mut two = s.clone();
+    two.held.as_mut().unwrap().shape = PartShape::Compound {
+        pieces: vec![piece(-0.02), piece(0.02)],
+    };
+    let b = ReleasedBody::of(&two).unwrap().unwrap();
+    let box_i = |a: f64, c: f64| 0.15 * 4.0 * (a * a + c * c) / 12.0;
+    let want = nalgebra::Matrix3::from_diagonal(&Vector3::new(
+        2.0 * box_i(hy, hz),
+        2.0 * (box_i(hx, hz) + 0.15 * 0.02 * 0.02),
+        2.0 * (box_i(hx, hy) + 0.15 * 0.02 * 0.02),
+    ));
+    assert!(b.com_a.norm() < 1e-12, "{:?}", b.com_a);
+    assert!(
+        (b.inertia_a - want).norm() < 1e-12,
+        "{} against {want}",
+        b.inertia_a
+    );
+    // A realistic plant's draw moves the centre of mass by its offset and scales the mass.
+    let mut drawn = s.clone();
+    drawn.plant = Some(PlantProfile::realistic().draw(7).unwrap());
+    let d = drawn.plant.clone().unwrap();
+    let b = ReleasedBody::of(&drawn).unwrap().unwrap();
+    assert!((b.com_a - Vector3::from(d.held_com_offset_m)).norm() < 1e-12);
+    assert!((b.mass - 0.3 * d.held_mass_scale).abs() < 1e-15);
+    // No mass, no free body.
+    let e = ReleasedBody::of(&scene_with_peg(0.0))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("held.mass"), "{e}");
+}

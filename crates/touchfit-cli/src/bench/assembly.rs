@@ -38,6 +38,7 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
                 x_wb_true: None,
                 logs: None,
                 plant: Default::default(),
+                engine: Default::default(),
             };
             let Ok(o) = touchfit_lab::run(&task, &truth, &opts) else {
                 return rows;

@@ -2,7 +2,9 @@
 //! seconds per wall second) and physics steps per second, in free space, sliding on a
 //! block face (1 and 2 physics substeps per tick, 1 and 4 solver iterations), and with the
 //! peg's end sliding in a compound cradle's groove. Each tick includes the controller (RNEA
-//! gravity model, PID) and one ground-truth contact read, as a scoring run would.
+//! gravity model, PID) and one ground-truth contact read, as a scoring run would. A binary
+//! built with MuJoCo (`--features mujoco`) adds MuJoCo's rows for the same scenes, run in the
+//! same loop (`(mujoco)` in the row name; rapier's rows keep their names).
 
 use super::BenchRow;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -13,9 +15,8 @@ use touchfit::{
     kinematics::WamIk,
     math::{Joints, Pose},
     model::ArmModel,
-    robot::Robot,
 };
-use touchfit_sim::{FixedPart, HeldPart, PartShape, Scene, SimRobot};
+use touchfit_sim::{FixedPart, HeldPart, PartShape, Scene, SimRobot, SimWorld};
 
 const FACE_Z: f64 = -0.25;
 const PEG: f64 = 0.10;
@@ -135,8 +136,8 @@ fn cases() -> Vec<Case> {
 }
 
 /// Runs `ticks` control ticks; returns (wall seconds, ticks with the held part in contact).
-fn run_case(c: &Case, ticks: usize) -> (f64, usize) {
-    let mut sim = SimRobot::new(&c.scene).expect("bench scenes are valid");
+fn run_case(c: &Case, ticks: usize, engine: Engine) -> (f64, usize) {
+    let mut sim = engine.world(&c.scene);
     let model = c.scene.arm.clone();
     let mut ctl = JointController::experiments(&model);
     let dt = sim.period();
@@ -170,15 +171,63 @@ fn run_case(c: &Case, ticks: usize) -> (f64, usize) {
     (start.elapsed().as_secs_f64(), in_contact)
 }
 
+/// The engines a bench runs: rapier always, MuJoCo in a binary built with it.
+#[derive(Clone, Copy, PartialEq)]
+enum Engine {
+    Rapier,
+    #[cfg(feature = "mujoco")]
+    Mujoco,
+}
+
+impl Engine {
+    fn all() -> Vec<Engine> {
+        #[allow(unused_mut)]
+        let mut v = vec![Engine::Rapier];
+        #[cfg(feature = "mujoco")]
+        v.push(Engine::Mujoco);
+        v
+    }
+
+    /// The row name's suffix: none for rapier (the rows from before there was a second
+    /// engine keep their names).
+    fn suffix(self) -> &'static str {
+        match self {
+            Engine::Rapier => "",
+            #[cfg(feature = "mujoco")]
+            Engine::Mujoco => " (mujoco)",
+        }
+    }
+
+    /// Whether the case is one the engine has: rapier's solver settings (substeps, solver
+    /// iterations) are rapier's alone.
+    fn runs(self, c: &Case) -> bool {
+        self == Engine::Rapier || !(c.name.contains("substep") || c.name.contains("iterations"))
+    }
+
+    fn world(self, scene: &Scene) -> Box<dyn SimWorld> {
+        match self {
+            Engine::Rapier => Box::new(SimRobot::new(scene).expect("bench scenes are valid")),
+            #[cfg(feature = "mujoco")]
+            Engine::Mujoco => {
+                Box::new(touchfit_mujoco::MujocoRobot::new(scene).expect("bench scenes are valid"))
+            }
+        }
+    }
+}
+
 /// Measures the simulator figures (median of repeated runs).
 pub fn run(quick: bool) -> Vec<BenchRow> {
     let (ticks, reps) = if quick { (100, 1) } else { (1000, 5) };
     let mut rows = Vec::new();
-    for c in cases() {
+    for (c, engine) in cases()
+        .iter()
+        .flat_map(|c| Engine::all().into_iter().map(move |e| (c, e)))
+        .filter(|(c, e)| e.runs(c))
+    {
         let mut walls = Vec::new();
         let mut contact = 0;
         for _ in 0..reps {
-            let (w, k) = run_case(&c, ticks);
+            let (w, k) = run_case(c, ticks, engine);
             walls.push(w);
             contact = k;
         }
@@ -191,14 +240,14 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
         );
         rows.push(BenchRow::new(
             "sim",
-            &format!("real-time factor: {}", c.name),
+            &format!("real-time factor: {}{}", c.name, engine.suffix()),
             simulated / wall,
             "x",
             note.clone(),
         ));
         rows.push(BenchRow::new(
             "sim",
-            &format!("physics steps/s: {}", c.name),
+            &format!("physics steps/s: {}{}", c.name, engine.suffix()),
             steps / wall,
             "steps/s",
             note,

@@ -4,7 +4,8 @@
 //! simulator's truth, on the ideal plant beside the task's (or on `--plant` alone), printed
 //! as a table beside what the dissertation reported, and written to `OUT/demo.json` and
 //! `OUT/demo.md` with every run's report, logs and plots in
-//! `OUT/<plant>/<scenario>-<estimation|nominal>/`.
+//! `OUT/<plant>/<scenario>-<estimation|nominal>/` (another engine than rapier's under
+//! `OUT/<engine>/<plant>/...`; `--engine both` runs rapier and MuJoCo side by side).
 
 use crate::cmd::run::write_run_files;
 use crate::task_file::TaskFile;
@@ -14,7 +15,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 use touchfit::task::LoadedTask;
 use touchfit_lab::demo::{cell_dir, demo_record, plant_dir, run_demo, table_markdown};
-use touchfit_lab::LabError;
+use touchfit_lab::{engine_dir, LabError};
 
 /// Arguments of `touchfit demo`.
 #[derive(Debug, Args)]
@@ -40,6 +41,10 @@ pub struct DemoArgs {
     /// otherwise).
     #[arg(long)]
     pub plant: Option<String>,
+    /// The physics engine: rapier (default), mujoco, or both side by side (MuJoCo needs a
+    /// binary built with `--features mujoco`, see docs/engines.md).
+    #[arg(long, default_value = "rapier")]
+    pub engine: String,
 }
 
 /// Runs the command.
@@ -81,11 +86,17 @@ pub fn run(a: &DemoArgs) -> Result<()> {
             }
         }
     };
-    let plant_rows = pool.install(|| run_demo(&task, &truth, seed, Some(&a.out), &plants))?;
+    let engines = crate::engine::engines(&a.engine)?;
+    let plant_rows =
+        pool.install(|| run_demo(&task, &truth, seed, Some(&a.out), &plants, &engines))?;
     for p in &plant_rows {
         for r in &p.rows {
             for (o, estimation) in [(&r.estimation, true), (&r.nominal, false)] {
-                let dir = cell_dir(&plant_dir(&a.out, &p.plant), &r.name, estimation);
+                let dir = cell_dir(
+                    &plant_dir(&engine_dir(&a.out, &p.engine), &p.plant),
+                    &r.name,
+                    estimation,
+                );
                 write_run_files(&task, o, &dir)?;
             }
         }
@@ -103,11 +114,14 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         return Ok(());
     }
     println!("{md}");
-    for (p, s) in record
-        .plants
-        .iter()
-        .flat_map(|p| p.scenarios.iter().map(move |s| (&p.plant, s)))
-    {
+    for (p, s) in record.plants.iter().flat_map(|p| {
+        let label = if p.engine == "rapier" {
+            p.plant.clone()
+        } else {
+            format!("{} on {}", p.plant, p.engine)
+        };
+        p.scenarios.iter().map(move |s| (label.clone(), s))
+    }) {
         let sig: Vec<String> = s
             .estimation
             .sigma
@@ -127,7 +141,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         );
     }
     println!(
-        "\n{} simulated assemblies in {wall:.1} s wall time; reports, logs and plots in {}/<plant>/<scenario>-<estimation|nominal>/, the table in {}/demo.md",
+        "\n{} simulated assemblies in {wall:.1} s wall time; reports, logs and plots in {}/[<engine>/]<plant>/<scenario>-<estimation|nominal>/, the table in {}/demo.md",
         plant_rows.iter().map(|p| p.rows.len() * 2).sum::<usize>(),
         a.out.display(),
         a.out.display()

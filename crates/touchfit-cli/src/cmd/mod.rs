@@ -13,4 +13,5 @@ pub mod plots_selftest;
 pub mod replay;
 pub mod run;
 pub mod sweep;
+pub mod sweep_compare;
 pub mod sweep_merge;

@@ -32,6 +32,10 @@ pub struct RunArgs {
     /// task's `[truth] plant`, else realistic).
     #[arg(long)]
     pub plant: Option<String>,
+    /// The physics engine: rapier (default) or mujoco (a binary built with `--features
+    /// mujoco`, see docs/engines.md).
+    #[arg(long, default_value = "rapier")]
+    pub engine: String,
     /// Also write a 3D recording of the run for the Rerun viewer (`rerun FILE.rrd`); needs a
     /// binary built with the `rerun` feature.
     #[arg(long, value_name = "FILE")]
@@ -134,6 +138,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
         logs: Some(a.out.clone()),
         plant: touchfit_lab::PlantProfile::resolve(a.plant.as_deref(), truth.plant.as_ref())
             .context("--plant")?,
+        engine: crate::engine::engine(&a.engine)?,
     };
     let o = touchfit_lab::run(&task, &truth, &opts)?;
     write_run_files(&task, &o, &a.out)?;

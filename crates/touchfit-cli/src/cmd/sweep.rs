@@ -27,6 +27,10 @@ pub struct SweepArgs {
     /// task's `[truth] plant`, else realistic).
     #[arg(long)]
     pub plant: Option<String>,
+    /// The physics engine: rapier (default) or mujoco (a binary built with `--features
+    /// mujoco`, see docs/engines.md).
+    #[arg(long, default_value = "rapier")]
+    pub engine: String,
     /// Number of trials (each runs with and without estimation).
     #[arg(long, value_parser = crate::args::count_in::<1, { touchfit_lab::sweep::MAX_TRIALS }>)]
     pub trials: usize,
@@ -80,7 +84,7 @@ fn progress_bar(trials: usize, done: usize) -> ProgressBar {
 /// The plant as a sweep records it: `ideal`, or the profile's name and the first 16 hex
 /// digits of the SHA-256 of its ranges (so that a plant file edited under the same name is
 /// told apart on `--resume` and by `sweep-merge`).
-fn plant_id(plant: &touchfit_lab::PlantProfile) -> String {
+pub(crate) fn plant_id(plant: &touchfit_lab::PlantProfile) -> String {
     match plant {
         touchfit_lab::PlantProfile::Ideal => "ideal".to_string(),
         touchfit_lab::PlantProfile::Realistic(r) => {
@@ -112,9 +116,11 @@ pub fn run(a: &SweepArgs) -> Result<()> {
     preflight(&task).map_err(|failure| LabError::preflight(&task.name, failure))?;
     let plant = touchfit_lab::PlantProfile::resolve(a.plant.as_deref(), truth.plant.as_ref())
         .context("--plant")?;
+    let engine = crate::engine::engine(&a.engine)?;
     let meta = SweepMeta::of(&task.name, &spec)
         .with_task_file(&file.origin, &file.sha256())
-        .with_plant(&plant_id(&plant));
+        .with_plant(&plant_id(&plant))
+        .with_engine(&a.engine);
     let (output, mut done) = SweepOutput::open(&a.out, &meta, a.resume)?;
     let finished = done.iter().map(|r| r.trial).collect();
     let todo = spec.draws_except(&finished);
@@ -127,7 +133,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         .context("cannot start the worker threads")?;
     let t0 = Instant::now();
     let rows = pool.install(|| {
-        run_trials_on(&task, &truth, &todo, &plant, &|row| {
+        run_trials_on(&task, &truth, &todo, &plant, &engine, &|row| {
             output.append(row)?;
             bar.inc(1);
             Ok(())

@@ -150,7 +150,7 @@ pub struct Merged {
 }
 
 /// The arguments every shard must share, by their command-line names, with their values.
-fn shared_arguments(m: &SweepMeta) -> [(&'static str, String); 9] {
+fn shared_arguments(m: &SweepMeta) -> [(&'static str, String); 10] {
     let opt = |v: Option<String>| v.unwrap_or_else(|| "(unrecorded)".into());
     [
         ("task name", m.task.clone()),
@@ -161,6 +161,7 @@ fn shared_arguments(m: &SweepMeta) -> [(&'static str, String); 9] {
         ("--max-angle-deg", m.max_angle_deg.to_string()),
         ("--bins", opt(m.bins.map(|b| b.to_string()))),
         ("--plant", m.plant_or_ideal().to_string()),
+        ("--engine", m.engine_or_rapier().to_string()),
         (
             "shard count N of --shard K/N",
             m.shard.map_or(1, |s| s.count).to_string(),

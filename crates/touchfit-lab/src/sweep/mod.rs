@@ -3,6 +3,7 @@
 //! bins with Wilson intervals ([`bins`]), the summary (sweep.json) and sweep.csv with resume
 //! ([`output`]); a sweep split across machines ([`Shard`]) and its parts merged ([`merge`]).
 
+mod agree;
 mod bins;
 mod depth;
 mod draw;
@@ -12,6 +13,10 @@ mod shard;
 mod trial;
 mod uncertainty;
 
+pub use agree::{
+    compare_verdicts, divergence, draw_of, first_difference, side_label, Agreement, Disagreement,
+    Divergence, ESTIMATE_TOLERANCE_DEG, ESTIMATE_TOLERANCE_M, STEP_TIME_TOLERANCE_S,
+};
 pub use bins::{bins, in_bin, Bin};
 pub use depth::{depth_rates, DepthRate, DEPTH_TOLERANCES_M};
 pub use draw::{draw, true_pose, Draw, DRAW_DESCRIPTION};
@@ -23,6 +28,7 @@ pub use uncertainty::{
     error_over_sigma, quantile, sigma_consistency, ErrorOverSigma, SigmaConsistency,
 };
 
+use crate::engine::EngineRef;
 use crate::stats::{median, rate, wilson_interval, Z95};
 use crate::LabError;
 use rayon::prelude::*;
@@ -138,22 +144,31 @@ pub fn run_trials(
     draws: &[Draw],
     done: &(dyn Fn(&TrialRow) -> Result<(), LabError> + Sync),
 ) -> Result<Vec<TrialRow>, LabError> {
-    run_trials_on(task, truth, draws, &PlantProfile::Ideal, done)
+    run_trials_on(
+        task,
+        truth,
+        draws,
+        &PlantProfile::Ideal,
+        &EngineRef::default(),
+        done,
+    )
 }
 
-/// [`run_trials`] on the plant `plant` (each trial draws it from its simulator seed).
+/// [`run_trials`] on the plant `plant` (each trial draws it from its simulator seed),
+/// simulated by `engine`.
 pub fn run_trials_on(
     task: &Task,
     truth: &Truth,
     draws: &[Draw],
     plant: &PlantProfile,
+    engine: &EngineRef,
     done: &(dyn Fn(&TrialRow) -> Result<(), LabError> + Sync),
 ) -> Result<Vec<TrialRow>, LabError> {
     crate::run::require_goal(task)?;
     let rows: Vec<Result<TrialRow, LabError>> = draws
         .par_iter()
         .map(|d| {
-            let row = run_trial_on(task, truth, d, plant)?;
+            let row = run_trial_on(task, truth, d, plant, engine)?;
             done(&row)?;
             Ok(row)
         })

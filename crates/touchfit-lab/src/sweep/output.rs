@@ -42,6 +42,9 @@ pub struct SweepMeta {
     /// sweeps made before plant profiles, which all ran the ideal plant).
     #[serde(default)]
     pub plant: Option<String>,
+    /// The physics engine (unrecorded: rapier, the only engine before there were two).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub engine: Option<String>,
 }
 
 impl SweepMeta {
@@ -60,6 +63,7 @@ impl SweepMeta {
             task_file: None,
             task_sha256: None,
             plant: None,
+            engine: None,
         }
     }
 
@@ -70,6 +74,22 @@ impl SweepMeta {
             plant: Some(plant.to_string()),
             ..self
         }
+    }
+
+    /// The same, recording the engine (rapier is left unrecorded, as in sweeps made before
+    /// there was a second engine).
+    #[must_use]
+    pub fn with_engine(self, engine: &str) -> SweepMeta {
+        SweepMeta {
+            engine: (engine != "rapier").then(|| engine.to_string()),
+            ..self
+        }
+    }
+
+    /// The engine, `rapier` where unrecorded.
+    #[must_use]
+    pub fn engine_or_rapier(&self) -> &str {
+        self.engine.as_deref().unwrap_or("rapier")
     }
 
     /// The plant, `ideal` where unrecorded.
@@ -134,6 +154,10 @@ impl SweepMeta {
         if self.plant_or_ideal() != other.plant_or_ideal() {
             let (a, b) = (self.plant_or_ideal(), other.plant_or_ideal());
             return Some(("plant", a.to_string(), b.to_string()));
+        }
+        if self.engine_or_rapier() != other.engine_or_rapier() {
+            let (a, b) = (self.engine_or_rapier(), other.engine_or_rapier());
+            return Some(("engine", a.to_string(), b.to_string()));
         }
         None
     }

@@ -2,6 +2,7 @@
 
 use super::draw::{true_pose, Draw};
 use crate::breakdown::classify;
+use crate::engine::EngineRef;
 use crate::run::{run, RunOptions, RunOutcome};
 use crate::seat::seated_at_depth;
 use crate::LabError;
@@ -205,16 +206,17 @@ fn failure_text(o: &RunOutcome) -> String {
 
 /// Runs one trial with and without estimation.
 pub fn run_trial(task: &Task, truth: &Truth, d: &Draw) -> Result<TrialRow, LabError> {
-    run_trial_on(task, truth, d, &PlantProfile::Ideal)
+    run_trial_on(task, truth, d, &PlantProfile::Ideal, &EngineRef::default())
 }
 
 /// [`run_trial`] on the plant `plant`, drawn from the trial's simulator seed (both runs of
-/// the trial share one plant).
+/// the trial share one plant), simulated by `engine`.
 pub fn run_trial_on(
     task: &Task,
     truth: &Truth,
     d: &Draw,
     plant: &PlantProfile,
+    engine: &EngineRef,
 ) -> Result<TrialRow, LabError> {
     let t0 = Instant::now();
     let x_wb = true_pose(&task.x_wb_nominal, d);
@@ -228,6 +230,7 @@ pub fn run_trial_on(
                 x_wb_true: Some(x_wb),
                 logs: None,
                 plant: plant.clone(),
+                engine: engine.clone(),
             },
         )
         .map_err(|e| LabError::Trial {
