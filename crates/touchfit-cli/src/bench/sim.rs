@@ -198,10 +198,10 @@ impl Engine {
         }
     }
 
-    /// Whether the case is one the engine has: rapier's solver settings (substeps, solver
-    /// iterations) are rapier's alone.
+    /// Whether the case is one the engine has: the solver's iteration count is rapier's
+    /// alone (physics substeps per tick are the scene's, for both).
     fn runs(self, c: &Case) -> bool {
-        self == Engine::Rapier || !(c.name.contains("substep") || c.name.contains("iterations"))
+        self == Engine::Rapier || !c.name.contains("solver iterations")
     }
 
     fn world(self, scene: &Scene) -> Box<dyn SimWorld> {

@@ -10,9 +10,10 @@ use touchfit::{
     kinematics::{fk, jacobian_world, WamIk},
     math::{Joints, Pose, DOF},
     model::ArmModel,
-    robot::Robot,
 };
-use touchfit_sim::{HeldPart, PartShape, SimRobot, SimTruth};
+use touchfit_sim::{HeldPart, PartShape, SimRobot, SimTruth, SimWorld};
+
+pub mod acceptance;
 
 /// Tool plate at `p` with its z axis pointing straight down (world -z).
 pub fn tool_down(p: Vector3<f64>) -> Pose {
@@ -170,6 +171,20 @@ pub fn run(
     stop_error: Option<f64>,
 ) -> Vec<Tick> {
     let model = sim.model().clone();
+    run_world(sim, &model, controller, knots, duration, ticks, stop_error)
+}
+
+/// [`run`] on any engine's world, `model` being the controller's (nominal) arm model.
+pub fn run_world(
+    sim: &mut dyn SimWorld,
+    model: &ArmModel,
+    controller: &mut JointController,
+    knots: &[Joints],
+    duration: f64,
+    ticks: usize,
+    stop_error: Option<f64>,
+) -> Vec<Tick> {
+    let model = model.clone();
     let dt = sim.period();
     let mut log = Vec::with_capacity(ticks);
     let mut state = sim.state();
