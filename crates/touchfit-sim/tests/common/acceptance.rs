@@ -64,7 +64,15 @@ pub fn without_gravity_compensation_the_arm_sags(make: Make) {
     // Hold the start for 0.5 s.
     let hold = &knots[..1];
     let a = run_world(with.as_mut(), &model, &mut ctl_with, hold, 0.0, 250, None);
-    let b = run_world(without.as_mut(), &model, &mut ctl_without, hold, 0.0, 250, None);
+    let b = run_world(
+        without.as_mut(),
+        &model,
+        &mut ctl_without,
+        hold,
+        0.0,
+        250,
+        None,
+    );
     let z0 = fk(&model, &knots[0]).translation.z;
     let sag_with = z0 - a.last().unwrap().truth.x_we.translation.z;
     let sag_without = z0 - b.last().unwrap().truth.x_we.translation.z;
@@ -110,7 +118,15 @@ pub fn guarded_move_stops_on_contact(make: Make) {
     let mut sim = make(&scene);
     let mut ctl = JointController::experiments(&model);
     let err_max = model.control.position_error_max_m;
-    let log = run_world(sim.as_mut(), &model, &mut ctl, &knots, 1.0, 700, Some(err_max));
+    let log = run_world(
+        sim.as_mut(),
+        &model,
+        &mut ctl,
+        &knots,
+        1.0,
+        700,
+        Some(err_max),
+    );
     let stop = log
         .iter()
         .position(|t| t.stopped)
