@@ -50,6 +50,13 @@ pub enum Breakdown {
     },
     /// An arm link touched the table or B (the task does not allow it).
     ArmContact,
+    /// An estimate failed a check of `[validation]` and the run ended rather than use it.
+    Rejected {
+        /// Step name.
+        step: String,
+        /// The check's name (sigma, residual, disagreement, force-direction, no-force).
+        check: &'static str,
+    },
     /// A NaN or an infinity ended the run (a torque, a reading, an estimate, a pose).
     NonFinite {
         /// Step name (empty when found after the last step).
@@ -79,6 +86,9 @@ impl std::fmt::Display for Breakdown {
                     f,
                     "the plan of `{step}` brought an arm link too close to the table"
                 )
+            }
+            Breakdown::Rejected { step, check } => {
+                write!(f, "the estimate of `{step}` was rejected ({check})")
             }
             Breakdown::ArmContact => f.write_str("an arm link touched the table or B"),
             Breakdown::NonFinite { step } => write!(f, "a number went non-finite in `{step}`"),
@@ -145,6 +155,10 @@ pub fn classify(
         | ExecFailure::Path { .. }
         | ExecFailure::Robot { .. } => Breakdown::PlanOrRobot { step },
         ExecFailure::NonFinite { .. } => Breakdown::NonFinite { step },
+        ExecFailure::Rejected { reason, .. } => Breakdown::Rejected {
+            step,
+            check: reason.name(),
+        },
     })
 }
 
@@ -175,6 +189,7 @@ mod tests {
             x_wb_final: Pose::identity(),
             failure: None,
             end_time: 1.0,
+            belief: touchfit::task::Belief::default(),
         }
     }
 

@@ -5,7 +5,7 @@
 //! realistic plant), on one physics engine or on several (`touchfit demo --engine both`).
 
 use crate::engine::{engine_dir, EngineRef};
-use crate::report::sigmas_by_step;
+use crate::report::{sigmas_by_step, BeliefReport};
 use crate::run::{require_goal, run, RunFailure, RunOptions, RunOutcome};
 use crate::seat::{RestSeat, Seat};
 use crate::LabError;
@@ -19,7 +19,7 @@ use touchfit::task::{Reported, Task, Truth};
 use touchfit_sim::PlantProfile;
 
 /// The version of demo.json's layout.
-pub const DEMO_SCHEMA_VERSION: u32 = 3;
+pub const DEMO_SCHEMA_VERSION: u32 = 4;
 
 /// A row of the table: one scenario with and without estimation.
 #[derive(Debug)]
@@ -248,6 +248,8 @@ pub struct ReportedRecord {
 pub struct DemoCell {
     /// Seated, by the truth.
     pub seated: bool,
+    /// What the run itself believes (since schema version 4).
+    pub belief: BeliefReport,
     /// Why not.
     pub failure: Option<String>,
     /// Nominal against true B (m, in the table plane).
@@ -277,6 +279,7 @@ impl DemoCell {
         let r = &o.report;
         DemoCell {
             seated: o.seated,
+            belief: r.belief.clone(),
             failure: r.failure.clone(),
             initial_error_m: r.initial_error_m,
             initial_error_deg: r.initial_error_deg,
@@ -392,10 +395,10 @@ pub fn table_markdown(task: &Task, plants: &[PlantRows]) -> String {
     let engines = plants.iter().any(|p| p.engine != "rapier");
     let _ = writeln!(
         s,
-        "| scenario | {} | initial error of B | without estimation | reported | with estimation | reported | final estimate error | peak force (with) | A at rest without | A at rest with |",
+        "| scenario | {} | initial error of B | without estimation | reported | with estimation | reported | believed seated (without / with) | final estimate error | peak force (with) | A at rest without | A at rest with |",
         if engines { "plant / engine" } else { "plant" }
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     let label = |p: &PlantRows| {
         if engines {
             format!("{} / {}", p.plant, p.engine)
@@ -426,6 +429,16 @@ pub fn table_markdown(task: &Task, plants: &[PlantRows]) -> String {
     s
 }
 
+/// `yes (0.98)`, `yes`, or `no`: the run's belief and its confidence where it has one.
+fn belief_cell(run: &RunOutcome) -> String {
+    let b = &run.report.belief;
+    match (b.seated, b.confidence) {
+        (true, Some(c)) => format!("yes ({c:.2})"),
+        (true, None) => "yes".into(),
+        (false, _) => "no".into(),
+    }
+}
+
 fn row_markdown(s: &mut String, plant: &str, r: &DemoRow) {
     let e = &r.estimation.report;
     // The verdict is the cell's first word: a failure text that repeats it ("not seated:
@@ -436,7 +449,7 @@ fn row_markdown(s: &mut String, plant: &str, r: &DemoRow) {
     };
     let _ = writeln!(
         s,
-        "| {} ({}) | {plant} | {:.1} mm / {:.1} deg | {}{} | {} | {}{} | {} | {:.2} mm / {:.3} deg | {:.0} N | {} | {} |",
+        "| {} ({}) | {plant} | {:.1} mm / {:.1} deg | {}{} | {} | {}{} | {} | {} / {} | {:.2} mm / {:.3} deg | {:.0} N | {} | {} |",
         r.name,
         r.source,
         e.initial_error_m * 1e3,
@@ -447,6 +460,8 @@ fn row_markdown(s: &mut String, plant: &str, r: &DemoRow) {
         yes(r.estimation.seated),
         reason(&r.estimation),
         r.reported.map_or("-", |x| yes(x.estimation)),
+        belief_cell(&r.nominal),
+        belief_cell(&r.estimation),
         e.final_error_m * 1e3,
         e.final_error_deg,
         e.peak_force_n,

@@ -5,11 +5,11 @@ use crate::seat::{RestSeat, Seat};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use touchfit::math::{pose_to_row_major, Pose};
-use touchfit::task::{EstimatedDof, Execution, StepRecord, UpdateRecord};
+use touchfit::task::{Belief, EstimatedDof, Execution, StepRecord, UpdateRecord};
 use touchfit_sim::{JointStopHit, PlantDraw};
 
 /// The version of report.json's layout; raised whenever a field changes meaning or goes.
-pub const REPORT_SCHEMA_VERSION: u32 = 3;
+pub const REPORT_SCHEMA_VERSION: u32 = 4;
 
 /// report.json.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -20,6 +20,9 @@ pub struct RunReport {
     pub task: String,
     /// Seated, by the simulator's truth.
     pub success: bool,
+    /// What the run itself believes, from sensed data and its estimates alone, beside
+    /// `success`, the truth's verdict (since schema version 4).
+    pub belief: BeliefReport,
     /// Why not, for people (`None` when seated).
     pub failure: Option<String>,
     /// The failure's class: unreachable, singular, plan, robot, estimation (the executor's),
@@ -72,6 +75,40 @@ pub struct RunReport {
     pub joint_stop_hits: Vec<JointStopHit>,
 }
 
+/// The run's own verdict in report.json.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BeliefReport {
+    /// The run believes A is seated.
+    pub seated: bool,
+    /// The probability under the final estimate's sigmas that every estimated DOF is within
+    /// the goal's tolerance (0 when not believed seated; null when nothing was estimated).
+    pub confidence: Option<f64>,
+    /// Why it believes A is not seated (null when it believes it is).
+    pub doubt: Option<String>,
+    /// A's sensed origin against the goal as estimated, at the end (m).
+    pub position_error_m: f64,
+    /// The same along the goal frame's axes (m): for the cradle across the groove, the
+    /// height, short of the back wall.
+    pub position_error_goal_m: [f64; 3],
+    /// A's sensed axis against the goal's as estimated, at the end (deg).
+    pub axis_error_deg: f64,
+}
+
+impl BeliefReport {
+    /// From the executor's belief.
+    #[must_use]
+    pub fn of(b: &Belief) -> BeliefReport {
+        BeliefReport {
+            seated: b.seated,
+            confidence: b.confidence,
+            doubt: b.doubt.clone(),
+            position_error_m: b.position_error_m,
+            position_error_goal_m: b.position_error_goal_m.into(),
+            axis_error_deg: b.axis_error_rad.to_degrees(),
+        }
+    }
+}
+
 /// One update in report.json.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct EstimateReport {
@@ -97,6 +134,10 @@ pub struct EstimateReport {
     pub contact_points_w: Vec<[f64; 3]>,
     /// RMS residual of the fit (m).
     pub rms_m: f64,
+    /// The mean Eq. 22 force over the step's last 50 ms (world, N, exerted by the arm).
+    pub stop_force_n: Option<[f64; 3]>,
+    /// Its angle from the push into the step's feature of B as estimated (deg).
+    pub force_angle_deg: Option<f64>,
 }
 
 /// One step in report.json.
@@ -146,6 +187,8 @@ impl EstimateReport {
             points: u.contact_points.len(),
             contact_points_w: u.contact_points.iter().map(|p| [p.x, p.y, p.z]).collect(),
             rms_m: u.rms_m,
+            stop_force_n: u.stop_force_w.map(Into::into),
+            force_angle_deg: u.force_angle_rad.map(f64::to_degrees),
         }
     }
 }

@@ -7,7 +7,9 @@
 use crate::engine::EngineRef;
 use crate::logs::{LogWriter, TruthWriter};
 use crate::release::{release_and_settle, ReleaseOptions, Settled};
-use crate::report::{row_major, EstimateReport, RunReport, StepReport, REPORT_SCHEMA_VERSION};
+use crate::report::{
+    row_major, BeliefReport, EstimateReport, RunReport, StepReport, REPORT_SCHEMA_VERSION,
+};
 use crate::scene::scene_for;
 use crate::scored::{FirstContacts, Scored};
 use crate::seat::{pose_error, seat, seat_at_rest, NotSeated, Rest, RestSeat, Seat};
@@ -407,6 +409,7 @@ fn report(
         schema_version: REPORT_SCHEMA_VERSION,
         task: task.name.clone(),
         success: seats.seated,
+        belief: BeliefReport::of(&execution.belief),
         failure: failure.as_ref().map(ToString::to_string),
         failure_kind: failure.as_ref().map(RunFailure::kind),
         estimation: opts.estimation,

@@ -188,6 +188,19 @@ pub fn print_record(out: &Path, record: &SweepRecord, json: bool) -> Result<()> 
         sm.success_estimation.unwrap_or(f64::NAN) * 100.0,
         sm.success_nominal.unwrap_or(f64::NAN) * 100.0
     );
+    for (runs, c) in [
+        ("with estimation", &sm.belief_estimation),
+        ("without", &sm.belief_nominal),
+    ] {
+        println!(
+            "  belief {runs}: {} believed seated ({} seated, {} false claims); {} missed successes, {} known failures",
+            c.believed(),
+            c.seated_believed,
+            c.false_claims,
+            c.missed_successes,
+            c.known_failures
+        );
+    }
     let pct = |r: Option<f64>| r.map_or("-".to_string(), |x| format!("{:.0} %", x * 100.0));
     for d in &sm.success_by_depth_tolerance {
         println!(
@@ -197,11 +210,11 @@ pub fn print_record(out: &Path, record: &SweepRecord, json: bool) -> Result<()> 
             pct(d.nominal)
         );
     }
-    println!("by offset (m)      n   with estimation       nominal");
+    println!("by offset (m)      n   with estimation       nominal   believed  false  missed");
     for b in &sm.by_offset {
         print_bin(b);
     }
-    println!("by |angle| (deg)   n   with estimation       nominal");
+    println!("by |angle| (deg)   n   with estimation       nominal   believed  false  missed");
     for b in &sm.by_angle {
         print_bin(b);
     }
@@ -228,7 +241,7 @@ fn print_bin(b: &Bin) {
     };
     let prec = if b.unit == "m" { 3 } else { 1 };
     println!(
-        "{:>6.prec$}-{:<6.prec$} {:>4}   {} [{:>3.0}, {:>3.0}]   {} [{:>3.0}, {:>3.0}]",
+        "{:>6.prec$}-{:<6.prec$} {:>4}   {} [{:>3.0}, {:>3.0}]   {} [{:>3.0}, {:>3.0}]   {:>8} {:>6} {:>7}",
         b.lo,
         b.hi,
         b.n,
@@ -238,5 +251,8 @@ fn print_bin(b: &Bin) {
         pct(b.success_without),
         b.ci_without.0 * 100.0,
         b.ci_without.1 * 100.0,
+        b.belief_with.believed(),
+        b.belief_with.false_claims,
+        b.belief_with.missed_successes,
     );
 }

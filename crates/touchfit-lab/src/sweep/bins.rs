@@ -14,6 +14,47 @@ pub fn in_bin(v: f64, k: usize, n: usize, hi: f64) -> bool {
     v >= lo && (v < up || (k + 1 == n && v <= up))
 }
 
+/// The run's belief against the truth's verdict over a set of trials: the confusion matrix.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Confusion {
+    /// Seated and believed seated.
+    pub seated_believed: usize,
+    /// Believed seated but not seated: the run claimed a success it did not have.
+    pub false_claims: usize,
+    /// Seated but not believed seated: a success the run did not recognise.
+    pub missed_successes: usize,
+    /// Neither seated nor believed seated: a failure the run knew of.
+    pub known_failures: usize,
+}
+
+impl Confusion {
+    /// Over `rows`, for the estimation runs (`estimation`) or the nominal ones.
+    #[must_use]
+    pub fn of<'a>(rows: impl IntoIterator<Item = &'a TrialRow>, estimation: bool) -> Confusion {
+        let mut c = Confusion::default();
+        for r in rows {
+            let (seated, believed) = if estimation {
+                (r.seated_estimation, r.believed_estimation)
+            } else {
+                (r.seated_nominal, r.believed_nominal)
+            };
+            match (seated, believed) {
+                (true, true) => c.seated_believed += 1,
+                (false, true) => c.false_claims += 1,
+                (true, false) => c.missed_successes += 1,
+                (false, false) => c.known_failures += 1,
+            }
+        }
+        c
+    }
+
+    /// Runs believed seated.
+    #[must_use]
+    pub fn believed(&self) -> usize {
+        self.seated_believed + self.false_claims
+    }
+}
+
 /// One bin of a success curve.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct Bin {
@@ -35,6 +76,8 @@ pub struct Bin {
     pub ci_without: (f64, f64),
     /// Estimation runs that did not seat, by cause.
     pub estimation_failures: BTreeMap<String, usize>,
+    /// The estimation runs' belief against the truth.
+    pub belief_with: Confusion,
 }
 
 impl Bin {
@@ -81,6 +124,7 @@ pub fn bins(
                 ci_with: wilson_interval(sw, inside.len(), Z95),
                 ci_without: wilson_interval(so, inside.len(), Z95),
                 estimation_failures,
+                belief_with: Confusion::of(inside.iter().copied(), true),
             }
         })
         .collect()
@@ -129,6 +173,42 @@ mod tests {
             assert_eq!((0..7).filter(|&j| in_bin(v, j, 7, 0.07)).count(), 1, "{v}");
         }
         assert!(!(0..7).any(|j| in_bin(0.0700001, j, 7, 0.07)));
+    }
+
+    #[test]
+    fn the_confusion_matrix_counts_each_run_in_one_cell() {
+        let r = |seated: bool, believed: bool| TrialRow {
+            seated_estimation: seated,
+            believed_estimation: believed,
+            seated_nominal: !seated,
+            believed_nominal: believed,
+            ..TrialRow::default()
+        };
+        let rows = vec![
+            r(true, true),
+            r(true, true),
+            r(false, true),
+            r(true, false),
+            r(false, false),
+            r(false, false),
+            r(false, false),
+        ];
+        let c = Confusion::of(&rows, true);
+        assert_eq!(
+            c,
+            Confusion {
+                seated_believed: 2,
+                false_claims: 1,
+                missed_successes: 1,
+                known_failures: 3,
+            }
+        );
+        assert_eq!(c.believed(), 3);
+        let n = Confusion::of(&rows, false);
+        assert_eq!((n.seated_believed, n.false_claims), (1, 2));
+        assert_eq!((n.missed_successes, n.known_failures), (3, 1));
+        let b = bins(&rows, 1, 1.0, "m", |r| r.offset_m);
+        assert_eq!(b[0].belief_with, c);
     }
 
     #[test]

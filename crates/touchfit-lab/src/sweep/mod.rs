@@ -17,7 +17,7 @@ pub use agree::{
     compare_verdicts, divergence, draw_of, first_difference, side_label, Agreement, Disagreement,
     Divergence, ESTIMATE_TOLERANCE_DEG, ESTIMATE_TOLERANCE_M, STEP_TIME_TOLERANCE_S,
 };
-pub use bins::{bins, in_bin, Bin};
+pub use bins::{bins, in_bin, Bin, Confusion};
 pub use depth::{depth_rates, DepthRate, DEPTH_TOLERANCES_M};
 pub use draw::{draw, true_pose, Draw, DRAW_DESCRIPTION};
 pub use merge::{merge, read_shard, write_merged, MergeError, Merged, ShardDir};
@@ -38,7 +38,7 @@ use touchfit::task::{Task, Truth};
 use touchfit_sim::PlantProfile;
 
 /// The version of sweep.json's layout.
-pub const SWEEP_SCHEMA_VERSION: u32 = 3;
+pub const SWEEP_SCHEMA_VERSION: u32 = 4;
 
 /// Most trials one sweep (or the whole of a sharded sweep) may ask for: its draws are made
 /// before the first trial runs, so an unbounded count would allocate without end.
@@ -224,6 +224,10 @@ pub struct SweepSummary {
     pub success_by_depth_tolerance: Vec<DepthRate>,
     /// Estimation runs that did not seat, by cause.
     pub estimation_failures: BTreeMap<String, usize>,
+    /// The estimation runs' own belief against the truth's verdict (since schema version 4).
+    pub belief_estimation: Confusion,
+    /// The same for the runs without estimation.
+    pub belief_nominal: Confusion,
     /// The first offset bin (from small errors up) where estimation seats under 90 %.
     pub estimation_below_90_percent_from_offset_m: Option<f64>,
     /// The first angle bin where estimation seats under 90 %.
@@ -304,6 +308,8 @@ pub fn summarise_rows(
             ci95_nominal: wilson_interval(without, n, Z95),
             success_by_depth_tolerance: depth_rates(&rows),
             estimation_failures: reasons,
+            belief_estimation: Confusion::of(&rows, true),
+            belief_nominal: Confusion::of(&rows, false),
             estimation_below_90_percent_from_offset_m: first_below(&bo),
             estimation_below_90_percent_from_angle_deg: first_below(&ba),
             estimation_at_least_nominal_in_every_bin: bo

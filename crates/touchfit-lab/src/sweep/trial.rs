@@ -116,6 +116,17 @@ pub struct TrialRow {
     /// estimated face lies outside the true one): the error `sigma_tn_m` describes.
     #[serde(default = "nan")]
     pub error_tn_m: f64,
+    // The run's own belief (columns added after the errors; older sweeps read them as false
+    // and NaN), see [`Belief`](touchfit::task::Belief).
+    /// With estimation: the run believes A is seated.
+    #[serde(default)]
+    pub believed_estimation: bool,
+    /// With estimation: its confidence (NaN when it estimated nothing).
+    #[serde(default = "nan")]
+    pub confidence_estimation: f64,
+    /// Without estimation: the run believes A is seated.
+    #[serde(default)]
+    pub believed_nominal: bool,
 }
 
 fn nan() -> f64 {
@@ -283,5 +294,8 @@ pub fn run_trial_on(
         sigma_tn_systematic_m: tn[2],
         error_rz_deg,
         error_tn_m,
+        believed_estimation: e.execution.belief.seated,
+        confidence_estimation: e.execution.belief.confidence.unwrap_or(f64::NAN),
+        believed_nominal: n.execution.belief.seated,
     })
 }

@@ -92,6 +92,54 @@ impl Default for SeatTolerances {
     }
 }
 
+/// How the executor checks every estimate before it uses it (`[validation]`): an estimate
+/// that fails one of these is rejected with the check's name and never updates x_wb
+/// ([`ExecFailure::Rejected`](super::ExecFailure::Rejected)). Each limit is a physical
+/// statement about the task, not a fit to outcomes: the defaults follow from the cradle's
+/// goal and the sensing (see docs/assembly.md, "Validated estimates").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Validation {
+    /// Largest sigma of an estimated translational DOF (m): an estimate less certain than
+    /// the goal's position tolerance cannot place A within it. Default 4 mm.
+    pub max_sigma_m: f64,
+    /// Largest sigma of an estimated rotational DOF (rad). Default 1 deg, the seat test's
+    /// axis tolerance.
+    pub max_sigma_rad: f64,
+    /// Largest RMS residual of a plane fit (m): contact points from one face scatter by the
+    /// sensing noise and the part's tracking wobble, tenths of a millimetre; points from two
+    /// features lie millimetres off any one plane. Default 1 mm.
+    pub max_rms_m: f64,
+    /// Largest distance of an earlier step's contact on the same feature of B from the face
+    /// a later fit put there (m): two steps that touched the same face must agree on where it
+    /// is. Default 3 mm.
+    pub max_disagreement_m: f64,
+    /// Largest angle between the Eq. 22 force at a contact-translation stop and the push
+    /// into the assumed face (rad): a stop against the assumed face is pushed back within its
+    /// friction cone (27 deg for a coefficient of 0.5), which the force estimate's error turns
+    /// further (the joints' friction and the gravity model's error, about 2 N, on the 3-7 N a
+    /// torque-limited wrist presses with at a stop: asin(2 / 5) = 24 deg); a stop on another
+    /// feature (the side of a groove) is pushed back from the side. Default 50 deg.
+    pub max_force_angle: f64,
+    /// Least Eq. 22 force at a contact-translation stop (N): a stop with less shows no
+    /// contact pushing A back, so it says nothing about where the face is. Default 1 N, below
+    /// the 1.2-1.7 N measured at the guarded touch with the controller's exact model (the
+    /// ideal plant) and above the noise of that estimate.
+    pub min_stop_force_n: f64,
+}
+
+impl Default for Validation {
+    fn default() -> Self {
+        Validation {
+            max_sigma_m: 0.004,
+            max_sigma_rad: 1f64.to_radians(),
+            max_rms_m: 0.001,
+            max_disagreement_m: 0.003,
+            max_force_angle: 50f64.to_radians(),
+            min_stop_force_n: 1.0,
+        }
+    }
+}
+
 /// A part after validation.
 #[derive(Debug, Clone)]
 pub struct Part {
@@ -175,8 +223,11 @@ pub struct Task {
     pub fixed: Part,
     /// B's nominal pose, the planner's starting estimate (Eq. 65).
     pub x_wb_nominal: Pose,
-    /// When the assembly counts as done (for scoring).
+    /// When the assembly counts as done (for scoring, and for the executor's own belief at
+    /// the end of a run).
     pub goal: Option<AssemblyGoal>,
+    /// The checks every estimate passes before it is used (`[validation]`).
+    pub validation: Validation,
     /// The steps, in order.
     pub steps: Vec<Step>,
 }

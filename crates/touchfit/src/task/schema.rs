@@ -381,7 +381,28 @@ pub(super) struct TaskFile {
     pub(super) fixed: PartSpecFile,
     pub(super) truth: Option<TruthSpecFile>,
     pub(super) goal: Option<GoalSpecFile>,
+    #[serde(default)]
+    pub(super) validation: Option<ValidationSpecFile>,
     pub(super) steps: Vec<StepSpecFile>,
+}
+
+/// `[validation]`: the limits of the checks on every estimate (see `Validation`); a key left
+/// out keeps its default.
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ValidationSpecFile {
+    #[serde(default)]
+    pub(super) max_sigma_m: Option<f64>,
+    #[serde(default)]
+    pub(super) max_sigma_deg: Option<f64>,
+    #[serde(default)]
+    pub(super) max_rms_m: Option<f64>,
+    #[serde(default)]
+    pub(super) max_disagreement_m: Option<f64>,
+    #[serde(default)]
+    pub(super) max_force_angle_deg: Option<f64>,
+    #[serde(default)]
+    pub(super) min_stop_force_n: Option<f64>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -87,6 +87,7 @@ pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTa
         }
     }
     let goal = f.goal.as_ref().map(|g| goal(g, bad)).transpose()?;
+    let validation = goal::validation(f.validation.as_ref(), bad)?;
     let steps = steps(&f.steps, &held, &fixed, &f.motion, bad)?;
     Ok(LoadedTask {
         task: Task {
@@ -104,6 +105,7 @@ pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTa
             fixed,
             x_wb_nominal,
             goal,
+            validation,
             steps,
         },
         truth,

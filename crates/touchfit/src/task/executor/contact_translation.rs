@@ -61,6 +61,8 @@ pub(super) fn estimate(d: &StepData<'_>) -> Result<UpdateRecord, EstimationFailu
         sigma_systematic,
         contact_points: vec![p],
         rms_m: 0.0,
+        stop_force_w: None,
+        force_angle_rad: None,
     })
 }
 

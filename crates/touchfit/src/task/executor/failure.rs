@@ -7,6 +7,7 @@ use crate::estimate::EstimateError;
 use crate::kinematics::IkStructureError;
 use crate::path::{PathError, SingularityReason};
 use crate::task::plan::PlanError;
+use crate::task::EstimatedDof;
 
 /// Why an execution ended early.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -83,6 +84,15 @@ pub enum ExecFailure {
         /// Robot time (s).
         time: f64,
     },
+    /// An estimate failed a check of `[validation]` and was not used: the run ends here
+    /// rather than plan the rest from a model the data contradict.
+    #[error("step `{step}`: estimate rejected: {reason}")]
+    Rejected {
+        /// Step name.
+        step: String,
+        /// The check that failed.
+        reason: Rejection,
+    },
     /// An estimator could not use the step's data.
     #[error("step `{step}`: estimation: {cause}")]
     Estimation {
@@ -91,6 +101,93 @@ pub enum ExecFailure {
         /// What was wrong with the data.
         cause: EstimationFailure,
     },
+}
+
+/// Which check of `[validation]` an estimate failed, with the measured value and the limit.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Rejection {
+    /// A DOF's sigma exceeds `validation.max_sigma_m` or `max_sigma_deg`.
+    #[error("the sigma of {dof} is {value} (limit {limit})", value = dof_value(*dof, *sigma), limit = dof_value(*dof, *limit))]
+    Sigma {
+        /// The DOF.
+        dof: EstimatedDof,
+        /// Its sigma (m or rad).
+        sigma: f64,
+        /// The limit (m or rad).
+        limit: f64,
+    },
+    /// The plane fit's RMS residual exceeds `validation.max_rms_m`: the contact points do not
+    /// lie on one plane (another feature was touched for part of the move).
+    #[error("the plane fit's RMS residual is {:.2} mm (limit {:.2} mm): the contacts do not lie on one face", rms_m * 1e3, limit_m * 1e3)]
+    Residual {
+        /// RMS residual (m).
+        rms_m: f64,
+        /// The limit (m).
+        limit_m: f64,
+    },
+    /// An earlier step's contact on the same feature of B lies off the face as this estimate
+    /// places it (`validation.max_disagreement_m`).
+    #[error("the contact of `{earlier_step}` on `{feature}` lies {:.2} mm off the face as estimated (limit {:.2} mm)", distance_m * 1e3, limit_m * 1e3)]
+    Disagreement {
+        /// The earlier step.
+        earlier_step: String,
+        /// The feature of B both steps touched.
+        feature: String,
+        /// Distance of the earlier contact from the estimated face (m).
+        distance_m: f64,
+        /// The limit (m).
+        limit_m: f64,
+    },
+    /// The Eq. 22 force at the stop does not push into the assumed face
+    /// (`validation.max_force_angle_deg`): A stopped against something else.
+    #[error("the Eq. 22 force at the stop ({force_n:.1} N) is {:.1} deg off the push into `{feature}` (limit {:.1} deg): A stopped against another feature", angle_rad.to_degrees(), limit_rad.to_degrees())]
+    ForceDirection {
+        /// The feature of B assumed touched.
+        feature: String,
+        /// Magnitude of the force (N).
+        force_n: f64,
+        /// Angle between the force and the push into the face (rad).
+        angle_rad: f64,
+        /// The limit (rad).
+        limit_rad: f64,
+    },
+    /// No Eq. 22 force near the stop (the Jacobian was singular throughout): the stop's
+    /// direction cannot be checked.
+    #[error("no Eq. 22 force estimate near the stop")]
+    NoForce,
+    /// The Eq. 22 force at the stop is below `validation.min_stop_force_n`: no contact pushed
+    /// A back, so the stop says nothing about where the face is.
+    #[error("the Eq. 22 force at the stop is {force_n:.2} N, below {limit_n:.1} N: no contact force was sensed")]
+    WeakForce {
+        /// Magnitude of the force (N).
+        force_n: f64,
+        /// `validation.min_stop_force_n`.
+        limit_n: f64,
+    },
+}
+
+impl Rejection {
+    /// A short machine-readable name: sigma, residual, disagreement, force-direction,
+    /// no-force, weak-force.
+    #[must_use]
+    pub fn name(&self) -> &'static str {
+        match self {
+            Rejection::Sigma { .. } => "sigma",
+            Rejection::Residual { .. } => "residual",
+            Rejection::Disagreement { .. } => "disagreement",
+            Rejection::ForceDirection { .. } => "force-direction",
+            Rejection::NoForce => "no-force",
+            Rejection::WeakForce { .. } => "weak-force",
+        }
+    }
+}
+
+/// A DOF's value for people: mm for translations, deg for rotations.
+fn dof_value(dof: EstimatedDof, v: f64) -> String {
+    match dof {
+        EstimatedDof::NormalOffset => format!("{:.2} mm", v * 1e3),
+        EstimatedDof::TableYaw => format!("{:.2} deg", v.to_degrees()),
+    }
 }
 
 /// Why an exploratory step's data gave no estimate.
@@ -115,7 +212,7 @@ pub enum EstimationFailure {
 
 impl ExecFailure {
     /// A short machine-readable reason: unreachable, singular, clearance, plan, robot,
-    /// non-finite, estimation.
+    /// non-finite, estimation, rejected.
     #[must_use]
     pub fn reason(&self) -> &'static str {
         match self {
@@ -126,6 +223,7 @@ impl ExecFailure {
             ExecFailure::Robot { .. } => "robot",
             ExecFailure::NonFinite { .. } => "non-finite",
             ExecFailure::Estimation { .. } => "estimation",
+            ExecFailure::Rejected { .. } => "rejected",
         }
     }
 
@@ -141,7 +239,8 @@ impl ExecFailure {
             | ExecFailure::TableClearance { step, .. }
             | ExecFailure::Robot { step, .. }
             | ExecFailure::NonFinite { step, .. }
-            | ExecFailure::Estimation { step, .. } => Some(step),
+            | ExecFailure::Estimation { step, .. }
+            | ExecFailure::Rejected { step, .. } => Some(step),
         }
     }
 }

@@ -12,6 +12,7 @@
 //! The executor sees only what a real robot gives: the sensed joints through [`Robot`], and
 //! the [`Task`]. The simulator's truth is a separate type that [`execute`] cannot receive.
 
+mod belief;
 mod contact;
 mod contact_translation;
 mod failure;
@@ -20,8 +21,10 @@ mod preflight;
 mod records;
 mod stages;
 mod systematic;
+mod validation;
 
-pub use failure::{EstimationFailure, ExecFailure};
+pub use belief::Belief;
+pub use failure::{EstimationFailure, ExecFailure, Rejection};
 pub use preflight::{preflight, step_feature_distance};
 pub use records::{EstimatedDof, StepRecord, UpdateRecord};
 
@@ -74,6 +77,8 @@ pub struct Execution {
     pub failure: Option<ExecFailure>,
     /// Robot time at the end (s).
     pub end_time: f64,
+    /// What the run believes at its end, from sensed data and its estimates alone.
+    pub belief: Belief,
 }
 
 /// What the executor reports as it goes, for logs that are written during the run.
@@ -160,11 +165,14 @@ pub fn execute(
         x_wb_final: task.x_wb_nominal,
         failure: None,
         end_time: robot.state().time,
+        belief: Belief::default(),
     };
     let ik = match WamIk::new(&task.arm) {
         Ok(ik) => ik,
         Err(e) => {
             out.failure = Some(ExecFailure::Ik(e));
+            let q = robot.state().q;
+            out.belief = belief::believe(task, &[], &[], out.failure.as_ref(), &out.x_wb_final, &q);
             return out;
         }
     };
@@ -178,7 +186,7 @@ pub fn execute(
     let mut x_wb = task.x_wb_nominal;
     for (index, step) in task.steps.iter().enumerate() {
         sink(ExecEvent::StepStart { index, step });
-        match run_step(&mut ctx, index, step, &x_wb, sink) {
+        match run_step(&mut ctx, index, step, &x_wb, &out.updates, sink) {
             Ok((record, update)) => {
                 sink(ExecEvent::StepEnd(&record));
                 out.steps.push(record);
@@ -201,7 +209,16 @@ pub fn execute(
         }
     }
     out.x_wb_final = x_wb;
-    out.end_time = ctx.robot.state().time;
+    let end = ctx.robot.state();
+    out.end_time = end.time;
+    out.belief = belief::believe(
+        task,
+        &out.steps,
+        &out.updates,
+        out.failure.as_ref(),
+        &x_wb,
+        &end.q,
+    );
     out
 }
 
@@ -221,6 +238,7 @@ fn run_step(
     index: usize,
     step: &Step,
     x_wb: &Pose,
+    earlier: &[UpdateRecord],
     sink: &mut dyn FnMut(ExecEvent<'_>),
 ) -> StepResult {
     let before = |f: ExecFailure| -> StepFailure { Box::new((None, f)) };
@@ -267,7 +285,27 @@ fn run_step(
             };
             Err(Box::new((Some(record), failure)))
         }
-        Ok(update) => Ok((record, Some(update))),
+        Ok(mut update) => {
+            update.stop_force_w = followed.stop_force;
+            update.force_angle_rad = followed
+                .stop_force
+                .and_then(|f| validation::force_angle(ctx.task, step, &update.x_wb, &f));
+            let input = validation::CheckInput {
+                task: ctx.task,
+                step,
+                earlier,
+            };
+            match validation::check(&input, &update) {
+                Ok(()) => Ok((record, Some(update))),
+                Err(reason) => {
+                    let failure = ExecFailure::Rejected {
+                        step: step.name.clone(),
+                        reason,
+                    };
+                    Err(Box::new((Some(record), failure)))
+                }
+            }
+        }
         Err(cause) => {
             let failure = ExecFailure::Estimation {
                 step: step.name.clone(),

@@ -80,6 +80,8 @@ pub(super) fn estimate(
         sigma_systematic,
         contact_points: points,
         rms_m: rms,
+        stop_force_w: None,
+        force_angle_rad: None,
     })
 }
 

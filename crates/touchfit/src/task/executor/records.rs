@@ -56,6 +56,12 @@ pub struct UpdateRecord {
     pub contact_points: Vec<Vector3<f64>>,
     /// RMS residual of the fit (m), 0 for single-contact updates.
     pub rms_m: f64,
+    /// The mean Eq. 22 force over the last 50 ms of the step (world, N; the force the arm
+    /// exerts), `None` when no tick had one.
+    pub stop_force_w: Option<Vector3<f64>>,
+    /// Angle between that force and the push into the step's feature of B as this update
+    /// places it (rad), `None` without a force or a plane.
+    pub force_angle_rad: Option<f64>,
 }
 
 impl UpdateRecord {

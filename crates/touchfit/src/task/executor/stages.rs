@@ -195,7 +195,13 @@ pub(super) fn time(
 pub(super) struct Followed {
     pub(super) report: FollowReport,
     pub(super) sensed: Vec<(Joints, Joints)>,
+    /// The mean Eq. 22 force (world, exerted by the arm) over the last
+    /// [`STOP_FORCE_TICKS`] ticks that had one; `None` when none had.
+    pub(super) stop_force: Option<Vector3<f64>>,
 }
+
+/// Ticks at the end of a move whose Eq. 22 forces are averaged (50 ms at 500 Hz).
+const STOP_FORCE_TICKS: usize = 25;
 
 /// Stage follow: the stop criteria for the step, then the spline on the robot.
 ///
@@ -243,9 +249,17 @@ pub(super) fn follow(
         None
     };
     let mut sensed: Vec<(Joints, Joints)> = Vec::new();
+    let mut forces: std::collections::VecDeque<Vector3<f64>> =
+        std::collections::VecDeque::with_capacity(STOP_FORCE_TICKS);
     let mut tick_sink = |r: &TickRecord| {
         if collect && r.phase == Phase::Track {
             sensed.push((r.q, r.q_planned));
+        }
+        if let (Some(f), Phase::Track) = (&r.force, r.phase) {
+            if forces.len() == STOP_FORCE_TICKS {
+                forces.pop_front();
+            }
+            forces.push_back(f.force);
         }
         sink(ExecEvent::Tick { index, record: r });
     };
@@ -256,7 +270,13 @@ pub(super) fn follow(
             return Err(ExecFailure::of_control(&step.name, source, time));
         }
     };
-    Ok(Followed { report, sensed })
+    let stop_force =
+        (!forces.is_empty()).then(|| forces.iter().sum::<Vector3<f64>>() / forces.len() as f64);
+    Ok(Followed {
+        report,
+        sensed,
+        stop_force,
+    })
 }
 
 /// The data an estimator works on: the step, the estimate it was planned from, where A

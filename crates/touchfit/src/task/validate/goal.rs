@@ -2,7 +2,8 @@
 //! the physical seat test's.
 
 use super::{bounds, positive_at_most, Bad, GoalSpecFile, TaskError};
-use crate::task::definition::{AssemblyGoal, SeatTolerances};
+use crate::task::definition::{AssemblyGoal, SeatTolerances, Validation};
+use crate::task::schema::ValidationSpecFile;
 
 /// Validates `[goal]`.
 pub(super) fn goal(g: &GoalSpecFile, bad: Bad<'_>) -> Result<AssemblyGoal, TaskError> {
@@ -48,5 +49,54 @@ pub(super) fn goal(g: &GoalSpecFile, bad: Bad<'_>) -> Result<AssemblyGoal, TaskE
             )?,
         },
         allow_arm_contact: g.allow_arm_contact,
+    })
+}
+
+/// Validates `[validation]` (absent: every default).
+pub(super) fn validation(
+    v: Option<&ValidationSpecFile>,
+    bad: Bad<'_>,
+) -> Result<Validation, TaskError> {
+    let d = Validation::default();
+    let v = v.copied().unwrap_or_default();
+    let length = |value: Option<f64>, default: f64, field: &str| match value {
+        None => Ok(default),
+        Some(x) => positive_at_most(
+            x,
+            bounds::MAX_GOAL_POSITION_TOLERANCE_M,
+            "m",
+            &format!("validation.{field}"),
+            bad,
+        ),
+    };
+    let angle = |value: Option<f64>, default: f64, field: &str| match value {
+        None => Ok(default),
+        Some(x) => positive_at_most(x, 180.0, "deg", &format!("validation.{field}"), bad)
+            .map(f64::to_radians),
+    };
+    Ok(Validation {
+        max_sigma_m: length(v.max_sigma_m, d.max_sigma_m, "max_sigma_m")?,
+        max_sigma_rad: angle(v.max_sigma_deg, d.max_sigma_rad, "max_sigma_deg")?,
+        max_rms_m: length(v.max_rms_m, d.max_rms_m, "max_rms_m")?,
+        max_disagreement_m: length(
+            v.max_disagreement_m,
+            d.max_disagreement_m,
+            "max_disagreement_m",
+        )?,
+        max_force_angle: angle(
+            v.max_force_angle_deg,
+            d.max_force_angle,
+            "max_force_angle_deg",
+        )?,
+        min_stop_force_n: match v.min_stop_force_n {
+            None => d.min_stop_force_n,
+            Some(x) => positive_at_most(
+                x,
+                bounds::MAX_STOP_FORCE_N,
+                "N",
+                "validation.min_stop_force_n",
+                bad,
+            )?,
+        },
     })
 }

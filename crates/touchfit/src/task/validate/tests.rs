@@ -232,3 +232,45 @@ fn the_task_file_names_its_plant() {
         );
     }
 }
+
+#[test]
+fn the_validation_section_is_checked_and_defaults_what_it_leaves_out() {
+    use crate::task::Validation;
+    // The cradle states the defaults explicitly; without the section they are the same.
+    let start = CRADLE.find("[validation]").unwrap();
+    let end = CRADLE[start..].find("[[steps]]").unwrap() + start;
+    let without = format!("{}{}", &CRADLE[..start], &CRADLE[end..]);
+    assert_eq!(load(&without).unwrap().validation, Validation::default());
+    assert_eq!(load(CRADLE).unwrap().validation, Validation::default());
+    let t = load(&CRADLE.replacen("max_sigma_deg = 1.0", "max_sigma_deg = 2.0", 1)).unwrap();
+    assert!((t.validation.max_sigma_rad - 2f64.to_radians()).abs() < 1e-15);
+    for (from, to, field) in [
+        (
+            "max_rms_m = 0.001",
+            "max_rms_m = -0.001",
+            "validation.max_rms_m",
+        ),
+        (
+            "max_sigma_m = 0.004",
+            "max_sigma_m = nan",
+            "validation.max_sigma_m",
+        ),
+        (
+            "max_force_angle_deg = 50.0",
+            "max_force_angle_deg = 181.0",
+            "validation.max_force_angle_deg",
+        ),
+        (
+            "min_stop_force_n = 1.0",
+            "min_stop_force_n = 1e9",
+            "validation.min_stop_force_n",
+        ),
+    ] {
+        let e = load(&CRADLE.replacen(from, to, 1)).unwrap_err().to_string();
+        assert!(e.contains(field), "{e}");
+    }
+    let e = load(&CRADLE.replacen("[validation]", "[validation]\nmax_sigma = 1", 1))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("max_sigma"), "{e}");
+}

@@ -4,7 +4,8 @@
 
 use super::super::stages::StepData;
 use super::super::systematic::{sensitivities, DofReading};
-use super::super::{EstimatedDof, ExecOptions};
+use super::super::validation::{check, CheckInput};
+use super::super::{EstimatedDof, ExecOptions, Rejection, UpdateRecord};
 use super::{estimate, samples_in_contact, solve, SolveInput};
 use crate::control::{FollowReport, StopReason};
 use crate::kinematics::{closest_ik, fk, SearchMethod, SearchOptions, WamIk};
@@ -26,6 +27,12 @@ fn cradle(calibration: Calibration) -> Task {
 
 /// The slide's samples (sensed, planned) by IK, and the plan's first pose of A in B.
 fn slide(task: &Task) -> (Vec<(Joints, Joints)>, Pose) {
+    slide_with(task, &|_| 0.0)
+}
+
+/// [`slide`] with the sensed contact of sample `k` (of 0..=40, 2 mm apart) `outward(k)`
+/// outside the face along its normal: contacts on another feature than the face.
+fn slide_with(task: &Task, outward: &dyn Fn(u32) -> f64) -> (Vec<(Joints, Joints)>, Pose) {
     let step = task
         .steps
         .iter()
@@ -61,7 +68,8 @@ fn slide(task: &Task) -> (Vec<(Joints, Joints)>, Pose) {
     let samples = (0..=40)
         .map(|k| {
             let along = Translation3::from(d_b * (0.002 * f64::from(k)));
-            let q = joints(&(along * on_face));
+            let out = Translation3::from(n * outward(k));
+            let q = joints(&(out * along * on_face));
             (q, joints(&(along * planned)))
         })
         .collect();
@@ -86,12 +94,20 @@ fn report(q: Joints) -> FollowReport {
 
 /// Runs `f` on the slide's step data.
 fn with_data<T>(task: &Task, f: impl FnOnce(&StepData<'_>) -> T) -> T {
+    with_slide(task, slide(task), f)
+}
+
+/// Runs `f` on the step data of the slide `(sensed, x_ba_start)`.
+fn with_slide<T>(
+    task: &Task,
+    (sensed, x_ba_start): (Vec<(Joints, Joints)>, Pose),
+    f: impl FnOnce(&StepData<'_>) -> T,
+) -> T {
     let step = task
         .steps
         .iter()
         .find(|s| s.name == "explore_side")
         .unwrap();
-    let (sensed, x_ba_start) = slide(task);
     let r = report(sensed.last().unwrap().0);
     f(&StepData {
         task,
@@ -199,4 +215,102 @@ fn zero_declared_uncertainty_leaves_the_statistical_sigma_bit_for_bit() {
     assert_eq!(v.contact_points, u.contact_points);
     assert_eq!(v.sigma_statistical, u.sigma_statistical);
     assert!(v.sigma_systematic.iter().all(|(_, s)| *s > 0.0));
+}
+
+#[test]
+fn contacts_from_two_faces_are_rejected_by_name() {
+    // From the slide's middle on, the contact climbs a second face turned 20 deg about the
+    // table normal (the side of A riding onto the face's edge): no one plane holds both
+    // halves.
+    let task = cradle(Calibration::default());
+    let two_faces = slide_with(&task, &|k| {
+        0.002 * f64::from(k.saturating_sub(20)) * 20f64.to_radians().tan()
+    });
+    let step = task
+        .steps
+        .iter()
+        .find(|s| s.name == "explore_side")
+        .unwrap();
+    let check = |task: &Task, u: &UpdateRecord| {
+        check(
+            &CheckInput {
+                task,
+                step,
+                earlier: &[],
+            },
+            u,
+        )
+    };
+    let u = with_slide(&task, two_faces.clone(), |d| {
+        estimate(d, &ExecOptions::default()).unwrap()
+    });
+    assert!(u.rms_m > 1e-3, "rms {} m", u.rms_m);
+    assert!(check(&task, &u).is_err());
+    // With the sigma gates opened, the residual names the cause.
+    let mut wide = task.clone();
+    wide.validation.max_sigma_m = 1.0;
+    wide.validation.max_sigma_rad = std::f64::consts::PI;
+    match check(&wide, &u) {
+        Err(r @ Rejection::Residual { .. }) => {
+            assert_eq!(r.name(), "residual");
+            assert!(r.to_string().contains("do not lie on one face"), "{r}");
+        }
+        other => panic!("{other:?}"),
+    }
+    // The one-face slide passes every check.
+    let good = with_data(&task, |d| estimate(d, &ExecOptions::default()).unwrap());
+    assert!(good.rms_m < 1e-5, "rms {} m", good.rms_m);
+    assert_eq!(check(&task, &good), Ok(()));
+}
+
+#[test]
+fn an_earlier_contact_off_the_fitted_face_is_a_disagreement() {
+    let task = cradle(Calibration::default());
+    let step = task
+        .steps
+        .iter()
+        .find(|s| s.name == "explore_side")
+        .unwrap();
+    let u = with_data(&task, |d| estimate(d, &ExecOptions::default()).unwrap());
+    let (plane_b, _) = face_of(&task, step).unwrap();
+    let n_w = u.x_wb.rotation * plane_b.normal.into_inner();
+    let first = u.contact_points[0];
+    // The guarded touch of the same face, at the slide's first contact: on the face it agrees;
+    // 5 mm outside it (a touch of another feature) it does not.
+    let touch = |offset: f64| UpdateRecord {
+        step: "touch_side".into(),
+        contact_points: vec![first + n_w * offset],
+        ..u.clone()
+    };
+    let input = |earlier: &[UpdateRecord]| {
+        let i = CheckInput {
+            task: &task,
+            step,
+            earlier,
+        };
+        check(&i, &u)
+    };
+    assert_eq!(input(&[touch(0.0)]), Ok(()));
+    match input(&[touch(0.005)]) {
+        Err(Rejection::Disagreement {
+            earlier_step,
+            feature,
+            distance_m,
+            ..
+        }) => {
+            assert_eq!(
+                (earlier_step.as_str(), feature.as_str()),
+                ("touch_side", "side_face")
+            );
+            assert!((distance_m - 0.005).abs() < 1e-6, "{distance_m}");
+        }
+        other => panic!("{other:?}"),
+    }
+    // A contact on another feature of B is not compared with this face.
+    let other = UpdateRecord {
+        step: "slide_in".into(),
+        contact_points: vec![first + n_w * 0.05],
+        ..u.clone()
+    };
+    assert_eq!(input(&[other]), Ok(()));
 }

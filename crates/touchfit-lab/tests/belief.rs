@@ -1,0 +1,86 @@
+//! Issue 13, item 3: the run's own belief, from sensed data and its estimates alone, beside
+//! the truth's verdict.
+
+use nalgebra::{Translation3, Vector3};
+use std::path::Path;
+use touchfit::task::{LoadedTask, Task, Truth};
+use touchfit_lab::{run, RunOptions};
+
+fn cradle() -> (Task, Truth) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let l = LoadedTask::from_file(root.join("tasks/cradle.toml")).unwrap();
+    (l.task, l.truth.unwrap())
+}
+
+fn scenario(truth: &Truth, name: &str) -> touchfit::math::Pose {
+    truth
+        .scenarios
+        .iter()
+        .find(|s| s.name == name)
+        .unwrap()
+        .x_wb
+}
+
+#[test]
+fn a_seated_run_believes_it_and_a_nominal_miss_does_not() {
+    let (task, truth) = cradle();
+    let large = scenario(&truth, "large");
+    let one = |estimation: bool| {
+        run(
+            &task,
+            &truth,
+            &RunOptions {
+                estimation,
+                seed: truth.seed,
+                x_wb_true: Some(large),
+                ..RunOptions::default()
+            },
+        )
+        .unwrap()
+    };
+    let with = one(true);
+    assert!(with.seated, "{:?}", with.failure);
+    let b = &with.execution.belief;
+    assert!(b.seated, "{:?}", b.doubt);
+    let c = b.confidence.expect("the run estimated");
+    assert!(c > 0.5 && c <= 1.0, "confidence {c}");
+    assert!(b.position_error_m <= task.goal.unwrap().position_tolerance);
+    assert_eq!(with.report.belief.seated, with.report.success);
+    // Without estimation the cylinder never reaches the nominal seat: the run knows, from
+    // where A stands against the goal as it (nominally) believes B to be.
+    let without = one(false);
+    assert!(!without.seated);
+    let b = &without.execution.belief;
+    assert!(!b.seated);
+    assert_eq!(b.confidence, None, "nothing was estimated");
+    assert!(b.doubt.is_some());
+}
+
+#[test]
+fn a_run_that_cannot_reach_b_ends_named_and_believes_it_failed() {
+    // B 25 cm further along world x than the nominal: the guarded touch of its side face runs
+    // out without contact.
+    let (task, truth) = cradle();
+    let far = Translation3::from(Vector3::new(0.25, 0.0, 0.0)) * task.x_wb_nominal;
+    let o = run(
+        &task,
+        &truth,
+        &RunOptions {
+            estimation: true,
+            seed: truth.seed,
+            x_wb_true: Some(far),
+            ..RunOptions::default()
+        },
+    )
+    .unwrap();
+    assert!(!o.seated);
+    let failure = o.execution.failure.as_ref().expect("a named failure");
+    assert_eq!(failure.step(), Some("touch_side"), "{failure}");
+    let b = &o.execution.belief;
+    assert!(!b.seated);
+    assert_eq!(b.confidence, None, "the run estimated nothing");
+    let doubt = b.doubt.as_deref().unwrap();
+    assert!(doubt.starts_with("the run ended early"), "{doubt}");
+    assert!(doubt.contains("touch_side"), "{doubt}");
+    assert!(!o.report.belief.seated);
+}

@@ -1,0 +1,231 @@
+//! Every estimate checked before it is used (`[validation]`): its sigmas against what the
+//! goal needs, a plane fit's residual against one face's scatter, earlier contacts on the
+//! same feature against the face as now estimated, and a contact stop's Eq. 22 force against
+//! the push into the assumed face. A failed check names itself ([`Rejection`]); the
+//! executor then ends the run instead of planning from a model its own data contradict.
+
+use super::contact::face_of;
+use super::{EstimatedDof, Rejection, UpdateRecord};
+use crate::math::Pose;
+use crate::task::{EstimatorKind, Step, Task};
+use nalgebra::{Point3, Vector3};
+
+/// What a check needs besides the update: the task, the step and the updates before it.
+pub(super) struct CheckInput<'a> {
+    pub(super) task: &'a Task,
+    pub(super) step: &'a Step,
+    pub(super) earlier: &'a [UpdateRecord],
+}
+
+/// The angle between `force` (exerted by the arm, world) and the push into the step's
+/// feature of B as `x_wb` places it (rad); `None` when the feature is not a plane. A zero
+/// force is pi: it pushes nowhere.
+pub(super) fn force_angle(
+    task: &Task,
+    step: &Step,
+    x_wb: &Pose,
+    force: &Vector3<f64>,
+) -> Option<f64> {
+    let (plane_b, _) = face_of(task, step)?;
+    let inward = -(x_wb.rotation * plane_b.normal.into_inner());
+    let n = force.norm();
+    Some(if n > 0.0 {
+        (force.dot(&inward) / n).clamp(-1.0, 1.0).acos()
+    } else {
+        std::f64::consts::PI
+    })
+}
+
+/// `v <= limit`, false when `v` is NaN: a value that is not a number passes no check.
+pub(super) fn at_most(v: f64, limit: f64) -> bool {
+    v <= limit
+}
+
+/// Checks `u` in order: sigmas, residual, agreement with earlier contacts, the stop's force.
+pub(super) fn check(i: &CheckInput<'_>, u: &UpdateRecord) -> Result<(), Rejection> {
+    let v = &i.task.validation;
+    for &(dof, sigma) in &u.sigma {
+        let limit = match dof {
+            EstimatedDof::NormalOffset => v.max_sigma_m,
+            EstimatedDof::TableYaw => v.max_sigma_rad,
+        };
+        // NaN fails too: a sigma that is not a number vouches for nothing.
+        if !at_most(sigma, limit) {
+            return Err(Rejection::Sigma { dof, sigma, limit });
+        }
+    }
+    if u.estimator == EstimatorKind::PlaneYaw && !at_most(u.rms_m, v.max_rms_m) {
+        return Err(Rejection::Residual {
+            rms_m: u.rms_m,
+            limit_m: v.max_rms_m,
+        });
+    }
+    agreement(i, &u.x_wb)?;
+    if u.estimator == EstimatorKind::ContactTranslation {
+        force_direction(i, u)?;
+    }
+    Ok(())
+}
+
+/// Every earlier update's contacts on this step's feature of B lie on that face as `x_wb`
+/// places it, within `max_disagreement_m`.
+fn agreement(i: &CheckInput<'_>, x_wb: &Pose) -> Result<(), Rejection> {
+    let Some(feature) = i.step.feature_b.as_deref() else {
+        return Ok(());
+    };
+    let Some((plane_b, _)) = face_of(i.task, i.step) else {
+        return Ok(());
+    };
+    let plane_w = plane_b.transformed(x_wb);
+    let limit = i.task.validation.max_disagreement_m;
+    for earlier in i.earlier {
+        let same_face = i
+            .task
+            .steps
+            .iter()
+            .find(|s| s.name == earlier.step)
+            .is_some_and(|s| s.feature_b.as_deref() == Some(feature));
+        if !same_face {
+            continue;
+        }
+        for p in &earlier.contact_points {
+            let distance = plane_w.signed_distance(&Point3::from(*p)).abs();
+            if !at_most(distance, limit) {
+                return Err(Rejection::Disagreement {
+                    earlier_step: earlier.step.clone(),
+                    feature: feature.to_string(),
+                    distance_m: distance,
+                    limit_m: limit,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The force at the stop is a contact force (at least `min_stop_force_n`) and pushes into
+/// the assumed face: within `max_force_angle` of the face's inward normal as `x_wb` places it.
+fn force_direction(i: &CheckInput<'_>, u: &UpdateRecord) -> Result<(), Rejection> {
+    let force = u.stop_force_w.ok_or(Rejection::NoForce)?;
+    let Some(angle) = force_angle(i.task, i.step, &u.x_wb, &force) else {
+        return Ok(());
+    };
+    let feature = i.step.feature_b.clone().unwrap_or_default();
+    let v = &i.task.validation;
+    let force_n = force.norm();
+    if !at_most(v.min_stop_force_n, force_n) {
+        return Err(Rejection::WeakForce {
+            force_n,
+            limit_n: v.min_stop_force_n,
+        });
+    }
+    let limit = v.max_force_angle;
+    if angle <= limit {
+        Ok(())
+    } else {
+        Err(Rejection::ForceDirection {
+            feature,
+            force_n,
+            angle_rad: angle,
+            limit_rad: limit,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn cradle() -> Task {
+        Task::from_file(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tasks/cradle.toml"))
+            .unwrap()
+    }
+
+    fn touch_update(task: &Task) -> UpdateRecord {
+        UpdateRecord {
+            step: "touch_side".into(),
+            estimator: EstimatorKind::ContactTranslation,
+            x_wb: task.x_wb_nominal,
+            sigma: vec![(EstimatedDof::NormalOffset, 0.0015)],
+            sigma_statistical: vec![(EstimatedDof::NormalOffset, 1e-5)],
+            sigma_systematic: vec![(EstimatedDof::NormalOffset, 0.0015)],
+            contact_points: vec![Vector3::new(0.335, 0.055, -0.01)],
+            rms_m: 0.0,
+            stop_force_w: None,
+            force_angle_rad: None,
+        }
+    }
+
+    #[test]
+    fn a_stop_pushed_back_from_the_side_is_another_feature() {
+        let task = cradle();
+        let step = task.steps.iter().find(|s| s.name == "touch_side").unwrap();
+        // The side face's outward normal is B's -x, world -x at the nominal pose: the arm
+        // pushes along world +x into it.
+        let run = |f: Option<Vector3<f64>>| {
+            let i = CheckInput {
+                task: &task,
+                step,
+                earlier: &[],
+            };
+            let u = UpdateRecord {
+                stop_force_w: f,
+                ..touch_update(&task)
+            };
+            check(&i, &u)
+        };
+        assert_eq!(run(Some(Vector3::new(20.0, 0.0, 0.0))), Ok(()));
+        let off = |n: f64, deg: f64| {
+            Vector3::new(n * deg.to_radians().cos(), n * deg.to_radians().sin(), 0.0)
+        };
+        // Up to the default 50 deg off the push the stop is the face's.
+        assert_eq!(run(Some(off(3.5, 49.9))), Ok(()));
+        assert!(run(Some(off(3.5, 50.1))).is_err());
+        // Below 1 N no contact force was sensed at all.
+        assert_eq!(run(Some(off(1.01, 10.0))), Ok(()));
+        match run(Some(off(0.6, 10.0))) {
+            Err(r @ Rejection::WeakForce { .. }) => assert_eq!(r.name(), "weak-force"),
+            other => panic!("{other:?}"),
+        }
+        // 75 deg off the push at 20 N: another feature stopped A.
+        let side = off(20.0, 75.0);
+        match run(Some(side)) {
+            Err(Rejection::ForceDirection {
+                feature, angle_rad, ..
+            }) => {
+                assert_eq!(feature, "side_face");
+                assert!((angle_rad.to_degrees() - 75.0).abs() < 1e-9);
+            }
+            other => panic!("{other:?}"),
+        }
+        // Pulling away from the face is no contact with it at all.
+        assert!(run(Some(Vector3::new(-20.0, 0.0, 0.0))).is_err());
+        assert_eq!(run(None), Err(Rejection::NoForce));
+    }
+
+    #[test]
+    fn a_sigma_over_its_gate_or_not_a_number_is_rejected() {
+        let task = cradle();
+        let step = task.steps.iter().find(|s| s.name == "touch_side").unwrap();
+        let i = CheckInput {
+            task: &task,
+            step,
+            earlier: &[],
+        };
+        for (sigma, ok) in [(0.0039, true), (0.0041, false), (f64::NAN, false)] {
+            let u = UpdateRecord {
+                sigma: vec![(EstimatedDof::NormalOffset, sigma)],
+                stop_force_w: Some(Vector3::new(20.0, 0.0, 0.0)),
+                ..touch_update(&task)
+            };
+            match check(&i, &u) {
+                Ok(()) => assert!(ok, "{sigma}"),
+                Err(r) => {
+                    assert!(!ok, "{sigma}: {r}");
+                    assert_eq!(r.name(), "sigma");
+                }
+            }
+        }
+    }
+}
