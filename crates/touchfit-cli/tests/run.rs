@@ -48,10 +48,17 @@ fn run_writes_report_log_and_plots() {
         "steps",
         "sim_time_s",
         "wall_time_s",
+        "belief",
     ] {
         assert!(r.get(key).is_some(), "report lacks {key}");
     }
     assert_eq!(r["estimation"], false);
+    // The nominal plan misses the seat and the run knows it, with no confidence to state
+    // (it estimated nothing).
+    assert_eq!(r["success"], false);
+    assert_eq!(r["belief"]["seated"], false);
+    assert!(r["belief"]["confidence"].is_null());
+    assert!(r["belief"]["doubt"].as_str().is_some());
     // Without estimation the final estimate is the nominal pose.
     assert_eq!(r["x_wb_final"], r["x_wb_nominal"]);
     assert_eq!(r["x_wb_true"].as_array().unwrap().len(), 16);

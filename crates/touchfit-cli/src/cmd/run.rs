@@ -173,6 +173,13 @@ pub fn run(a: &RunArgs) -> Result<()> {
     if let Some(f) = &r.failure {
         println!("  failure: {f}");
     }
+    let b = &r.belief;
+    match (b.seated, b.confidence, &b.doubt) {
+        (true, Some(c), _) => println!("  the run believes A seated (confidence {c:.3})"),
+        (true, None, _) => println!("  the run believes A seated (nothing estimated)"),
+        (false, _, Some(d)) => println!("  the run believes A not seated: {d}"),
+        (false, _, None) => println!("  the run believes A not seated"),
+    }
     println!(
         "  initial error {:.1} mm / {:.1} deg, final estimate error {:.2} mm / {:.2} deg, peak contact force {:.1} N",
         r.initial_error_m * 1e3,
