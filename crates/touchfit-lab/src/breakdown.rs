@@ -185,6 +185,7 @@ mod tests {
                 max_position_error: 0.0,
                 knots: 10,
             }],
+            recoveries: Vec::new(),
             updates: Vec::new(),
             x_wb_final: Pose::identity(),
             failure: None,

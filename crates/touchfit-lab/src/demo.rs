@@ -164,6 +164,7 @@ pub fn run_scenarios_with(
                 logs: out.map(|o| cell_dir(o, name, estimation)),
                 plant: plant.clone(),
                 engine: engine.clone(),
+                strategy: Default::default(),
             };
             run(task, truth, &opts).map_err(|e| LabError::Scenario {
                 scenario: name.clone(),

@@ -5,11 +5,13 @@ use crate::seat::{RestSeat, Seat};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use touchfit::math::{pose_to_row_major, Pose};
-use touchfit::task::{Belief, EstimatedDof, Execution, StepRecord, UpdateRecord};
+use touchfit::task::{
+    Belief, EstimatedDof, ExecFailure, Execution, RecoveryRecord, StepRecord, UpdateRecord,
+};
 use touchfit_sim::{JointStopHit, PlantDraw};
 
 /// The version of report.json's layout; raised whenever a field changes meaning or goes.
-pub const REPORT_SCHEMA_VERSION: u32 = 4;
+pub const REPORT_SCHEMA_VERSION: u32 = 5;
 
 /// report.json.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -39,8 +41,13 @@ pub struct RunReport {
     pub x_wb_true: Vec<f64>,
     /// The final estimate of B's pose.
     pub x_wb_final: Vec<f64>,
-    /// Every update of x_wb, in order.
+    /// Every update of x_wb in force at the end, in order.
     pub estimates: Vec<EstimateReport>,
+    /// What a rejected estimate led to: `recovering` or `dissertation` (since schema
+    /// version 5).
+    pub strategy: &'static str,
+    /// The recoveries that ran, with the updates each set aside (since schema version 5).
+    pub recoveries: Vec<RecoveryReport>,
     /// Nominal against true: translation in the table plane (m).
     pub initial_error_m: f64,
     /// Nominal against true: rotation about the table normal (deg).
@@ -138,6 +145,39 @@ pub struct EstimateReport {
     pub stop_force_n: Option<[f64; 3]>,
     /// Its angle from the push into the step's feature of B as estimated (deg).
     pub force_angle_deg: Option<f64>,
+}
+
+/// One recovery in report.json.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RecoveryReport {
+    /// The step whose estimate was rejected.
+    pub step: String,
+    /// The recovery run.
+    pub recovery: String,
+    /// Why the step's estimate was not used, for people.
+    pub cause: String,
+    /// The check that rejected it (sigma, lean, ...), or `estimation` when the estimator
+    /// found nothing usable.
+    pub cause_kind: &'static str,
+    /// The updates made before the rejection, set aside.
+    pub superseded: Vec<EstimateReport>,
+}
+
+impl RecoveryReport {
+    /// From the executor's record.
+    #[must_use]
+    pub fn of(r: &RecoveryRecord) -> RecoveryReport {
+        RecoveryReport {
+            step: r.step.clone(),
+            recovery: r.recovery.clone(),
+            cause: r.cause.to_string(),
+            cause_kind: match &r.cause {
+                ExecFailure::Rejected { reason, .. } => reason.name(),
+                other => other.reason(),
+            },
+            superseded: r.superseded.iter().map(EstimateReport::of).collect(),
+        }
+    }
 }
 
 /// One step in report.json.

@@ -8,7 +8,8 @@ use crate::engine::EngineRef;
 use crate::logs::{LogWriter, TruthWriter};
 use crate::release::{release_and_settle, ReleaseOptions, Settled};
 use crate::report::{
-    row_major, BeliefReport, EstimateReport, RunReport, StepReport, REPORT_SCHEMA_VERSION,
+    row_major, BeliefReport, EstimateReport, RecoveryReport, RunReport, StepReport,
+    REPORT_SCHEMA_VERSION,
 };
 use crate::scene::scene_for;
 use crate::scored::{FirstContacts, Scored};
@@ -18,7 +19,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 use touchfit::math::Pose;
 use touchfit::task::{
-    execute, preflight, ExecEvent, ExecFailure, ExecOptions, Execution, Task, Truth,
+    execute, preflight, ExecEvent, ExecFailure, ExecOptions, Execution, Strategy, Task, Truth,
 };
 use touchfit_sim::{JointStopHit, PlantDraw, PlantProfile, SimWorld};
 
@@ -38,6 +39,8 @@ pub struct RunOptions {
     pub plant: PlantProfile,
     /// The physics engine (default: rapier).
     pub engine: EngineRef,
+    /// What a rejected estimate leads to (default: the task's recovery, if it names one).
+    pub strategy: Strategy,
 }
 
 /// Why a run did not seat, as data.
@@ -193,9 +196,10 @@ pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, 
     let wall = Instant::now();
     let exec_opts = ExecOptions {
         estimation: opts.estimation,
+        strategy: opts.strategy,
         ..ExecOptions::default()
     };
-    let execution = execute(task, &mut robot, &exec_opts, &mut |e| rec.event(task, e));
+    let execution = execute(task, &mut robot, &exec_opts, &mut |e| rec.event(e));
     let measured = Measured {
         wall_s: wall.elapsed().as_secs_f64(),
         peak_force: robot.peak_force,
@@ -350,14 +354,14 @@ struct Recorder {
 }
 
 impl Recorder {
-    fn event(&mut self, task: &Task, e: ExecEvent<'_>) {
+    fn event(&mut self, e: ExecEvent<'_>) {
         match e {
             ExecEvent::StepStart { step, .. } => self.spans.push(StepSpan {
                 name: step.name.clone(),
                 t0: f64::NAN,
                 t1: f64::NAN,
             }),
-            ExecEvent::Tick { index, record } => {
+            ExecEvent::Tick { record, .. } => {
                 let f = record
                     .force
                     .as_ref()
@@ -369,8 +373,8 @@ impl Recorder {
                     s.t1 = record.time;
                 }
                 self.forces.push(ForceSample { t: record.time, f });
-                if let Some(w) = self.log.as_mut() {
-                    w.tick(&task.steps[index].name, record);
+                if let (Some(w), Some(span)) = (self.log.as_mut(), self.spans.last()) {
+                    w.tick(&span.name, record);
                 }
             }
             // A step's rows reach the disk when it ends, so an interrupted run keeps them.
@@ -418,6 +422,12 @@ fn report(
         x_wb_true: row_major(x_wb_true),
         x_wb_final: row_major(&execution.x_wb_final),
         estimates: execution.updates.iter().map(EstimateReport::of).collect(),
+        strategy: opts.strategy.name(),
+        recoveries: execution
+            .recoveries
+            .iter()
+            .map(RecoveryReport::of)
+            .collect(),
         initial_error_m: e0_m,
         initial_error_deg: e0_deg,
         final_error_m: e1_m,

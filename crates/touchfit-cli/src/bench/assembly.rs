@@ -39,6 +39,7 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
                 logs: None,
                 plant: Default::default(),
                 engine: Default::default(),
+                strategy: Default::default(),
             };
             let Ok(o) = touchfit_lab::run(&task, &truth, &opts) else {
                 return rows;

@@ -36,6 +36,10 @@ pub struct RunArgs {
     /// mujoco`, see docs/engines.md).
     #[arg(long, default_value = "rapier")]
     pub engine: String,
+    /// What a rejected estimate leads to: `recovering` (the task's recovery, if the step
+    /// names one) or `dissertation` (the task's main sequence only; the run ends)
+    #[arg(long, default_value = "recovering")]
+    pub strategy: touchfit::task::Strategy,
     /// Also write a 3D recording of the run for the Rerun viewer (`rerun FILE.rrd`); needs a
     /// binary built with the `rerun` feature.
     #[arg(long, value_name = "FILE")]
@@ -139,6 +143,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
         plant: touchfit_lab::PlantProfile::resolve(a.plant.as_deref(), truth.plant.as_ref())
             .context("--plant")?,
         engine: crate::engine::engine(&a.engine)?,
+        strategy: a.strategy,
     };
     let o = touchfit_lab::run(&task, &truth, &opts)?;
     write_run_files(&task, &o, &a.out)?;

@@ -218,6 +218,16 @@ pub fn print_record(out: &Path, record: &SweepRecord, json: bool) -> Result<()> 
     for b in &sm.by_angle {
         print_bin(b);
     }
+    println!("by angle (deg)     n   with estimation       nominal   believed  false  missed");
+    for b in &sm.by_signed_angle {
+        print_bin(b);
+    }
+    if sm.recovered_estimation > 0 {
+        println!(
+            "recoveries after a rejected estimate: {} runs, {} of them seated",
+            sm.recovered_estimation, sm.recovered_seated_estimation
+        );
+    }
     if !sm.estimation_failures.is_empty() {
         println!("estimation runs that did not seat, by cause:");
         for (k, v) in &sm.estimation_failures {

@@ -200,6 +200,7 @@ pub fn divergence(
                 logs: None,
                 plant: plant.clone(),
                 engine: engine.clone(),
+                strategy: Default::default(),
             },
         )
     };

@@ -78,6 +78,10 @@ pub struct Bin {
     pub estimation_failures: BTreeMap<String, usize>,
     /// The estimation runs' belief against the truth.
     pub belief_with: Confusion,
+    /// Estimation runs that ran a recovery after a rejected estimate.
+    pub recovered_with: usize,
+    /// Of those, the ones that seated.
+    pub recovered_seated_with: usize,
 }
 
 impl Bin {
@@ -125,6 +129,14 @@ pub fn bins(
                 ci_without: wilson_interval(so, inside.len(), Z95),
                 estimation_failures,
                 belief_with: Confusion::of(inside.iter().copied(), true),
+                recovered_with: inside
+                    .iter()
+                    .filter(|r| !r.recovery_estimation.is_empty())
+                    .count(),
+                recovered_seated_with: inside
+                    .iter()
+                    .filter(|r| !r.recovery_estimation.is_empty() && r.seated_estimation)
+                    .count(),
             }
         })
         .collect()

@@ -38,7 +38,7 @@ use touchfit::task::{Task, Truth};
 use touchfit_sim::PlantProfile;
 
 /// The version of sweep.json's layout.
-pub const SWEEP_SCHEMA_VERSION: u32 = 4;
+pub const SWEEP_SCHEMA_VERSION: u32 = 5;
 
 /// Most trials one sweep (or the whole of a sharded sweep) may ask for: its draws are made
 /// before the first trial runs, so an unbounded count would allocate without end.
@@ -244,6 +244,26 @@ pub struct SweepSummary {
     pub by_offset: Vec<Bin>,
     /// Bins over |angle| (deg).
     pub by_angle: Vec<Bin>,
+    /// Bins over the signed angle in [-max, max] (deg), twice as many: the two sides of the
+    /// range differ (since schema version 5).
+    pub by_signed_angle: Vec<Bin>,
+    /// Estimation runs that ran a recovery after a rejected estimate (since schema
+    /// version 5).
+    pub recovered_estimation: usize,
+    /// Of those, the ones that seated.
+    pub recovered_seated_estimation: usize,
+}
+
+/// Bins over the signed angle: `2 * spec.bins` bins over [-max, max] (deg).
+#[must_use]
+pub fn signed_angle_bins(spec: &SweepSpec, rows: &[TrialRow]) -> Vec<Bin> {
+    let a = spec.max_angle_deg;
+    let mut out = bins(rows, 2 * spec.bins, 2.0 * a, "deg", |r| r.angle_deg + a);
+    for b in &mut out {
+        b.lo -= a;
+        b.hi -= a;
+    }
+    out
 }
 
 /// The offset bins and the |angle| bins of `rows`.
@@ -320,6 +340,15 @@ pub fn summarise_rows(
             sigma_consistency: sigma_consistency(&rows),
             by_offset: bo,
             by_angle: ba,
+            by_signed_angle: signed_angle_bins(spec, &rows),
+            recovered_estimation: rows
+                .iter()
+                .filter(|r| !r.recovery_estimation.is_empty())
+                .count(),
+            recovered_seated_estimation: rows
+                .iter()
+                .filter(|r| !r.recovery_estimation.is_empty() && r.seated_estimation)
+                .count(),
         },
         wall_time_s: wall_s,
         trials_data: rows,

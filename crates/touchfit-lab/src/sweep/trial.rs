@@ -127,6 +127,9 @@ pub struct TrialRow {
     /// Without estimation: the run believes A is seated.
     #[serde(default)]
     pub believed_nominal: bool,
+    /// With estimation: the recovery that ran after a rejected estimate (empty: none).
+    #[serde(default)]
+    pub recovery_estimation: String,
 }
 
 fn nan() -> f64 {
@@ -187,9 +190,7 @@ pub fn plane_yaw_errors(task: &Task, o: &RunOutcome, x_wb_true: &Pose) -> (f64, 
         return (f64::NAN, f64::NAN);
     };
     let face = task
-        .steps
-        .iter()
-        .find(|s| s.name == u.step)
+        .step_named(&u.step)
         .and_then(|s| task.feature_b(s.feature_b.as_deref()?));
     let (Some(Feature::Plane(face)), Some(p)) = (face, u.contact_points.last()) else {
         return (yaw, f64::NAN);
@@ -242,6 +243,7 @@ pub fn run_trial_on(
                 logs: None,
                 plant: plant.clone(),
                 engine: engine.clone(),
+                strategy: Default::default(),
             },
         )
         .map_err(|e| LabError::Trial {
@@ -297,5 +299,11 @@ pub fn run_trial_on(
         believed_estimation: e.execution.belief.seated,
         confidence_estimation: e.execution.belief.confidence.unwrap_or(f64::NAN),
         believed_nominal: n.execution.belief.seated,
+        recovery_estimation: e
+            .execution
+            .recoveries
+            .first()
+            .map(|r| r.recovery.clone())
+            .unwrap_or_default(),
     })
 }

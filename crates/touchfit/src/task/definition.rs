@@ -125,6 +125,13 @@ pub struct Validation {
     /// the 1.2-1.7 N measured at the guarded touch with the controller's exact model (the
     /// ideal plant) and above the noise of that estimate.
     pub min_stop_force_n: f64,
+    /// Least angle by which the held part's body leans away from the face its rim slid on,
+    /// in the new estimate (rad): the rim, not the side, touches a plane only while the body
+    /// leans away from it. An estimate that leaves less says the face was turned towards the
+    /// part's side, so its side may have touched the face's edge. Default 0 deg, the
+    /// geometric bound itself: the dissertation's third scenario slid with a lean of 2.5 deg
+    /// and its estimate held, so the wrist's yaw under friction needs no margin of degrees.
+    pub min_lean: f64,
 }
 
 impl Default for Validation {
@@ -136,6 +143,7 @@ impl Default for Validation {
             max_disagreement_m: 0.003,
             max_force_angle: 50f64.to_radians(),
             min_stop_force_n: 1.0,
+            min_lean: 0.0,
         }
     }
 }
@@ -188,6 +196,27 @@ pub struct Step {
     pub stop_force: Option<f64>,
     /// The estimator run after the step, if it is exploratory.
     pub estimator: Option<EstimatorKind>,
+    /// The recovery (by name, in [`Task::recoveries`]) run when this step's estimate is
+    /// rejected or its estimator finds nothing usable; `None`: such a step ends the run.
+    pub on_reject: Option<String>,
+}
+
+/// `[[recovery]]`: another way to explore, run when a step that names it in `on_reject`
+/// has its estimate rejected. The recovery plans from its own prior estimate of B (what the
+/// rejection implies about where B stands), drops the updates made so far, runs its steps
+/// and then continues the main sequence at `resume`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recovery {
+    /// Name, unique among the recoveries.
+    pub name: String,
+    /// Why this recovery suits the rejection, for reports and readers.
+    pub description: String,
+    /// The estimate of x_wb the recovery's steps are planned from.
+    pub x_wb: Pose,
+    /// The step of the main sequence that follows the recovery.
+    pub resume: String,
+    /// The recovery's steps, in order; their names are unique across the whole task.
+    pub steps: Vec<Step>,
 }
 
 /// A validated task: everything the planner, the executor and the estimators may know.
@@ -230,9 +259,26 @@ pub struct Task {
     pub validation: Validation,
     /// The steps, in order.
     pub steps: Vec<Step>,
+    /// Other ways to explore, run when a step's estimate is rejected (`on_reject`).
+    pub recoveries: Vec<Recovery>,
 }
 
 impl Task {
+    /// A step of the main sequence or of a recovery, by name.
+    #[must_use]
+    pub fn step_named(&self, name: &str) -> Option<&Step> {
+        self.steps
+            .iter()
+            .chain(self.recoveries.iter().flat_map(|r| r.steps.iter()))
+            .find(|s| s.name == name)
+    }
+
+    /// A recovery by name.
+    #[must_use]
+    pub fn recovery(&self, name: &str) -> Option<&Recovery> {
+        self.recoveries.iter().find(|r| r.name == name)
+    }
+
     /// A feature of A by name.
     #[must_use]
     pub fn feature_a(&self, name: &str) -> Option<&Feature> {

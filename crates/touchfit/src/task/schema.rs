@@ -365,6 +365,20 @@ pub(super) struct StepSpecFile {
     pub(super) stop_force: Option<f64>,
     #[serde(default)]
     pub(super) estimate: Option<EstimateSpecFile>,
+    #[serde(default)]
+    pub(super) on_reject: Option<String>,
+}
+
+/// `[[recovery]]`: see `Recovery`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RecoverySpecFile {
+    pub(super) name: String,
+    #[serde(default)]
+    pub(super) description: String,
+    pub(super) x_wb: PoseSpec,
+    pub(super) resume: String,
+    pub(super) steps: Vec<StepSpecFile>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -384,6 +398,8 @@ pub(super) struct TaskFile {
     #[serde(default)]
     pub(super) validation: Option<ValidationSpecFile>,
     pub(super) steps: Vec<StepSpecFile>,
+    #[serde(default)]
+    pub(super) recovery: Vec<RecoverySpecFile>,
 }
 
 /// `[validation]`: the limits of the checks on every estimate (see `Validation`); a key left
@@ -403,6 +419,8 @@ pub(super) struct ValidationSpecFile {
     pub(super) max_force_angle_deg: Option<f64>,
     #[serde(default)]
     pub(super) min_stop_force_n: Option<f64>,
+    #[serde(default)]
+    pub(super) min_lean_deg: Option<f64>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -25,6 +25,7 @@ pub(super) use super::checks::{num, positive_at_most, within, Bad};
 
 mod calibration;
 mod goal;
+mod recovery;
 use goal::goal;
 
 /// A point or vector: every entry finite and at most `max` in magnitude.
@@ -89,6 +90,15 @@ pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTa
     let goal = f.goal.as_ref().map(|g| goal(g, bad)).transpose()?;
     let validation = goal::validation(f.validation.as_ref(), bad)?;
     let steps = steps(&f.steps, &held, &fixed, &f.motion, bad)?;
+    let recoveries = recovery::recoveries(
+        &f.recovery,
+        &steps,
+        &held,
+        &fixed,
+        &f.motion,
+        f.table.height,
+        bad,
+    )?;
     Ok(LoadedTask {
         task: Task {
             name: f.name,
@@ -107,6 +117,7 @@ pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTa
             goal,
             validation,
             steps,
+            recoveries,
         },
         truth,
     })
@@ -453,7 +464,7 @@ fn known(features: &BTreeMap<String, Feature>) -> String {
     features.keys().cloned().collect::<Vec<_>>().join(", ")
 }
 
-fn steps(
+pub(super) fn steps(
     specs: &[StepSpecFile],
     held: &Part,
     fixed: &Part,
@@ -591,6 +602,7 @@ fn step(
         stop_error,
         stop_force,
         estimator: s.estimate.as_ref().map(|e| e.estimator),
+        on_reject: s.on_reject.clone(),
     };
     step_needs(&step, s, &at, bad)?;
     step_geometry(&step, fixed, &at, bad)?;

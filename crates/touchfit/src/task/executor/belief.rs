@@ -136,9 +136,7 @@ fn confidence(task: &Task, updates: &[UpdateRecord]) -> Option<f64> {
     let mut latest: BTreeMap<(Option<&str>, EstimatedDof), f64> = BTreeMap::new();
     for u in updates {
         let feature = task
-            .steps
-            .iter()
-            .find(|s| s.name == u.step)
+            .step_named(&u.step)
             .and_then(|s| s.feature_b.as_deref());
         for &(dof, sigma) in &u.sigma {
             latest.insert((feature, dof), sigma);

@@ -164,11 +164,23 @@ pub enum Rejection {
         /// `validation.min_stop_force_n`.
         limit_n: f64,
     },
+    /// In the new estimate the held part's body leans less than `validation.min_lean_deg`
+    /// away from the face its rim touched: the face is turned towards the part's side, so the
+    /// side may have touched the face's edge instead of the rim.
+    #[error("in this estimate A's body leans {:.1} deg away from `{feature}` (at least {:.1} deg): its side, not its rim, may have touched", lean_rad.to_degrees(), limit_rad.to_degrees())]
+    Lean {
+        /// The feature of B the rim was to touch.
+        feature: String,
+        /// How far the body leans away from the face (rad; negative: towards it).
+        lean_rad: f64,
+        /// The limit (rad).
+        limit_rad: f64,
+    },
 }
 
 impl Rejection {
     /// A short machine-readable name: sigma, residual, disagreement, force-direction,
-    /// no-force, weak-force.
+    /// no-force, weak-force, lean.
     #[must_use]
     pub fn name(&self) -> &'static str {
         match self {
@@ -178,6 +190,7 @@ impl Rejection {
             Rejection::ForceDirection { .. } => "force-direction",
             Rejection::NoForce => "no-force",
             Rejection::WeakForce { .. } => "weak-force",
+            Rejection::Lean { .. } => "lean",
         }
     }
 }

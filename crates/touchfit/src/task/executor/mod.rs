@@ -19,6 +19,7 @@ mod failure;
 mod plane_yaw;
 mod preflight;
 mod records;
+mod recovery;
 mod stages;
 mod systematic;
 mod validation;
@@ -27,6 +28,9 @@ pub use belief::Belief;
 pub use failure::{EstimationFailure, ExecFailure, Rejection};
 pub use preflight::{preflight, step_feature_distance};
 pub use records::{EstimatedDof, StepRecord, UpdateRecord};
+pub use recovery::{RecoveryRecord, Strategy};
+
+use recovery::recovery_for;
 
 use crate::control::{JointController, JointPid, PidGains, TickRecord, TrajectoryFollower};
 use crate::dynamics::{ArmDynamics, Payload};
@@ -51,6 +55,8 @@ pub struct ExecOptions {
     /// A slide sample counts as in contact when the part is held back from its plan along
     /// the face normal by more than this fraction of the planned penetration.
     pub contact_fraction: f64,
+    /// Whether a rejected estimate starts the step's recovery (`on_reject`).
+    pub strategy: Strategy,
 }
 
 impl Default for ExecOptions {
@@ -60,6 +66,7 @@ impl Default for ExecOptions {
             patch: PatchMode::Straight,
             slide_settle_m: 0.005,
             contact_fraction: 0.3,
+            strategy: Strategy::Recovering,
         }
     }
 }
@@ -69,8 +76,11 @@ impl Default for ExecOptions {
 pub struct Execution {
     /// Steps run, in order (the failing one included when it got as far as moving).
     pub steps: Vec<StepRecord>,
-    /// Updates of x_wb, in order.
+    /// Updates of x_wb in force at the end, in order (a recovery sets aside the ones before
+    /// it: see [`Execution::recoveries`]).
     pub updates: Vec<UpdateRecord>,
+    /// Recoveries that ran (at most one).
+    pub recoveries: Vec<RecoveryRecord>,
     /// The estimate at the end.
     pub x_wb_final: Pose,
     /// Why it ended early; `None` when every step ran.
@@ -86,7 +96,7 @@ pub struct Execution {
 pub enum ExecEvent<'a> {
     /// A step starts.
     StepStart {
-        /// Index in the task.
+        /// Index in the run's sequence of steps (the task's, with a recovery's spliced in).
         index: usize,
         /// The step.
         step: &'a Step,
@@ -162,6 +172,7 @@ pub fn execute(
     let mut out = Execution {
         steps: Vec::new(),
         updates: Vec::new(),
+        recoveries: Vec::new(),
         x_wb_final: task.x_wb_nominal,
         failure: None,
         end_time: robot.state().time,
@@ -184,7 +195,10 @@ pub fn execute(
         opts,
     };
     let mut x_wb = task.x_wb_nominal;
-    for (index, step) in task.steps.iter().enumerate() {
+    // The run's sequence: the task's steps, with a recovery's spliced in when one starts.
+    let mut sequence: Vec<&Step> = task.steps.iter().collect();
+    let mut index = 0;
+    while let Some(&step) = sequence.get(index) {
         sink(ExecEvent::StepStart { index, step });
         match run_step(&mut ctx, index, step, &x_wb, &out.updates, sink) {
             Ok((record, update)) => {
@@ -203,10 +217,31 @@ pub fn execute(
                     sink(ExecEvent::StepEnd(&r));
                     out.steps.push(r);
                 }
-                out.failure = Some(failure);
-                break;
+                let recovery = recovery_for(task, step, &failure, opts, &out.recoveries);
+                let Some(recovery) = recovery else {
+                    out.failure = Some(failure);
+                    break;
+                };
+                // Stage: recover. Plan from the recovery's prior, set aside what came before,
+                // run its steps and then the main sequence from `resume` on.
+                let resume = task
+                    .steps
+                    .iter()
+                    .position(|s| s.name == recovery.resume)
+                    .expect("the loader checks that `resume` is a main step");
+                out.recoveries.push(RecoveryRecord {
+                    step: step.name.clone(),
+                    recovery: recovery.name.clone(),
+                    cause: failure,
+                    superseded: std::mem::take(&mut out.updates),
+                });
+                x_wb = recovery.x_wb;
+                sequence.truncate(index + 1);
+                sequence.extend(recovery.steps.iter());
+                sequence.extend(task.steps[resume..].iter());
             }
         }
+        index += 1;
     }
     out.x_wb_final = x_wb;
     let end = ctx.robot.state();
@@ -294,6 +329,8 @@ fn run_step(
                 task: ctx.task,
                 step,
                 earlier,
+                x_wa_start: x_wb * x_ba_start,
+                check_lean: ctx.opts.strategy == Strategy::Recovering,
             };
             match validation::check(&input, &update) {
                 Ok(()) => Ok((record, Some(update))),

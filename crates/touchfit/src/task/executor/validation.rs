@@ -7,14 +7,38 @@
 use super::contact::face_of;
 use super::{EstimatedDof, Rejection, UpdateRecord};
 use crate::math::Pose;
-use crate::task::{EstimatorKind, Step, Task};
+use crate::task::{EstimatorKind, Feature, Step, Task};
 use nalgebra::{Point3, Vector3};
 
-/// What a check needs besides the update: the task, the step and the updates before it.
+/// What a check needs besides the update: the task, the step, the updates before it (that
+/// are still in force), A's world pose where the step started and whether to check the lean.
 pub(super) struct CheckInput<'a> {
     pub(super) task: &'a Task,
     pub(super) step: &'a Step,
     pub(super) earlier: &'a [UpdateRecord],
+    pub(super) x_wa_start: Pose,
+    pub(super) check_lean: bool,
+}
+
+/// How far the held part's body leans away from the step's face of B as `x_wb` places it,
+/// with A at `x_wa` (rad; negative: towards the face); `None` unless A's feature is a
+/// circle (a rim) and B's a plane. The body lies on the side of the circle where the held
+/// part's centroid is.
+pub(super) fn lean(task: &Task, step: &Step, x_wb: &Pose, x_wa: &Pose) -> Option<f64> {
+    let Some(Feature::Circle(rim)) = task.feature_a(step.feature_a.as_deref()?) else {
+        return None;
+    };
+    let (plane_b, _) = face_of(task, step)?;
+    let axis = rim.axis.into_inner();
+    let to_body = super::held_centroid(task) - rim.center;
+    let body_a = if to_body.dot(&axis) >= 0.0 {
+        axis
+    } else {
+        -axis
+    };
+    let body_w = x_wa.rotation * body_a;
+    let out_w = x_wb.rotation * plane_b.normal.into_inner();
+    Some(body_w.dot(&out_w).clamp(-1.0, 1.0).asin())
 }
 
 /// The angle between `force` (exerted by the arm, world) and the push into the step's
@@ -41,7 +65,8 @@ pub(super) fn at_most(v: f64, limit: f64) -> bool {
     v <= limit
 }
 
-/// Checks `u` in order: sigmas, residual, agreement with earlier contacts, the stop's force.
+/// Checks `u` in order: sigmas, residual, agreement with earlier contacts, the lean (when
+/// asked), the stop's force.
 pub(super) fn check(i: &CheckInput<'_>, u: &UpdateRecord) -> Result<(), Rejection> {
     let v = &i.task.validation;
     for &(dof, sigma) in &u.sigma {
@@ -61,6 +86,18 @@ pub(super) fn check(i: &CheckInput<'_>, u: &UpdateRecord) -> Result<(), Rejectio
         });
     }
     agreement(i, &u.x_wb)?;
+    if i.check_lean {
+        if let Some(lean_rad) = lean(i.task, i.step, &u.x_wb, &i.x_wa_start) {
+            let limit = v.min_lean;
+            if !at_most(limit, lean_rad) {
+                return Err(Rejection::Lean {
+                    feature: i.step.feature_b.clone().unwrap_or_default(),
+                    lean_rad,
+                    limit_rad: limit,
+                });
+            }
+        }
+    }
     if u.estimator == EstimatorKind::ContactTranslation {
         force_direction(i, u)?;
     }
@@ -81,9 +118,7 @@ fn agreement(i: &CheckInput<'_>, x_wb: &Pose) -> Result<(), Rejection> {
     for earlier in i.earlier {
         let same_face = i
             .task
-            .steps
-            .iter()
-            .find(|s| s.name == earlier.step)
+            .step_named(&earlier.step)
             .is_some_and(|s| s.feature_b.as_deref() == Some(feature));
         if !same_face {
             continue;
@@ -168,6 +203,8 @@ mod tests {
                 task: &task,
                 step,
                 earlier: &[],
+                x_wa_start: Pose::identity(),
+                check_lean: false,
             };
             let u = UpdateRecord {
                 stop_force_w: f,
@@ -212,6 +249,8 @@ mod tests {
             task: &task,
             step,
             earlier: &[],
+            x_wa_start: Pose::identity(),
+            check_lean: false,
         };
         for (sigma, ok) in [(0.0039, true), (0.0041, false), (f64::NAN, false)] {
             let u = UpdateRecord {
@@ -226,6 +265,72 @@ mod tests {
                     assert_eq!(r.name(), "sigma");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn the_rims_lean_follows_the_faces_turn() {
+        use nalgebra::UnitQuaternion;
+        let task = cradle();
+        let explore = task.step_named("explore_side").unwrap();
+        let far = task.step_named("explore_far").unwrap();
+        // The approach holds A 70 deg from the side face's normal: the body leans 20 deg
+        // away from the face (analytic: 90 - 70).
+        let x_wa = task.x_wb_nominal * task.steps[0].target.unwrap();
+        let lean_at = |step: &Step, turn_deg: f64| {
+            let mut x_wb = task.x_wb_nominal;
+            x_wb.rotation =
+                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn_deg.to_radians())
+                    * x_wb.rotation;
+            lean(&task, step, &x_wb, &x_wa).unwrap().to_degrees()
+        };
+        assert!((lean_at(explore, 0.0) - 20.0).abs() < 1e-9);
+        // B turned towards A about the table normal takes the lean away degree for degree;
+        // past 20 deg the body leans towards the face. The far face's lean grows instead.
+        for turn in [-25.0, -10.0, 5.0, 20.0, 25.0] {
+            assert!(
+                (lean_at(explore, turn) - (20.0 - turn)).abs() < 1e-9,
+                "{turn}"
+            );
+            assert!((lean_at(far, turn) - (turn - 20.0)).abs() < 1e-9, "{turn}");
+        }
+        // Not a rim on a plane: no lean.
+        let over = task.step_named("over_slot").unwrap();
+        assert_eq!(lean(&task, over, &task.x_wb_nominal, &x_wa), None);
+    }
+
+    #[test]
+    fn a_face_turned_towards_the_side_is_rejected_only_when_the_lean_is_checked() {
+        use nalgebra::UnitQuaternion;
+        let task = cradle();
+        let step = task.step_named("explore_side").unwrap();
+        let x_wa_start = task.x_wb_nominal * task.steps[0].target.unwrap();
+        let mut u = touch_update(&task);
+        u.step = step.name.clone();
+        u.estimator = EstimatorKind::PlaneYaw;
+        u.contact_points.clear();
+        u.sigma = vec![(EstimatedDof::TableYaw, 0.001)];
+        u.x_wb.rotation = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 25f64.to_radians())
+            * u.x_wb.rotation;
+        let at = |check_lean| {
+            check(
+                &CheckInput {
+                    task: &task,
+                    step,
+                    earlier: &[],
+                    x_wa_start,
+                    check_lean,
+                },
+                &u,
+            )
+        };
+        assert_eq!(at(false), Ok(()));
+        match at(true) {
+            Err(r @ Rejection::Lean { lean_rad, .. }) => {
+                assert!((lean_rad.to_degrees() + 5.0).abs() < 1e-9);
+                assert_eq!(r.name(), "lean");
+            }
+            other => panic!("{other:?}"),
         }
     }
 }

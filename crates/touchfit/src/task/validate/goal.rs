@@ -1,7 +1,7 @@
 //! The `[goal]` section: the pose of A in B when assembled, the pre-release tolerances and
 //! the physical seat test's.
 
-use super::{bounds, positive_at_most, Bad, GoalSpecFile, TaskError};
+use super::{bounds, positive_at_most, within, Bad, GoalSpecFile, TaskError};
 use crate::task::definition::{AssemblyGoal, SeatTolerances, Validation};
 use crate::task::schema::ValidationSpecFile;
 
@@ -97,6 +97,10 @@ pub(super) fn validation(
                 "validation.min_stop_force_n",
                 bad,
             )?,
+        },
+        min_lean: match v.min_lean_deg {
+            None => d.min_lean,
+            Some(x) => within(x, (0.0, 90.0), "deg", "validation.min_lean_deg", bad)?.to_radians(),
         },
     })
 }

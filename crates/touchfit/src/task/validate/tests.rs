@@ -274,3 +274,73 @@ fn the_validation_section_is_checked_and_defaults_what_it_leaves_out() {
         .to_string();
     assert!(e.contains("max_sigma"), "{e}");
 }
+
+#[test]
+fn recoveries_load_and_every_reference_to_one_is_checked() {
+    let t = load(CRADLE).unwrap();
+    let r = t
+        .recovery("far_side")
+        .expect("the cradle names its recovery");
+    assert_eq!(r.resume, "over_slot");
+    assert!(r.steps.iter().any(|s| s.name == "explore_far"));
+    assert_eq!(
+        t.step_named("explore_far"),
+        r.steps.iter().find(|s| s.name == "explore_far")
+    );
+    assert_eq!(
+        t.step_named("explore_side").unwrap().on_reject.as_deref(),
+        Some("far_side")
+    );
+    // The recovery's prior stands on the table, turned about its normal.
+    assert!((r.x_wb.rotation * Vector3::y() - Vector3::z()).norm() < 1e-9);
+    let cases = [
+        (
+            CRADLE.replacen("on_reject = \"far_side\"", "on_reject = \"far_sid\"", 1),
+            "steps[1].on_reject",
+            "unknown recovery `far_sid`",
+        ),
+        (
+            CRADLE.replacen("resume = \"over_slot\"", "resume = \"over_slit\"", 1),
+            "recovery[0].resume",
+            "not a step of the main sequence",
+        ),
+        (
+            CRADLE.replacen("resume = \"over_slot\"", "resume = \"touch_side\"", 1),
+            "recovery[0].resume",
+            "does not come after",
+        ),
+        (
+            CRADLE.replace("on_reject = \"far_side\"\n", ""),
+            "recovery[0].name",
+            "would never run",
+        ),
+        (
+            CRADLE.replacen("name = \"retreat\"", "name = \"align\"", 1),
+            "recovery[0].steps[0].name",
+            "used twice",
+        ),
+        (
+            CRADLE.replacen(
+                "name = \"retreat\"\nkind = \"lift\"",
+                "name = \"retreat\"\nkind = \"lift\"\non_reject = \"far_side\"",
+                1,
+            ),
+            "recovery[0].steps[0]",
+            "",
+        ),
+        (
+            CRADLE.replacen("feature_b = \"far_face\"", "feature_b = \"far_fase\"", 1),
+            "recovery[0].steps[3].feature_b",
+            "far_fase",
+        ),
+        (
+            CRADLE.replacen("min_lean_deg = 0.0", "min_lean_deg = 95.0", 1),
+            "validation.min_lean_deg",
+            "95",
+        ),
+    ];
+    for (text, field, message) in cases {
+        let e = load(&text).unwrap_err().to_string();
+        assert!(e.contains(field) && e.contains(message), "{field}: {e}");
+    }
+}

@@ -237,6 +237,8 @@ fn contacts_from_two_faces_are_rejected_by_name() {
                 task,
                 step,
                 earlier: &[],
+                x_wa_start: Pose::identity(),
+                check_lean: false,
             },
             u,
         )
@@ -287,6 +289,8 @@ fn an_earlier_contact_off_the_fitted_face_is_a_disagreement() {
             task: &task,
             step,
             earlier,
+            x_wa_start: Pose::identity(),
+            check_lean: false,
         };
         check(&i, &u)
     };

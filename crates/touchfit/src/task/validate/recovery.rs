@@ -1,0 +1,133 @@
+//! `[[recovery]]` and the steps' `on_reject`: every recovery named, unique and reachable
+//! from a step that can be rejected, its steps valid, and its `resume` a later step of the
+//! main sequence.
+
+use super::{stands_on_table, steps, Bad, TaskError};
+use crate::task::definition::{Part, Recovery, Step};
+use crate::task::schema::{MotionSpec, RecoverySpecFile};
+use std::collections::BTreeSet;
+
+/// The recoveries of `specs`, checked against the main sequence `main` (whose `on_reject`
+/// names they must match).
+pub(super) fn recoveries(
+    specs: &[RecoverySpecFile],
+    main: &[Step],
+    held: &Part,
+    fixed: &Part,
+    motion: &MotionSpec,
+    table_height: f64,
+    bad: Bad<'_>,
+) -> Result<Vec<Recovery>, TaskError> {
+    let mut names: BTreeSet<String> = main.iter().map(|s| s.name.clone()).collect();
+    let mut out: Vec<Recovery> = Vec::with_capacity(specs.len());
+    for (k, r) in specs.iter().enumerate() {
+        let at = |what: &str| format!("recovery[{k}].{what}");
+        if r.name.trim().is_empty() {
+            return Err(bad(
+                at("name"),
+                "a recovery needs a name (reports name it)".into(),
+            ));
+        }
+        if out.iter().any(|o| o.name == r.name) {
+            return Err(bad(
+                at("name"),
+                format!("recovery name `{}` is used twice", r.name),
+            ));
+        }
+        let x_wb = r.x_wb.to_pose(&at("x_wb"), bad)?;
+        stands_on_table(fixed, &x_wb, table_height, &at("x_wb"), bad)?;
+        let inner = |field: String, message: String| bad(format!("recovery[{k}].{field}"), message);
+        let steps = steps(&r.steps, held, fixed, motion, &inner)?;
+        for (i, s) in steps.iter().enumerate() {
+            if !names.insert(s.name.clone()) {
+                return Err(bad(
+                    at(&format!("steps[{i}].name")),
+                    format!(
+                        "step name `{}` is used twice (names are unique across the main \
+                         sequence and every recovery)",
+                        s.name
+                    ),
+                ));
+            }
+            if s.on_reject.is_some() {
+                return Err(bad(
+                    at(&format!("steps[{i}].on_reject")),
+                    "a recovery's steps cannot start another recovery".into(),
+                ));
+            }
+        }
+        let Some(resume) = main.iter().position(|s| s.name == r.resume) else {
+            return Err(bad(
+                at("resume"),
+                format!(
+                    "`{}` is not a step of the main sequence (known: {})",
+                    r.resume,
+                    main.iter()
+                        .map(|s| s.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            ));
+        };
+        let callers: Vec<usize> = main
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.on_reject.as_deref() == Some(r.name.as_str()))
+            .map(|(i, _)| i)
+            .collect();
+        if callers.is_empty() {
+            return Err(bad(
+                at("name"),
+                format!(
+                    "no step names recovery `{}` in its on_reject, so it would never run",
+                    r.name
+                ),
+            ));
+        }
+        if let Some(&late) = callers.iter().find(|&&i| i >= resume) {
+            return Err(bad(
+                at("resume"),
+                format!(
+                    "`{}` does not come after `{}`, whose rejection starts the recovery",
+                    r.resume, main[late].name
+                ),
+            ));
+        }
+        out.push(Recovery {
+            name: r.name.clone(),
+            description: r.description.clone(),
+            x_wb,
+            resume: r.resume.clone(),
+            steps,
+        });
+    }
+    for (i, s) in main.iter().enumerate() {
+        let Some(name) = s.on_reject.as_deref() else {
+            continue;
+        };
+        if s.estimator.is_none() {
+            return Err(bad(
+                format!("steps[{i}].on_reject"),
+                format!(
+                    "step `{}` estimates nothing, so nothing of it can be rejected",
+                    s.name
+                ),
+            ));
+        }
+        if !out.iter().any(|r| r.name == name) {
+            let known: Vec<&str> = out.iter().map(|r| r.name.as_str()).collect();
+            return Err(bad(
+                format!("steps[{i}].on_reject"),
+                format!(
+                    "unknown recovery `{name}` (known: {})",
+                    if known.is_empty() {
+                        "none".to_string()
+                    } else {
+                        known.join(", ")
+                    }
+                ),
+            ));
+        }
+    }
+    Ok(out)
+}
