@@ -201,3 +201,69 @@ fn rrd_without_the_rerun_feature_says_how_to_build_it() {
         assert!(!dir.exists(), "{args:?}: ran although it cannot record");
     }
 }
+
+/// The cradle task with B turned 25 deg towards A (1 cm / -2 cm off): the side face's
+/// estimate is rejected and the far face's recovery runs.
+fn turned_task(dir: &Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(cradle()).unwrap();
+    let truth = "x_wb = { matrix = [0.8959, 0.0, -0.4443, 0.344,  -0.4443, 0.0, -0.8959, 0.0265,  0.0, 1.0, 0.0, -0.01,  0.0, 0.0, 0.0, 1.0] }\nfriction";
+    assert!(text.contains(truth));
+    let turned = text.replacen(
+        truth,
+        "x_wb = { matrix = [0.906308, 0.0, 0.422618, 0.41,  0.422618, 0.0, -0.906308, -0.02,  0.0, 1.0, 0.0, -0.01,  0.0, 0.0, 0.0, 1.0] }\nfriction",
+        1,
+    );
+    std::fs::create_dir_all(dir).unwrap();
+    let path = dir.join("turned.toml");
+    std::fs::write(&path, turned).unwrap();
+    path
+}
+
+#[test]
+fn a_rejected_estimate_runs_the_recovery_unless_the_dissertations_strategy_is_asked_for() {
+    let dir = std::env::temp_dir().join(format!("touchfit-run-recovery-{}", std::process::id()));
+    let task = turned_task(&dir);
+    let go = |strategy: &str| {
+        let out_dir = dir.join(strategy);
+        let out = touchfit()
+            .args(["run", task.to_str().unwrap(), "--strategy", strategy])
+            .args(["--out", out_dir.to_str().unwrap(), "--json"])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let log = std::fs::read_to_string(out_dir.join("log.csv")).unwrap();
+        (r, log)
+    };
+    let (r, log) = go("recovering");
+    assert_eq!(r["strategy"], "recovering");
+    let recoveries = r["recoveries"].as_array().unwrap();
+    assert_eq!(recoveries.len(), 1, "{r}");
+    assert_eq!(recoveries[0]["recovery"], "far_side");
+    assert!(recoveries[0]["cause_kind"].as_str().is_some());
+    // The log names the recovery's steps as they ran.
+    assert!(log.contains("retreat") && log.contains("touch_far"));
+    assert!(
+        !recoveries[0]["superseded"].as_array().unwrap().is_empty()
+            || recoveries[0]["step"] == "touch_side"
+    );
+    let (d, log) = go("dissertation");
+    assert_eq!(d["strategy"], "dissertation");
+    assert!(d["recoveries"].as_array().unwrap().is_empty());
+    assert!(!log.contains("touch_far"));
+    let bad = touchfit()
+        .args(["run", task.to_str().unwrap(), "--strategy", "hopeful"])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("hopeful") && err.contains("dissertation"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -59,7 +59,8 @@ fn a_seated_run_believes_it_and_a_nominal_miss_does_not() {
 #[test]
 fn a_run_that_cannot_reach_b_ends_named_and_believes_it_failed() {
     // B 25 cm further along world x than the nominal: the guarded touch of its side face runs
-    // out without contact.
+    // out without contact, the recovery's touch of the far face as well (the dissertation's
+    // strategy ends at the first).
     let (task, truth) = cradle();
     let far = Translation3::from(Vector3::new(0.25, 0.0, 0.0)) * task.x_wb_nominal;
     let o = run(
@@ -75,12 +76,15 @@ fn a_run_that_cannot_reach_b_ends_named_and_believes_it_failed() {
     .unwrap();
     assert!(!o.seated);
     let failure = o.execution.failure.as_ref().expect("a named failure");
-    assert_eq!(failure.step(), Some("touch_side"), "{failure}");
+    assert_eq!(failure.step(), Some("touch_far"), "{failure}");
+    let recovery = &o.execution.recoveries[0];
+    assert_eq!(recovery.step, "touch_side");
+    assert_eq!(recovery.cause.step(), Some("touch_side"));
     let b = &o.execution.belief;
     assert!(!b.seated);
     assert_eq!(b.confidence, None, "the run estimated nothing");
     let doubt = b.doubt.as_deref().unwrap();
     assert!(doubt.starts_with("the run ended early"), "{doubt}");
-    assert!(doubt.contains("touch_side"), "{doubt}");
+    assert!(doubt.contains("touch_far"), "{doubt}");
     assert!(!o.report.belief.seated);
 }
