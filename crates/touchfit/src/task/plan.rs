@@ -224,6 +224,15 @@ pub fn plan_step(
     let mut knots = Vec::new();
     let mut contact = None;
     match step.kind {
+        StepKind::Lift if step.target.is_none() => {
+            // Relative: A's orientation kept, its origin moved `length` along `direction`.
+            let d = step
+                .direction
+                .ok_or_else(|| incomplete("no target or direction"))?;
+            let length = step.length.ok_or_else(|| incomplete("no length"))?;
+            let end = translated(&x_ba_now, &(d * length));
+            push_straight(&mut knots, &x_ba_now, &end, &limits, task, step)?;
+        }
         StepKind::Approach | StepKind::Rotate | StepKind::Lift | StepKind::Place => {
             let target = step.target.ok_or_else(|| incomplete("no target"))?;
             push_straight(&mut knots, &x_ba_now, &target, &limits, task, step)?;
@@ -369,5 +378,22 @@ mod tests {
         // Both start where A is now.
         assert!((a.path.knots()[0].translation.vector - x_we.translation.vector).norm() < 1e-12);
         assert!((b.path.knots()[0].translation.vector - x_we.translation.vector).norm() < 1e-12);
+    }
+
+    #[test]
+    fn a_relative_lift_moves_a_along_its_direction_and_keeps_its_orientation() {
+        let t = cradle();
+        let step = t.step_named("rise").unwrap();
+        let x_ba = t.steps[0].target.unwrap();
+        let x_we = t.x_wb_nominal * x_ba * t.x_ea.inverse();
+        let p = plan_step(&t, step, &t.x_wb_nominal, &x_we).unwrap();
+        let last = p.x_ba.last().unwrap();
+        let moved = last.translation.vector - x_ba.translation.vector;
+        assert!(
+            (moved - Vector3::new(0.0, 0.145, 0.0)).norm() < 1e-9,
+            "{moved:?}"
+        );
+        assert!(last.rotation.angle_to(&x_ba.rotation) < 1e-9);
+        assert!(p.contact.is_none());
     }
 }

@@ -667,7 +667,21 @@ fn step_needs(
         }
     };
     match step.kind {
-        StepKind::Approach | StepKind::Rotate | StepKind::Lift | StepKind::Place => {
+        StepKind::Lift if step.target.is_none() => {
+            // A lift may instead move A by `length` along `direction` from wherever it is.
+            need(step.direction.is_some(), "target` or `direction")?;
+            need(step.length.is_some(), "length")?;
+        }
+        StepKind::Lift => {
+            if step.direction.is_some() || step.length.is_some() {
+                return Err(bad(
+                    at("target"),
+                    "a `lift` step takes either `target` or `direction` and `length`, not both"
+                        .into(),
+                ));
+            }
+        }
+        StepKind::Approach | StepKind::Rotate | StepKind::Place => {
             need(step.target.is_some(), "target")?;
         }
         StepKind::Guarded | StepKind::Insert | StepKind::SlideToStop => {

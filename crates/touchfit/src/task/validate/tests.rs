@@ -330,7 +330,7 @@ fn recoveries_load_and_every_reference_to_one_is_checked() {
         ),
         (
             CRADLE.replacen("feature_b = \"far_face\"", "feature_b = \"far_fase\"", 1),
-            "recovery[0].steps[3].feature_b",
+            "recovery[0].steps[4].feature_b",
             "far_fase",
         ),
         (
@@ -343,4 +343,26 @@ fn recoveries_load_and_every_reference_to_one_is_checked() {
         let e = load(&text).unwrap_err().to_string();
         assert!(e.contains(field) && e.contains(message), "{field}: {e}");
     }
+}
+
+#[test]
+fn a_lift_takes_a_target_or_a_direction_and_length() {
+    let t = load(CRADLE).unwrap();
+    let rise = t.step_named("rise").unwrap();
+    assert_eq!(rise.target, None);
+    assert_eq!(rise.direction, Some(Vector3::y()));
+    assert_eq!(rise.length, Some(0.145));
+    let both = CRADLE.replacen(
+        "name = \"rise\"\nkind = \"lift\"",
+        "name = \"rise\"\nkind = \"lift\"\ntarget = { translation = [0.0, 0.1, 0.0], rotation = [0.0, 0.0, 0.0] }",
+        1,
+    );
+    let e = load(&both).unwrap_err().to_string();
+    assert!(e.contains("not both"), "{e}");
+    let neither = CRADLE.replacen("direction = [0.0, 1.0, 0.0]\nlength = 0.145\n", "", 1);
+    let e = load(&neither).unwrap_err().to_string();
+    assert!(
+        e.contains("recovery[0].steps[1]") && e.contains("direction"),
+        "{e}"
+    );
 }
