@@ -255,6 +255,17 @@ fn a_rejected_estimate_runs_the_recovery_unless_the_dissertations_strategy_is_as
     assert_eq!(d["strategy"], "dissertation");
     assert!(d["recoveries"].as_array().unwrap().is_empty());
     assert!(!log.contains("touch_far"));
+    // Without --json the summary names the recovery.
+    let text = touchfit()
+        .args(["run", task.to_str().unwrap()])
+        .args(["--out", dir.join("text").to_str().unwrap()])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert!(
+        text.contains("recovered:") && text.contains("far_side"),
+        "{text}"
+    );
     let bad = touchfit()
         .args(["run", task.to_str().unwrap(), "--strategy", "hopeful"])
         .output()

@@ -178,6 +178,12 @@ pub fn run(a: &RunArgs) -> Result<()> {
     if let Some(f) = &r.failure {
         println!("  failure: {f}");
     }
+    for rec in &r.recoveries {
+        println!(
+            "  recovered: `{}`'s estimate was not used ({}), so the run took recovery `{}`: {}",
+            rec.step, rec.cause_kind, rec.recovery, rec.cause
+        );
+    }
     let b = &r.belief;
     match (b.seated, b.confidence, &b.doubt) {
         (true, Some(c), _) => println!("  the run believes A seated (confidence {c:.3})"),
