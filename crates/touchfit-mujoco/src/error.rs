@@ -30,6 +30,9 @@ pub enum MujocoError {
         /// Its name.
         name: String,
     },
+    /// The scene asks for something this backend does not simulate.
+    #[error("{0} is not simulated by the MuJoCo backend (use --engine rapier)")]
+    Unsupported(String),
     /// The held part cannot be released.
     #[error("release of the held part: {0}")]
     Release(String),

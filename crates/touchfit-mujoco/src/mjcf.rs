@@ -270,6 +270,17 @@ fn check(scene: &Scene) -> Result<(), MujocoError> {
     if !(rate.is_finite() && rate > 0.0) {
         return Err(bad("arm.control.control_rate_hz", rate));
     }
+    // The fixed parts are static geoms of the world body: moving one mid-run would take a
+    // mocap body, which the backend does not build.
+    if let Some(k) = scene
+        .faults
+        .iter()
+        .position(|f| matches!(f, touchfit_sim::SceneFault::PartMoves { .. }))
+    {
+        return Err(MujocoError::Unsupported(format!(
+            "faults[{k}] (a fixed part that moves during the run)"
+        )));
+    }
     if scene.physics.substeps == 0 {
         return Err(bad("physics.substeps", 0.0));
     }

@@ -84,11 +84,7 @@ impl MujocoRobot {
             period,
             substeps: scene.physics.substeps,
             ticks: 0,
-            encoders: Encoders::new(
-                &scene.sensor,
-                plant.as_ref().and_then(|d| d.sensing.as_ref()),
-                period,
-            ),
+            encoders: Encoders::of_scene(scene, period),
             sensed: RobotState {
                 time: 0.0,
                 q: Joints::zeros(),

@@ -11,7 +11,7 @@ use crate::collider::{collider_for, finite_pose};
 use crate::convert::{mat_to_g, pose_to_g, vec_to_g};
 use crate::error::SimError;
 use crate::plant::{j2mp_inverse, PlantDraw};
-use crate::scene::{PhysicsSettings, Scene};
+use crate::scene::{PhysicsSettings, Scene, SceneFault};
 use crate::truth::{ArmBody, Obstacle};
 use ::nalgebra::Vector3;
 use rapier3d_f64::glamx::DVec3;
@@ -143,7 +143,59 @@ fn check_settings(scene: &Scene) -> Result<(), SimError> {
         "must be >= 0",
     )?;
     check_sensor(scene)?;
+    check_faults(scene)?;
     check_per_joint(scene)
+}
+
+/// The injected faults: finite times from 0, joints 1..=7, finite offsets and
+/// displacements, parts that exist.
+fn check_faults(scene: &Scene) -> Result<(), SimError> {
+    for (k, f) in scene.faults.iter().enumerate() {
+        let name = |field: &str| format!("faults[{k}].{field}");
+        match *f {
+            SceneFault::EncoderJump {
+                time,
+                joint,
+                offset_rad,
+            } => {
+                setting(&name("time"), time, time >= 0.0, "must be >= 0")?;
+                setting(
+                    &name("joint"),
+                    joint as f64,
+                    (1..=DOF).contains(&joint),
+                    "must be a joint, 1..=7",
+                )?;
+                setting(
+                    &name("offset_rad"),
+                    offset_rad,
+                    offset_rad.is_finite() && offset_rad != 0.0,
+                    "must be finite and not 0",
+                )?;
+            }
+            SceneFault::PartMoves {
+                time,
+                part,
+                displacement_w,
+            } => {
+                setting(&name("time"), time, time >= 0.0, "must be >= 0")?;
+                setting(
+                    &name("part"),
+                    part as f64,
+                    part < scene.parts.len(),
+                    &format!("must index one of the scene's {} parts", scene.parts.len()),
+                )?;
+                for (i, d) in displacement_w.iter().enumerate() {
+                    setting(
+                        &name(&format!("displacement_w[{i}]")),
+                        *d,
+                        d.is_finite(),
+                        "must be finite",
+                    )?;
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 fn check_sensor(scene: &Scene) -> Result<(), SimError> {

@@ -13,7 +13,7 @@
 //! run is reproducible bit for bit, and two engines fed the same true states read the same.
 
 use crate::plant::{j2mp_inverse, PlantSensing};
-use crate::scene::SensorModel;
+use crate::scene::{Scene, SceneFault, SensorModel};
 use nalgebra::SMatrix;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -29,6 +29,8 @@ pub struct Encoders {
     rng: ChaCha8Rng,
     period: f64,
     motor: Option<MotorEncoders>,
+    /// Injected jumps: from `time` (s) on, joint index `.1` (0-based) reads `.2` rad off.
+    jumps: Vec<(f64, usize, f64)>,
 }
 
 /// A realistic plant's motor encoders behind the transmission, the delay line and the
@@ -78,7 +80,51 @@ impl Encoders {
             rng: ChaCha8Rng::seed_from_u64(sensor.seed),
             period,
             motor: plant.map(|s| MotorEncoders::new(s, period)),
+            jumps: Vec::new(),
         }
+    }
+
+    /// The sensors of `scene` at control period `period`: its sensor model, its plant's
+    /// motor encoders if it has a realistic plant, and its injected encoder jumps.
+    #[must_use]
+    pub fn of_scene(scene: &Scene, period: f64) -> Encoders {
+        let mut e = Encoders::new(
+            &scene.sensor,
+            scene.plant.as_ref().and_then(|d| d.sensing.as_ref()),
+            period,
+        );
+        for f in &scene.faults {
+            if let SceneFault::EncoderJump {
+                time,
+                joint,
+                offset_rad,
+            } = *f
+            {
+                e = e.with_jump(time, joint.wrapping_sub(1), offset_rad);
+            }
+        }
+        e
+    }
+
+    /// These sensors with a jump injected: from `time` (s) on, joint `joint` (0-based)
+    /// reads `offset_rad` off its truth (a realistic plant's velocity filter sees the jump
+    /// as the motion it is not).
+    #[must_use]
+    pub fn with_jump(mut self, time: f64, joint: usize, offset_rad: f64) -> Encoders {
+        self.jumps.push((time, joint, offset_rad));
+        self
+    }
+
+    /// The injected offsets in force at `time`.
+    fn offsets(&self, time: f64) -> Joints {
+        let mut o = Joints::zeros();
+        // Half a period of slack: a jump at a tick's time applies to that tick's reading.
+        for &(t, j, off) in &self.jumps {
+            if time >= t - 0.5 * self.period && j < DOF {
+                o[j] += off;
+            }
+        }
+        o
     }
 
     /// The readings at control tick `tick` of the true joint positions `q` and velocities
@@ -108,6 +154,9 @@ impl Encoders {
                 *v = (*v / s.quantum).round() * s.quantum;
             }
         }
+        if !self.jumps.is_empty() {
+            qs += self.offsets(time);
+        }
         RobotState {
             time,
             q: qs,
@@ -127,6 +176,7 @@ impl Encoders {
             }
         }
         let period = self.period;
+        let offsets = self.offsets(time);
         let s = self.motor.as_mut().expect("called with motor encoders");
         s.history.push_back(*q_now);
         while s.history.len() > s.latency + 1 {
@@ -135,7 +185,7 @@ impl Encoders {
         let q_lagged = *s.history.front().expect("just pushed");
         let motors = s.j2mp * (q_lagged + draws);
         let counted = motors.map(|m| (m / s.count).round() * s.count);
-        let q = s.mp2j * counted;
+        let q = s.mp2j * counted + offsets;
         if let Some(prev) = s.previous {
             let raw = (q - prev) / period;
             s.velocity += (raw - s.velocity) * s.gain;
@@ -185,6 +235,37 @@ mod tests {
         }
         let r = a.read(10, &q, &q);
         assert!((r.q - q).norm() > 0.0 && (r.q - q).norm() < 1e-3);
+    }
+
+    #[test]
+    fn a_jump_offsets_one_joint_from_its_time_on() {
+        let q = Joints::repeat(0.3);
+        let mut e = Encoders::new(&sensor(0.0, 0.0), None, 0.002).with_jump(0.01, 2, 0.05);
+        for t in 0..10u64 {
+            let r = e.read(t, &q, &q);
+            let want = if t >= 5 { 0.35 } else { 0.3 };
+            assert!((r.q[2] - want).abs() < 1e-12, "tick {t}: {}", r.q[2]);
+            assert!((r.q[1] - 0.3).abs() < 1e-12);
+        }
+        // Behind a realistic plant's transmission the jump is in the joint reading too.
+        let mut j2mp = [[0.0; DOF]; DOF];
+        for (i, row) in j2mp.iter_mut().enumerate() {
+            row[i] = 1.0;
+        }
+        let ps = PlantSensing::new(1 << 20, j2mp, 0, 1e9);
+        let mut m = Encoders::new(&sensor(0.0, 0.0), Some(&ps), 0.002).with_jump(0.01, 6, -0.02);
+        let before = m.read(4, &q, &q).q[6];
+        let after = m.read(5, &q, &q);
+        assert!(
+            (after.q[6] - before + 0.02).abs() < 1e-5,
+            "{before} -> {}",
+            after.q[6]
+        );
+        assert!(
+            after.qd[6] < -1.0,
+            "the filter sees the jump as motion: {}",
+            after.qd[6]
+        );
     }
 
     #[test]

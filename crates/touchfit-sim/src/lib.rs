@@ -42,7 +42,7 @@ pub use plant::{JointStopHit, PlantDraw, PlantError, PlantProfile, PlantRanges};
 pub use robot::SimRobot;
 pub use scene::{
     default_armature, FixedPart, HeldPart, LinkShapes, PartShape, PhysicsSettings, Scene,
-    SensorModel, Table,
+    SceneFault, SensorModel, Table,
 };
 pub use truth::{ArmBody, ContactTruth, Obstacle, SimTruth};
 pub use world::{ReleasedBody, SimWorld, WorldError};

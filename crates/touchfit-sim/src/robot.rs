@@ -10,11 +10,11 @@
 mod release;
 
 use crate::build::{build, Owner, ReleaseInfo};
-use crate::convert::{pose_from_g, vec_from_g};
+use crate::convert::{pose_from_g, vec_from_g, vec_to_g};
 use crate::encoders::Encoders;
 use crate::error::SimError;
 use crate::plant::{JointStopHit, PlantDraw};
-use crate::scene::Scene;
+use crate::scene::{Scene, SceneFault};
 use crate::stops::StopRecorder;
 use crate::truth::{ArmBody, ContactTruth, Obstacle, SimTruth};
 use ::nalgebra::Vector3;
@@ -49,6 +49,9 @@ pub struct SimRobot {
     release: Option<ReleaseInfo>,
     /// The held part's own body once released.
     released: Option<RigidBodyHandle>,
+    /// Injected moves of fixed parts still to come: time (s), part index, displacement (m,
+    /// world), earliest first.
+    moves: Vec<(f64, usize, Vector3<f64>)>,
 }
 
 /// What a realistic plant keeps from tick to tick.
@@ -88,11 +91,7 @@ impl SimRobot {
             parts: built.parts,
             period: built.period,
             substeps: scene.physics.substeps,
-            encoders: Encoders::new(
-                &scene.sensor,
-                scene.plant.as_ref().and_then(|d| d.sensing.as_ref()),
-                period,
-            ),
+            encoders: Encoders::of_scene(scene, period),
             ticks: 0,
             sensed: RobotState {
                 time: 0.0,
@@ -102,6 +101,7 @@ impl SimRobot {
             plant: None,
             release: built.release,
             released: None,
+            moves: part_moves(scene),
         };
         if let Some(d) = &scene.plant {
             let mb = sim.multibody();
@@ -191,6 +191,31 @@ impl SimRobot {
         let time = self.ticks as f64 * self.period;
         if let Some(r) = self.plant.as_mut().and_then(|p| p.stops.as_mut()) {
             r.record(time, &q);
+        }
+    }
+
+    /// Moves the fixed parts whose injected move is due (at the start of the tick at or
+    /// after its time); their truth poses move with them.
+    fn move_parts(&mut self) {
+        let now = self.ticks as f64 * self.period;
+        while let Some(&(t, k, d)) = self.moves.first() {
+            if t > now + 0.5 * self.period {
+                break;
+            }
+            self.moves.remove(0);
+            let dg = vec_to_g(&d);
+            for (ch, owner) in &self.owners {
+                if matches!(owner, Owner::Obstacle(Obstacle::Part(i)) if *i == k) {
+                    if let Some(c) = self.world.colliders.get_mut(*ch) {
+                        let mut x = *c.position();
+                        x.translation += dg;
+                        c.set_position(x);
+                    }
+                }
+            }
+            if let Some((_, x_wb)) = self.parts.get_mut(k) {
+                x_wb.translation.vector += d;
+            }
         }
     }
 
@@ -322,6 +347,24 @@ impl SimRobot {
     }
 }
 
+/// A scene's injected part moves, earliest first.
+fn part_moves(scene: &Scene) -> Vec<(f64, usize, Vector3<f64>)> {
+    let mut m: Vec<_> = scene
+        .faults
+        .iter()
+        .filter_map(|f| match *f {
+            SceneFault::PartMoves {
+                time,
+                part,
+                displacement_w,
+            } => Some((time, part, Vector3::from(displacement_w))),
+            SceneFault::EncoderJump { .. } => None,
+        })
+        .collect();
+    m.sort_by(|a, b| a.0.total_cmp(&b.0));
+    m
+}
+
 impl Robot for SimRobot {
     fn period(&self) -> f64 {
         self.period
@@ -333,6 +376,7 @@ impl Robot for SimRobot {
 
     fn apply_torques(&mut self, tau: &Joints) -> Result<RobotState, RobotError> {
         check_torques(tau)?;
+        self.move_parts();
         for _ in 0..self.substeps {
             self.set_joint_friction();
             // Re-aim the torques at the joints' current axes every physics step.

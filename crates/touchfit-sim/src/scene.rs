@@ -246,6 +246,37 @@ pub struct Scene {
     /// default) is the ideal plant: the simulator is the controller's model.
     #[serde(default)]
     pub plant: Option<PlantDraw>,
+    /// Faults the simulated world injects during the run (none by default): the executor
+    /// must detect them from its sensed data alone.
+    #[serde(default)]
+    pub faults: Vec<SceneFault>,
+}
+
+/// A fault of the simulated world, in the world frame. (An unexpected obstacle is not a
+/// fault of its own here: it is one more [`FixedPart`].)
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum SceneFault {
+    /// From `time` (s) on, the reading of `joint` (1..=7) is off by `offset_rad`: counts
+    /// lost or gained by an encoder, a jump no motion explains.
+    EncoderJump {
+        /// When the jump happens (s of simulated time).
+        time: f64,
+        /// The joint, 1..=7.
+        joint: usize,
+        /// The jump (rad).
+        offset_rad: f64,
+    },
+    /// At `time` (s), fixed part `part` (an index into [`Scene::parts`]) is moved by
+    /// `displacement_w` (m, world frame): a part knocked or a clamp that gave way.
+    PartMoves {
+        /// When it moves (s of simulated time).
+        time: f64,
+        /// Index into [`Scene::parts`].
+        part: usize,
+        /// The displacement (m, world frame).
+        displacement_w: [f64; 3],
+    },
 }
 
 impl Scene {
@@ -282,6 +313,7 @@ impl Scene {
             sensor: SensorModel::default(),
             physics: PhysicsSettings::default(),
             plant: None,
+            faults: Vec::new(),
         }
     }
 }
