@@ -18,6 +18,17 @@ pub const DOF: usize = 7;
 /// A joint configuration (radians), joint 1 first.
 pub type Joints = SVector<f64, DOF>;
 
+/// A number for a message: plain when of ordinary size, in exponent form otherwise
+/// (`1e308` rather than its 309 digits).
+#[must_use]
+pub fn message_number(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
+        format!("{v:.6e}").replace(".000000e", "e")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// Rotation by `angle` (rad) about the unit `axis`, Rodrigues' formula (Eqs. 1-6).
 ///
 /// # Example

@@ -131,8 +131,8 @@ pub enum ModelError {
     Urdf {
         /// File name or other origin.
         origin: String,
-        /// What is wrong, naming the joint or link.
-        #[source]
+        /// What is wrong, naming the joint or link (in the message, so not also a source:
+        /// a chain printer would print it twice).
         error: UrdfError,
     },
     /// A joint value outside its limits.

@@ -21,8 +21,9 @@
 //! Any pair of consecutive joint axes has a DH row, so the only chains refused as not
 //! expressible are those whose joint 1 or tool frame do not fit (tolerance [`DH_TOL`]).
 
-use super::{ArmModel, DhRow, LinkInertia, ModelError};
-use crate::math::{Joints, DOF};
+use super::file::MAX_DH_LENGTH_M;
+use super::{ArmModel, DhRow, ModelError};
+use crate::math::{message_number, Joints, DOF};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::{HashMap, HashSet};
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -36,125 +37,8 @@ pub const DH_TOL: f64 = 1e-9;
 /// the exact zeros and twists the analytic IK checks for.
 const SNAP: f64 = 1e-12;
 
-/// Why a URDF document is not a serial 7-DOF arm touchfit can use. Every variant names the
-/// element (joint or link) at fault.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum UrdfError {
-    /// The XML is malformed or does not follow the URDF schema.
-    #[error("malformed URDF: {message}")]
-    Xml {
-        /// The parser's message.
-        message: String,
-    },
-    /// Two links or two joints share a name.
-    #[error("two {element}s are named `{name}`")]
-    DuplicateName {
-        /// `link` or `joint`.
-        element: &'static str,
-        /// The repeated name.
-        name: String,
-    },
-    /// A joint names a link that does not exist.
-    #[error("joint `{joint}` names the link `{link}`, which is not defined")]
-    UnknownLink {
-        /// The joint.
-        joint: String,
-        /// The missing link.
-        link: String,
-    },
-    /// Not exactly one link without a parent joint.
-    #[error("needs exactly one root link (a link that is no joint's child), found {}", if links.is_empty() { "none (the joints form a loop)".to_string() } else { format!("{}: {}", links.len(), links.join(", ")) })]
-    Roots {
-        /// The links without a parent joint.
-        links: Vec<String>,
-    },
-    /// The kinematic tree branches: touchfit reads a single serial chain.
-    #[error("link `{link}` has {} child joints ({}); touchfit reads a single serial chain", joints.len(), joints.join(", "))]
-    Branch {
-        /// The link with more than one child.
-        link: String,
-        /// Its child joints.
-        joints: Vec<String>,
-    },
-    /// A link is the child of more than one joint.
-    #[error("link `{link}` is the child of more than one joint ({})", joints.join(", "))]
-    SeveralParents {
-        /// The link.
-        link: String,
-        /// Its parent joints.
-        joints: Vec<String>,
-    },
-    /// A link is not connected to the chain from the root.
-    #[error("link `{link}` is not connected to the chain from the root link `{root}`")]
-    Disconnected {
-        /// The unreachable link.
-        link: String,
-        /// The root link.
-        root: String,
-    },
-    /// A prismatic joint: the model has revolute joints only.
-    #[error("joint `{joint}` is prismatic; touchfit models arms with revolute joints only")]
-    Prismatic {
-        /// The joint.
-        joint: String,
-    },
-    /// A floating, planar or spherical joint, or a mimic joint.
-    #[error("joint `{joint}` is {kind}, which touchfit does not model")]
-    UnsupportedJoint {
-        /// The joint.
-        joint: String,
-        /// What it is (`floating`, `planar`, `spherical`, `a mimic joint`).
-        kind: String,
-    },
-    /// Not 7 moving joints in the chain.
-    #[error("the chain has {found} moving joints ({}), touchfit needs {DOF}", joints.join(", "))]
-    DofCount {
-        /// How many revolute or continuous joints there are.
-        found: usize,
-        /// Their names, root first.
-        joints: Vec<String>,
-    },
-    /// A moving joint's `<axis>` is the zero vector or not finite.
-    #[error("joint `{joint}`: axis {axis:?} is not a direction")]
-    BadAxis {
-        /// The joint.
-        joint: String,
-        /// The axis as written.
-        axis: [f64; 3],
-    },
-    /// A joint's `<limit>` is missing or unusable.
-    #[error("joint `{joint}`: {message}")]
-    Limits {
-        /// The joint.
-        joint: String,
-        /// What is wrong.
-        message: String,
-    },
-    /// A moving link (with the links fixed to it) has no mass.
-    #[error("link `{link}` moves with joint `{joint}` but has no <inertial> (no mass), nor has any link fixed to it")]
-    MissingInertial {
-        /// The link.
-        link: String,
-        /// The joint that moves it.
-        joint: String,
-    },
-    /// Inertial data that no rigid body has.
-    #[error("link `{link}`: {message}")]
-    BadInertial {
-        /// The link.
-        link: String,
-        /// What is wrong.
-        message: String,
-    },
-    /// The chain cannot be written as a standard DH table at this joint.
-    #[error("joint `{joint}` cannot be expressed in standard DH form: {message}")]
-    NotDh {
-        /// The joint.
-        joint: String,
-        /// Why, with the figures.
-        message: String,
-    },
-}
+mod error;
+pub use error::UrdfError;
 
 /// A rigid transform as a rotation matrix and an origin (kept as matrices, not quaternions,
 /// so that DH twists of pi/2 come out as exactly as the trigonometry allows).
@@ -220,13 +104,23 @@ struct MovingJoint {
 
 /// The chain from the root: the moving joints, each link's pose at q = 0 and which moving
 /// body it belongs to (0 = the base, k = moved by joint k), and the last link.
-struct Chain<'a> {
+pub(super) struct Chain<'a> {
     root: &'a str,
     moving: Vec<MovingJoint>,
     /// (link, pose at q = 0 in the root frame, body index).
     links: Vec<(&'a urdf_rs::Link, Rt, usize)>,
     tool: (&'a str, Rt),
 }
+
+/// Widest joint range a URDF may give (rad): two turns each way.
+const MAX_JOINT_RANGE_RAD: f64 = 4.0 * std::f64::consts::PI;
+
+/// Largest `<limit effort>` (N m): the WAM's shoulder peaks near 100 N m; a thousand times
+/// that is no arm this project drives.
+const MAX_EFFORT_NM: f64 = 1e5;
+
+/// Largest `<dynamics damping>` (N m s/rad): the WAM's are below 2.
+const MAX_DAMPING: f64 = 1e4;
 
 /// Parses URDF text into an arm model; `origin` names the source in errors.
 pub(super) fn parse(text: &str, origin: &str) -> Result<ArmModel, ModelError> {
@@ -352,6 +246,14 @@ fn walk_chain(robot: &urdf_rs::Robot) -> Result<Chain<'_>, UrdfError> {
                 ),
             });
         }
+        if let Some(v) = xyz.iter().find(|v| v.abs() > MAX_DH_LENGTH_M) {
+            return Err(UrdfError::Xml {
+                message: format!(
+                    "joint `{}`: <origin xyz> has {v:e} m, beyond {MAX_DH_LENGTH_M} m",
+                    joint.name
+                ),
+            });
+        }
         x_w = x_w.compose(&Rt::from_xyz_rpy(xyz, rpy));
         let child = links[joint.child.link.as_str()];
         if chain.links.len() > robot.links.len() {
@@ -426,16 +328,24 @@ fn moving_joint(j: &urdf_rs::Joint, x_w_child: &Rt) -> Result<Option<MovingJoint
             l.lower, l.upper
         )));
     }
-    if !(l.effort.is_finite() && l.effort > 0.0) {
+    if l.lower < -MAX_JOINT_RANGE_RAD || l.upper > MAX_JOINT_RANGE_RAD {
         return Err(limits(format!(
-            "needs a positive <limit effort> (it becomes the joint's torque limit), found {}",
-            l.effort
+            "<limit lower upper> must lie within +-{MAX_JOINT_RANGE_RAD:.3} rad (two turns), found [{}, {}]",
+            message_number(l.lower),
+            message_number(l.upper)
+        )));
+    }
+    if !(l.effort.is_finite() && l.effort > 0.0 && l.effort <= MAX_EFFORT_NM) {
+        return Err(limits(format!(
+            "needs a positive <limit effort> of at most {MAX_EFFORT_NM} N m (it becomes the joint's torque limit), found {}",
+            message_number(l.effort)
         )));
     }
     let damping = j.dynamics.as_ref().map_or(0.0, |d| d.damping);
-    if !(damping.is_finite() && damping >= 0.0) {
+    if !(damping.is_finite() && (0.0..=MAX_DAMPING).contains(&damping)) {
         return Err(limits(format!(
-            "<dynamics damping> must be finite and not negative, found {damping}"
+            "<dynamics damping> must be in [0, {MAX_DAMPING}] N m s/rad, found {}",
+            message_number(damping)
         )));
     }
     Ok(Some(MovingJoint {
@@ -613,95 +523,8 @@ fn dh_row(prev: &Rt, next: &Rt) -> Result<DhRow, String> {
     })
 }
 
-/// Inertia of a point mass `m` at offset `r` (parallel-axis term).
-fn point_inertia(m: f64, r: &Vector3<f64>) -> Matrix3<f64> {
-    m * (Matrix3::identity() * r.norm_squared() - r * r.transpose())
-}
-
-/// One link's inertial data in the root frame at q = 0: mass, centre of mass, and tensor
-/// about the centre of mass.
-type WorldInertia = (f64, Vector3<f64>, Matrix3<f64>);
-
-/// Each moving body's inertial data (its link and the links fixed to it, merged in the root
-/// frame at q = 0) in its DH frame.
-fn link_inertias(chain: &Chain<'_>, frames: &[Rt; DOF]) -> Result<[LinkInertia; DOF], UrdfError> {
-    // Per body (0 = the base), its links' inertial data.
-    let mut parts: Vec<Vec<WorldInertia>> = vec![Vec::new(); DOF + 1];
-    for (link, x_w, body) in &chain.links {
-        let inertial = &link.inertial;
-        let mass = inertial.mass.value;
-        let bad = |message: String| UrdfError::BadInertial {
-            link: link.name.clone(),
-            message,
-        };
-        if !(mass.is_finite() && mass >= 0.0) {
-            return Err(bad(format!("mass {mass} is not a mass")));
-        }
-        let t = &inertial.inertia;
-        let i = Matrix3::new(
-            t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
-        );
-        if !i.iter().all(|v| v.is_finite()) {
-            return Err(bad("inertia has a value that is not finite".into()));
-        }
-        if mass == 0.0 {
-            if i.abs().max() > 0.0 {
-                return Err(bad("has an inertia but no mass".into()));
-            }
-            continue;
-        }
-        let (xyz, rpy) = (inertial.origin.xyz.0, inertial.origin.rpy.0);
-        if !xyz.iter().chain(rpy.iter()).all(|v| v.is_finite()) {
-            return Err(bad(format!(
-                "<inertial><origin xyz=\"{xyz:?}\" rpy=\"{rpy:?}\"> is not finite"
-            )));
-        }
-        let x_in = x_w.compose(&Rt::from_xyz_rpy(xyz, rpy));
-        parts[*body].push((mass, x_in.p, x_in.r * i * x_in.r.transpose()));
-    }
-    let mut out = [LinkInertia {
-        mass: 0.0,
-        com: Vector3::zeros(),
-        inertia: Matrix3::zeros(),
-    }; DOF];
-    for k in 0..DOF {
-        let joint = &chain.moving[k];
-        let body = &parts[k + 1];
-        let mass: f64 = body.iter().map(|b| b.0).sum();
-        if mass <= 0.0 {
-            return Err(UrdfError::MissingInertial {
-                link: joint.child.clone(),
-                joint: joint.name.clone(),
-            });
-        }
-        let com_w = body.iter().map(|b| b.1 * b.0).sum::<Vector3<f64>>() / mass;
-        let inertia_w: Matrix3<f64> = body
-            .iter()
-            .map(|(m, c, i)| i + point_inertia(*m, &(c - com_w)))
-            .sum();
-        let f = &frames[k];
-        let inertia = f.r.transpose() * inertia_w * f.r;
-        let inertia = (inertia + inertia.transpose()) * 0.5;
-        let eig = inertia.symmetric_eigenvalues();
-        if eig.iter().any(|&e| e <= 0.0) {
-            return Err(UrdfError::BadInertial {
-                link: joint.child.clone(),
-                message: format!(
-                    "the inertia of the body moved by joint `{}` is not positive definite \
-                     (eigenvalues {:?})",
-                    joint.name,
-                    eig.as_slice()
-                ),
-            });
-        }
-        out[k] = LinkInertia {
-            mass,
-            com: f.r.transpose() * (com_w - f.p),
-            inertia,
-        };
-    }
-    Ok(out)
-}
+mod inertia;
+use inertia::link_inertias;
 
 #[cfg(test)]
 mod tests;

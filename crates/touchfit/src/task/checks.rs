@@ -6,15 +6,7 @@ use super::error::TaskError;
 /// Makes the error for a field: `bad(field, message)`.
 pub(super) type Bad<'a> = &'a dyn Fn(String, String) -> TaskError;
 
-/// A number for a message: plain when of ordinary size, in exponent form otherwise
-/// (`1e308` rather than its 309 digits).
-pub(super) fn num(v: f64) -> String {
-    if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
-        format!("{v:.6e}").replace(".000000e", "e")
-    } else {
-        format!("{v}")
-    }
-}
+pub(super) use crate::math::message_number as num;
 
 /// Positive, finite and at most `max` (`unit` names the unit in the message).
 pub(super) fn positive_at_most(

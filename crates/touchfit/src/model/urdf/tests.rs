@@ -173,3 +173,43 @@ fn limits_and_names_are_checked() {
         "{e:?}"
     );
 }
+
+#[test]
+fn numbers_beyond_any_arm_are_refused_with_their_element() {
+    for (from, to, names) in [
+        (
+            "<origin xyz=\"0 0 0.2\"/>",
+            "<origin xyz=\"0 0 1e308\"/>",
+            "joint `j2`",
+        ),
+        ("<mass value=\"5.0\"/>", "<mass value=\"1e308\"/>", "kg"),
+        (
+            "<inertia ixx=\"0.1\" ixy=\"0\" ixz=\"0\" iyy=\"0.1\" iyz=\"0\" izz=\"0.1\"/>",
+            "<inertia ixx=\"1e300\" ixy=\"0\" ixz=\"0\" iyy=\"1e300\" iyz=\"0\" izz=\"1e300\"/>",
+            "kg m^2",
+        ),
+        (
+            "<origin xyz=\"0.01 -0.02 0.1\" rpy=\"0.1 0.2 0.3\"/>",
+            "<origin xyz=\"0.01 -0.02 1e200\" rpy=\"0.1 0.2 0.3\"/>",
+            "<inertial><origin xyz>",
+        ),
+        (
+            "<limit lower=\"-1.8\" upper=\"1.8\" effort=\"60\" velocity=\"2\"/>",
+            "<limit lower=\"-1e300\" upper=\"1.8\" effort=\"60\" velocity=\"2\"/>",
+            "two turns",
+        ),
+        (
+            "<limit lower=\"-1.8\" upper=\"1.8\" effort=\"60\" velocity=\"2\"/>",
+            "<limit lower=\"-1.8\" upper=\"1.8\" effort=\"1e308\" velocity=\"2\"/>",
+            "effort",
+        ),
+        (
+            "<dynamics damping=\"0.5\" friction=\"0\"/>",
+            "<dynamics damping=\"1e308\" friction=\"0\"/>",
+            "damping",
+        ),
+    ] {
+        let e = err(&edit(from, to)).to_string();
+        assert!(e.contains(names), "{to}: {e}");
+    }
+}
