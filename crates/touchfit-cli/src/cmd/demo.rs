@@ -28,7 +28,7 @@ pub struct DemoArgs {
     #[arg(long, default_value = "out/demo")]
     pub out: PathBuf,
     /// Simulations run at once (default: all cores).
-    #[arg(long, value_parser = crate::args::count_in::<1, 256>)]
+    #[arg(long, value_parser = crate::args::count_in::<1, { touchfit_lab::MAX_JOBS }>)]
     pub jobs: Option<usize>,
     /// Seed of the simulator's sensor noise (default: the task's truth.seed).
     #[arg(long)]
@@ -68,10 +68,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
             task.name
         );
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .build()
-        .context("cannot start the worker threads")?;
+    let pool = touchfit_lab::worker_pool(a.jobs)?;
     // `--plant`: that plant alone. Else the ideal plant (the regression baseline) beside the
     // task's plant (`[truth] plant`, realistic by default).
     let plants = match a.plant.as_deref() {

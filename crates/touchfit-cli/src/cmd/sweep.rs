@@ -44,7 +44,7 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Simulations at once (default: all cores).
-    #[arg(long, value_parser = crate::args::count_in::<1, 256>)]
+    #[arg(long, value_parser = crate::args::count_in::<1, { touchfit_lab::MAX_JOBS }>)]
     pub jobs: Option<usize>,
     /// Output folder: sweep.csv (trial by trial), sweep.json, success.png.
     #[arg(long, default_value = "out/sweep")]
@@ -126,11 +126,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
     let todo = spec.draws_except(&finished);
     let total = a.shard.map_or(a.trials, |s| s.len_of(a.trials));
     let bar = progress_bar(total, done.len());
-    let jobs = a.jobs.unwrap_or_else(rayon::current_num_threads).max(1);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .build()
-        .context("cannot start the worker threads")?;
+    let pool = touchfit_lab::worker_pool(a.jobs)?;
     let t0 = Instant::now();
     let rows = pool.install(|| {
         run_trials_on(&task, &truth, &todo, &plant, &engine, &|row| {
