@@ -57,6 +57,14 @@ pub enum Breakdown {
         /// The check's name (sigma, residual, disagreement, force-direction, no-force).
         check: &'static str,
     },
+    /// The monitor found a fault of the world (an encoder jump, contact lost, an obstacle, a
+    /// jammed insertion) and the run ended with the arm holding.
+    Fault {
+        /// Step name.
+        step: String,
+        /// The fault's name.
+        fault: &'static str,
+    },
     /// A NaN or an infinity ended the run (a torque, a reading, an estimate, a pose).
     NonFinite {
         /// Step name (empty when found after the last step).
@@ -91,6 +99,7 @@ impl std::fmt::Display for Breakdown {
                 write!(f, "the estimate of `{step}` was rejected ({check})")
             }
             Breakdown::ArmContact => f.write_str("an arm link touched the table or B"),
+            Breakdown::Fault { step, fault } => write!(f, "fault in `{step}`: {fault}"),
             Breakdown::NonFinite { step } => write!(f, "a number went non-finite in `{step}`"),
             Breakdown::EstimateGoodJammed => f.write_str("estimate good, insertion jammed"),
             Breakdown::EstimateOffJammed => {
@@ -158,6 +167,10 @@ pub fn classify(
         ExecFailure::Rejected { reason, .. } => Breakdown::Rejected {
             step,
             check: reason.name(),
+        },
+        ExecFailure::Fault { fault, .. } => Breakdown::Fault {
+            step,
+            fault: fault.name(),
         },
     })
 }

@@ -226,16 +226,19 @@ pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, 
         .map(|x| x * x_aac.inverse())
         .ok_or(LabError::NoHeldPart)?;
     let pose_finite = x_wa_true.to_homogeneous().iter().all(|v| v.is_finite());
+    // Where B stands at the end (an injected fault may have moved it): the seat is judged
+    // against that.
+    let x_wb_end = t.parts.first().map_or(x_wb_true, |p| p.1);
     let seat_before_release = task
         .goal
         .as_ref()
         .filter(|_| pose_finite)
-        .map(|g| seat(g, &x_wa_true, &x_wb_true));
+        .map(|g| seat(g, &x_wa_true, &x_wb_end));
     let seat = match (&task.goal, &settled) {
         (Some(g), Some(s)) if pose_finite => Some(seat_at_rest(
             g,
             &(s.x_wa_sim * x_aac.inverse()),
-            &x_wb_true,
+            &x_wb_end,
             &s.touches,
             &Rest {
                 at_rest: s.at_rest,

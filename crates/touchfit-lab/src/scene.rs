@@ -3,8 +3,10 @@
 
 use nalgebra::{Translation3, Vector3};
 use touchfit::math::Pose;
-use touchfit::task::{ShapeSpec, Task, Truth};
-use touchfit_sim::{FixedPart, HeldPart, PartShape, PlantProfile, Scene, SensorModel, Table};
+use touchfit::task::{ShapeSpec, Task, Truth, WorldFault};
+use touchfit_sim::{
+    FixedPart, HeldPart, PartShape, PlantProfile, Scene, SceneFault, SensorModel, Table,
+};
 
 /// The seed of a run's plant draw: the run seed through a SplitMix64 step after a fixed
 /// tag, so that the plant's stream is a different ChaCha8 stream from the sensor noise's
@@ -67,7 +69,45 @@ pub fn scene_for(
         seed,
     };
     scene.plant = plant.draw(plant_seed(seed));
+    add_faults(&mut scene, &truth.faults, x_wb_true);
     (scene, x_aac)
+}
+
+/// The truth's world faults in the simulator's world frame: an encoder jump as it is, B's
+/// move turned from B's axes into the world's, an obstacle as one more fixed part (a box
+/// named `obstacle`, after B).
+fn add_faults(scene: &mut Scene, faults: &[WorldFault], x_wb_true: &Pose) {
+    for f in faults {
+        match *f {
+            WorldFault::EncoderJump {
+                time,
+                joint,
+                offset_rad,
+            } => scene.faults.push(SceneFault::EncoderJump {
+                time,
+                joint,
+                offset_rad,
+            }),
+            WorldFault::BMoves { time, displacement } => {
+                let d = x_wb_true.rotation * displacement;
+                scene.faults.push(SceneFault::PartMoves {
+                    time,
+                    part: 0,
+                    displacement_w: [d.x, d.y, d.z],
+                });
+            }
+            WorldFault::Obstacle {
+                centre,
+                half_extents,
+            } => scene.parts.push(FixedPart {
+                name: "obstacle".into(),
+                shape: PartShape::Cuboid {
+                    half_extents: [half_extents.x, half_extents.y, half_extents.z],
+                },
+                x_wb: x_wb_true * Pose::from(Translation3::from(centre.coords)),
+            }),
+        }
+    }
 }
 
 /// The held part's simulator shape in a frame at its centroid, and that frame in A's.

@@ -41,3 +41,59 @@ fn the_cradle_scenarios_seat_with_estimation_on_mujoco() {
         }
     }
 }
+
+/// Issue 18's faults on MuJoCo: an encoder jump (the engines share the sensors) and an
+/// obstacle (one more fixed part) are found as on rapier; a moving B, which the backend
+/// does not simulate, is refused by name.
+#[test]
+fn faults_on_mujoco_are_found_or_refused_by_name() {
+    use nalgebra::{Point3, Vector3};
+    use touchfit::task::{ExecFailure, WorldFault};
+    use touchfit_lab::{run, RunOptions};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let loaded = LoadedTask::from_file(root.join("tasks/cradle.toml")).unwrap();
+    let (task, truth) = (loaded.task, loaded.truth.unwrap());
+    let small = truth.scenarios.iter().find(|s| s.name == "small").unwrap().x_wb;
+    let go = |faults: Vec<WorldFault>| {
+        let mut t = truth.clone();
+        t.faults = faults;
+        run(
+            &task,
+            &t,
+            &RunOptions {
+                estimation: true,
+                seed: 11,
+                x_wb_true: Some(small),
+                plant: PlantProfile::realistic(),
+                engine: EngineRef::new(Mujoco),
+                ..RunOptions::default()
+            },
+        )
+    };
+    let kind = |faults| match go(faults).unwrap().execution.failure {
+        Some(ExecFailure::Fault { fault, .. }) => fault.name(),
+        other => panic!("{other:?}"),
+    };
+    assert_eq!(
+        kind(vec![WorldFault::EncoderJump {
+            time: 1.0,
+            joint: 4,
+            offset_rad: 0.05
+        }]),
+        "encoder-jump"
+    );
+    assert_eq!(
+        kind(vec![WorldFault::Obstacle {
+            centre: Point3::new(-0.07, 0.1, 0.0),
+            half_extents: Vector3::new(0.005, 0.05, 0.1),
+        }]),
+        "obstacle"
+    );
+    let e = go(vec![WorldFault::BMoves {
+        time: 1.0,
+        displacement: Vector3::new(0.03, 0.0, 0.0),
+    }])
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("MuJoCo") && e.contains("faults[0]"), "{e}");
+}

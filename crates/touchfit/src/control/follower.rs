@@ -147,6 +147,24 @@ impl JointReference for JointSpline {
     }
 }
 
+/// A check on every tracking tick besides the stop criteria: a fault detector. When it
+/// fires the move stops on that tick ([`StopReason::Fault`]) and the arm holds where it is
+/// sensed, as after a guard stop; the watch keeps what it found.
+pub trait TickWatch {
+    /// Whether the move must stop at this tick (`record.stop` is still `None`).
+    fn fault(&mut self, record: &TickRecord) -> bool;
+}
+
+/// The watch that never fires.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoWatch;
+
+impl TickWatch for NoWatch {
+    fn fault(&mut self, _: &TickRecord) -> bool {
+        false
+    }
+}
+
 /// What the follower does besides tracking.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FollowOptions {
@@ -280,6 +298,7 @@ impl TickRecord {
             Some(StopReason::Completed) => "completed".into(),
             Some(StopReason::PositionError { .. }) => "position_error".into(),
             Some(StopReason::Force { .. }) => "force".into(),
+            Some(StopReason::Fault) => "fault".into(),
         });
         r.join(",")
     }
@@ -341,6 +360,18 @@ impl<'a> TrajectoryFollower<'a> {
         reference: &dyn JointReference,
         sink: &mut dyn FnMut(&TickRecord),
     ) -> Result<FollowReport, ControlError> {
+        self.follow_watched(robot, reference, &mut NoWatch, sink)
+    }
+
+    /// [`follow`](Self::follow) with `watch` asked on every tracking tick whether the move
+    /// must stop for a fault.
+    pub fn follow_watched(
+        &mut self,
+        robot: &mut dyn Robot,
+        reference: &dyn JointReference,
+        watch: &mut dyn TickWatch,
+        sink: &mut dyn FnMut(&TickRecord),
+    ) -> Result<FollowReport, ControlError> {
         let dt = robot.period();
         if !(dt.is_finite() && dt > 0.0) {
             return Err(ControlError::NotFinite {
@@ -362,7 +393,8 @@ impl<'a> TrajectoryFollower<'a> {
         loop {
             check_state(&state)?;
             let t = state.time - t0;
-            let (record, cmd) = self.track_tick(dt, reference, &state, t, t >= end - eps, ticks);
+            let (record, cmd) =
+                self.track_tick(dt, reference, &state, t, t >= end - eps, ticks, watch);
             if record.wrist_from_ik == Some(false) {
                 fallbacks += 1;
             }
@@ -416,6 +448,7 @@ impl<'a> TrajectoryFollower<'a> {
         t: f64,
         completed: bool,
         tick: usize,
+        watch: &mut dyn TickWatch,
     ) -> (TickRecord, TorqueCommand) {
         let (q_planned, qd_planned) = reference.sample(t);
         let mut wrist_from_ik = None;
@@ -447,8 +480,7 @@ impl<'a> TrajectoryFollower<'a> {
             self.options
                 .stop
                 .check(&p_planned, &p_sensed, force.as_ref().map(|f| &f.force));
-        let stop = guard.or(completed.then_some(StopReason::Completed));
-        let record = TickRecord {
+        let mut record = TickRecord {
             time: state.time,
             tick,
             phase: Phase::Track,
@@ -456,20 +488,23 @@ impl<'a> TrajectoryFollower<'a> {
             q_target,
             q: state.q,
             qd: state.qd,
-            torque: if stop.is_some() {
-                TorqueCommand {
-                    total: Joints::zeros(),
-                    pid: Joints::zeros(),
-                    gravity: Joints::zeros(),
-                }
-            } else {
-                cmd
-            },
+            torque: cmd,
             position_error,
             force,
-            stop,
+            stop: None,
             wrist_from_ik,
         };
+        let stop = guard
+            .or_else(|| watch.fault(&record).then_some(StopReason::Fault))
+            .or(completed.then_some(StopReason::Completed));
+        if stop.is_some() {
+            record.torque = TorqueCommand {
+                total: Joints::zeros(),
+                pid: Joints::zeros(),
+                gravity: Joints::zeros(),
+            };
+        }
+        record.stop = stop;
         (record, cmd)
     }
 

@@ -20,8 +20,8 @@ use crate::robot::RobotError;
 // from here; once it imports them from `crate::dynamics`, delete this line.
 
 pub use follower::{
-    FollowOptions, FollowReport, JointReference, Phase, SampledTrajectory, TickRecord,
-    TrajectoryFollower,
+    FollowOptions, FollowReport, JointReference, NoWatch, Phase, SampledTrajectory, TickRecord,
+    TickWatch, TrajectoryFollower,
 };
 pub use force::{
     estimate_force, estimate_force_at, estimate_wrench, ForceEstimate, SINGULAR_PIVOT_RATIO,

@@ -27,6 +27,9 @@ pub enum StopReason {
         /// The threshold (N).
         limit: f64,
     },
+    /// The follower's watch ([`TickWatch`](crate::control::TickWatch)) found a fault;
+    /// the watch holds what it found.
+    Fault,
 }
 
 impl StopReason {
@@ -43,6 +46,7 @@ impl StopReason {
             StopReason::Completed => "completed",
             StopReason::PositionError { .. } => "position_error",
             StopReason::Force { .. } => "force",
+            StopReason::Fault => "fault",
         }
     }
 }
@@ -60,6 +64,7 @@ impl std::fmt::Display for StopReason {
             StopReason::Force { force, limit } => {
                 write!(f, "estimated force {force:.2} N > {limit:.2} N (Eq. 22)")
             }
+            StopReason::Fault => write!(f, "a fault was detected"),
         }
     }
 }

@@ -148,6 +148,44 @@ impl Default for Validation {
     }
 }
 
+/// How the executor watches every move for faults of the world (`[monitor]`), from sensed
+/// data alone: each fault ends the step with the arm holding where it is, and the run with a
+/// named [`Fault`](crate::task::Fault). The defaults are statements about the arm and the
+/// sensing, not fits to outcomes (see docs/robustness.md, "Faults").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Monitor {
+    /// Fastest a joint reading may move between two ticks (rad/s): a faster jump is an
+    /// encoder glitch, not motion. Default 5 rad/s, 10 mrad a tick at 500 Hz, above anything
+    /// the torque-limited WAM reaches while following a plan (its planned joint speeds stay
+    /// under 1 rad/s) and far above the counts' and the noise's steps (tens of microradians).
+    pub max_joint_speed: f64,
+    /// How far the held-back distance of a compliant slide may fall, as a fraction of the
+    /// slide's planned penetration, within `contact_drop_travel_m` of planned travel before
+    /// the contact counts as lost (B moved away). Default 0.5.
+    pub contact_drop_fraction: f64,
+    /// The planned travel (m) within which that fall counts as sudden. Default 3 mm: a face
+    /// turned away from the slide by an angle t lets the held-back distance fall by tan t a
+    /// metre of travel, 1.7 mm in 3 mm at 30 deg; a part that is no longer there lets the arm
+    /// spring through the whole penetration in a few millimetres.
+    pub contact_drop_travel_m: f64,
+    /// How far short of its feature of B an insertion (a move of kind `insert` or
+    /// `slide_to_stop` without an estimator, whose feature's place the model claims to know)
+    /// may stop (m) before it counts as jammed. Default 1 cm: the realistic plant's
+    /// kinematic and grasp errors place A within a few millimetres.
+    pub jam_m: f64,
+}
+
+impl Default for Monitor {
+    fn default() -> Self {
+        Monitor {
+            max_joint_speed: 5.0,
+            contact_drop_fraction: 0.5,
+            contact_drop_travel_m: 0.003,
+            jam_m: 0.01,
+        }
+    }
+}
+
 /// A part after validation.
 #[derive(Debug, Clone)]
 pub struct Part {
@@ -257,6 +295,8 @@ pub struct Task {
     pub goal: Option<AssemblyGoal>,
     /// The checks every estimate passes before it is used (`[validation]`).
     pub validation: Validation,
+    /// The fault watch on every move (`[monitor]`).
+    pub monitor: Monitor,
     /// The steps, in order.
     pub steps: Vec<Step>,
     /// Other ways to explore, run when a step's estimate is rejected (`on_reject`).

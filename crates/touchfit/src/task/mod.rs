@@ -15,17 +15,18 @@ mod validate;
 
 pub use calibration::Calibration;
 pub use definition::{
-    AssemblyGoal, Feature, LoadedTask, Part, Recovery, SeatTolerances, Step, Task, Validation,
+    AssemblyGoal, Feature, LoadedTask, Monitor, Part, Recovery, SeatTolerances, Step, Task,
+    Validation,
 };
 pub use error::TaskError;
 pub use executor::{
     execute, preflight, step_feature_distance, task_controller, Belief, EstimatedDof,
-    EstimationFailure, ExecEvent, ExecFailure, ExecOptions, Execution, RecoveryRecord, Rejection,
-    StepRecord, Strategy, UpdateRecord,
+    EstimationFailure, ExecEvent, ExecFailure, ExecOptions, Execution, Fault, RecoveryRecord,
+    Rejection, StepRecord, Strategy, UpdateRecord,
 };
 pub use load::read_task_text;
 pub use plan::{feature_plane_distance, plan_step, PlanError, PlannedContact, PlannedStep};
-pub use scenarios::{PlantChoice, Reported, Scenario, Truth, PLANT_NAMES};
+pub use scenarios::{PlantChoice, Reported, Scenario, Truth, WorldFault, PLANT_NAMES};
 pub use schema::{
     EstimatorKind, FeatureSpec, MotionSpec, PoseSpec, ShapeSpec, StepKind, TableSpec,
 };

@@ -5,8 +5,9 @@
 use super::bounds;
 use super::checks::{within, Bad};
 use super::error::TaskError;
-use super::schema::TruthSpecFile;
+use super::schema::{TruthSpecFile, WorldFaultSpecFile};
 use crate::math::Pose;
+use nalgebra::{Point3, Vector3};
 
 /// The simulator's truth.
 #[derive(Debug, Clone, PartialEq)]
@@ -28,6 +29,53 @@ pub struct Truth {
     /// Named alternative true poses of B (`touchfit demo` runs each with and without
     /// estimation); empty when the task defines none.
     pub scenarios: Vec<Scenario>,
+    /// Faults the simulated world injects during a run (`[[truth.faults]]`); empty by
+    /// default. The executor must find them from its sensed data.
+    pub faults: Vec<WorldFault>,
+}
+
+/// A fault of the simulated world. Positions and displacements are in B's true frame, so
+/// that one file places them for any true pose of B.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WorldFault {
+    /// From `time` (s) on, joint `joint`'s (1..=7) reading is `offset_rad` off: counts
+    /// lost or gained, a jump no motion explains.
+    EncoderJump {
+        /// When (s of simulated time).
+        time: f64,
+        /// The joint, 1..=7.
+        joint: usize,
+        /// The jump (rad).
+        offset_rad: f64,
+    },
+    /// At `time` (s), B moves by `displacement` (m, along B's axes): knocked, or its clamp
+    /// gave way.
+    BMoves {
+        /// When (s of simulated time).
+        time: f64,
+        /// The displacement (m, B's frame).
+        displacement: Vector3<f64>,
+    },
+    /// A box that is not in the model, fixed in the world from the start: centred at
+    /// `centre` (m, B's frame), its faces along B's axes.
+    Obstacle {
+        /// Its centre (m, B's frame).
+        centre: Point3<f64>,
+        /// Its half-extents along B's axes (m).
+        half_extents: Vector3<f64>,
+    },
+}
+
+impl WorldFault {
+    /// A short name: `encoder-jump`, `b-moves`, `obstacle`.
+    #[must_use]
+    pub fn name(&self) -> &'static str {
+        match self {
+            WorldFault::EncoderJump { .. } => "encoder-jump",
+            WorldFault::BMoves { .. } => "b-moves",
+            WorldFault::Obstacle { .. } => "obstacle",
+        }
+    }
 }
 
 /// A named true pose of B for the simulator, with what a reference reported for it.
@@ -112,6 +160,82 @@ pub(super) fn truth(
         seed: t.seed,
         plant: t.plant.as_deref().map(|p| plant(p, dir, bad)).transpose()?,
         scenarios,
+        faults: t
+            .faults
+            .iter()
+            .enumerate()
+            .map(|(k, f)| world_fault(k, f, bad))
+            .collect::<Result<_, _>>()?,
+    })
+}
+
+/// The longest a run's world may wait before a fault (s): a step's bound times the most
+/// steps a task may have.
+const MAX_FAULT_TIME_S: f64 = bounds::MAX_STEP_SECONDS * bounds::MAX_STEPS as f64;
+
+/// `[[truth.faults]]` entry `k`, checked.
+fn world_fault(k: usize, f: &WorldFaultSpecFile, bad: Bad<'_>) -> Result<WorldFault, TaskError> {
+    let at = |what: &str| format!("truth.faults[{k}].{what}");
+    let length = (-bounds::MAX_COORDINATE_M, bounds::MAX_COORDINATE_M);
+    let vector = |v: &[f64; 3], what: &str, range: (f64, f64)| -> Result<Vector3<f64>, TaskError> {
+        for (i, x) in v.iter().enumerate() {
+            within(*x, range, "m", &at(&format!("{what}[{i}]")), bad)?;
+        }
+        Ok(Vector3::from(*v))
+    };
+    Ok(match *f {
+        WorldFaultSpecFile::EncoderJump {
+            time,
+            joint,
+            offset_rad,
+        } => {
+            within(time, (0.0, MAX_FAULT_TIME_S), "s", &at("time"), bad)?;
+            if !(1..=crate::math::DOF as i64).contains(&joint) {
+                return Err(bad(
+                    at("joint"),
+                    format!("must be a joint, 1..=7, found {joint}"),
+                ));
+            }
+            let pi = std::f64::consts::PI;
+            within(offset_rad, (-pi, pi), "rad", &at("offset_rad"), bad)?;
+            if offset_rad == 0.0 {
+                return Err(bad(at("offset_rad"), "must not be 0 (no jump)".into()));
+            }
+            WorldFault::EncoderJump {
+                time,
+                joint: joint as usize,
+                offset_rad,
+            }
+        }
+        WorldFaultSpecFile::BMoves { time, displacement } => {
+            within(time, (0.0, MAX_FAULT_TIME_S), "s", &at("time"), bad)?;
+            let d = vector(&displacement, "displacement", (-1.0, 1.0))?;
+            if d == Vector3::zeros() {
+                return Err(bad(at("displacement"), "must not be zero (no move)".into()));
+            }
+            WorldFault::BMoves {
+                time,
+                displacement: d,
+            }
+        }
+        WorldFaultSpecFile::Obstacle {
+            centre,
+            half_extents,
+        } => {
+            let c = vector(&centre, "centre", length)?;
+            let h = vector(
+                &half_extents,
+                "half_extents",
+                (0.0, bounds::MAX_PART_SIZE_M),
+            )?;
+            if h.iter().any(|x| *x <= 0.0) {
+                return Err(bad(at("half_extents"), "must all be positive".into()));
+            }
+            WorldFault::Obstacle {
+                centre: Point3::from(c),
+                half_extents: h,
+            }
+        }
     })
 }
 

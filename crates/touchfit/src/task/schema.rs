@@ -262,6 +262,28 @@ pub(super) struct TruthSpecFile {
     pub(super) plant: Option<String>,
     #[serde(default)]
     pub(super) scenarios: Vec<ScenarioSpecFile>,
+    /// Faults the simulated world injects (`[[truth.faults]]`).
+    #[serde(default)]
+    pub(super) faults: Vec<WorldFaultSpecFile>,
+}
+
+/// `[[truth.faults]]`: a fault of the simulated world, in B's (true) frame.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub(super) enum WorldFaultSpecFile {
+    EncoderJump {
+        time: f64,
+        joint: i64,
+        offset_rad: f64,
+    },
+    BMoves {
+        time: f64,
+        displacement: [f64; 3],
+    },
+    Obstacle {
+        centre: [f64; 3],
+        half_extents: [f64; 3],
+    },
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -397,6 +419,8 @@ pub(super) struct TaskFile {
     pub(super) goal: Option<GoalSpecFile>,
     #[serde(default)]
     pub(super) validation: Option<ValidationSpecFile>,
+    #[serde(default)]
+    pub(super) monitor: Option<MonitorSpecFile>,
     pub(super) steps: Vec<StepSpecFile>,
     #[serde(default)]
     pub(super) recovery: Vec<RecoverySpecFile>,
@@ -421,6 +445,20 @@ pub(super) struct ValidationSpecFile {
     pub(super) min_stop_force_n: Option<f64>,
     #[serde(default)]
     pub(super) min_lean_deg: Option<f64>,
+}
+
+/// `[monitor]`: the fault watch's limits (see `Monitor`); a key left out keeps its default.
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct MonitorSpecFile {
+    #[serde(default)]
+    pub(super) max_joint_speed: Option<f64>,
+    #[serde(default)]
+    pub(super) contact_drop_fraction: Option<f64>,
+    #[serde(default)]
+    pub(super) contact_drop_travel_m: Option<f64>,
+    #[serde(default)]
+    pub(super) jam_m: Option<f64>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

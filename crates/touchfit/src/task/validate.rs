@@ -89,6 +89,7 @@ pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTa
     }
     let goal = f.goal.as_ref().map(|g| goal(g, bad)).transpose()?;
     let validation = goal::validation(f.validation.as_ref(), bad)?;
+    let monitor = goal::monitor(f.monitor.as_ref(), bad)?;
     let steps = steps(&f.steps, &held, &fixed, &f.motion, bad)?;
     let recoveries = recovery::recoveries(
         &f.recovery,
@@ -116,6 +117,7 @@ pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTa
             x_wb_nominal,
             goal,
             validation,
+            monitor,
             steps,
             recoveries,
         },

@@ -2,6 +2,7 @@
 //! sweep's failure classification, reports) match on these variants; the messages are for
 //! people.
 
+use super::faults::Fault;
 use crate::control::ControlError;
 use crate::estimate::EstimateError;
 use crate::kinematics::IkStructureError;
@@ -100,6 +101,16 @@ pub enum ExecFailure {
         step: String,
         /// What was wrong with the data.
         cause: EstimationFailure,
+    },
+    /// The monitor found a fault of the world (`[monitor]`); the arm holds where it stopped.
+    #[error("step `{step}`: {fault} (t = {time:.3} s)")]
+    Fault {
+        /// Step name.
+        step: String,
+        /// What was found.
+        fault: Fault,
+        /// Robot time of the stop (s).
+        time: f64,
     },
 }
 
@@ -237,6 +248,7 @@ impl ExecFailure {
             ExecFailure::NonFinite { .. } => "non-finite",
             ExecFailure::Estimation { .. } => "estimation",
             ExecFailure::Rejected { .. } => "rejected",
+            ExecFailure::Fault { fault, .. } => fault.name(),
         }
     }
 
@@ -253,7 +265,8 @@ impl ExecFailure {
             | ExecFailure::Robot { step, .. }
             | ExecFailure::NonFinite { step, .. }
             | ExecFailure::Estimation { step, .. }
-            | ExecFailure::Rejected { step, .. } => Some(step),
+            | ExecFailure::Rejected { step, .. }
+            | ExecFailure::Fault { step, .. } => Some(step),
         }
     }
 }

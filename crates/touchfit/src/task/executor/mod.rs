@@ -16,6 +16,7 @@ mod belief;
 mod contact;
 mod contact_translation;
 mod failure;
+mod faults;
 mod plane_yaw;
 mod preflight;
 mod records;
@@ -26,6 +27,7 @@ mod validation;
 
 pub use belief::Belief;
 pub use failure::{EstimationFailure, ExecFailure, Rejection};
+pub use faults::Fault;
 pub use preflight::{preflight, step_feature_distance};
 pub use records::{EstimatedDof, StepRecord, UpdateRecord};
 pub use recovery::{RecoveryRecord, Strategy};
@@ -158,6 +160,8 @@ struct StepContext<'t, 'r> {
     follower: TrajectoryFollower<'t>,
     robot: &'r mut dyn Robot,
     opts: &'t ExecOptions,
+    /// The last joint reading the fault watch saw (it carries over between steps).
+    last_q: Option<crate::math::Joints>,
 }
 
 /// Runs the task on `robot`, starting from the robot's current joints. `sink` receives every
@@ -193,6 +197,7 @@ pub fn execute(
         follower: TrajectoryFollower::new(&task.arm, task_controller(task)),
         robot,
         opts,
+        last_q: None,
     };
     let mut x_wb = task.x_wb_nominal;
     // The run's sequence: the task's steps, with a recovery's spliced in when one starts.
@@ -284,7 +289,7 @@ fn run_step(
         stages::time(ctx.task, step, &planned, &conv, &start.q, ctx.opts.patch).map_err(before)?;
     let collect = ctx.opts.estimation && step.estimator.is_some();
     let followed =
-        stages::follow(ctx, index, step, &planned, &spline, collect, sink).map_err(before)?;
+        stages::follow(ctx, index, step, x_wb, &planned, &spline, collect, sink).map_err(before)?;
     let record = StepRecord {
         name: step.name.clone(),
         kind: step.kind,
@@ -295,6 +300,18 @@ fn run_step(
         max_position_error: followed.report.max_position_error,
         knots: planned.path.len(),
     };
+    // Stage: faults. The watch's during the move, or what the move's end shows.
+    let fault = followed
+        .fault
+        .or_else(|| faults::at_end(ctx.task, step, x_wb, !earlier.is_empty(), &followed.report));
+    if let Some(fault) = fault {
+        let failure = ExecFailure::Fault {
+            step: step.name.clone(),
+            fault,
+            time: followed.report.stop_time,
+        };
+        return Err(Box::new((Some(record), failure)));
+    }
     let Some(estimator) = step.estimator.filter(|_| collect) else {
         return Ok((record, None));
     };

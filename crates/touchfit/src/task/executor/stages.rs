@@ -4,6 +4,7 @@
 //! torque-limited controller on the robot with the Eq. 32 stop).
 
 use super::contact::contact_point_a;
+use super::faults::{Fault, StepWatch};
 use super::{ExecEvent, ExecFailure, StepContext};
 use crate::control::{FollowOptions, FollowReport, Phase, StopCriteria, TickRecord};
 use crate::kinematics::{closest_clear_ik, fk, Clearance, WamIk};
@@ -198,6 +199,8 @@ pub(super) struct Followed {
     /// The mean Eq. 22 force (world, exerted by the arm) over the last
     /// [`STOP_FORCE_TICKS`] ticks that had one; `None` when none had.
     pub(super) stop_force: Option<Vector3<f64>>,
+    /// A fault the watch found during the move (the move stopped there).
+    pub(super) fault: Option<Fault>,
 }
 
 /// Ticks at the end of a move whose Eq. 22 forces are averaged (50 ms at 500 Hz).
@@ -210,10 +213,12 @@ const STOP_FORCE_TICKS: usize = 25;
 /// torque-limited wrist lets the plate swing back onto its plan while the part is blocked.
 /// Free moves measure it at the tool plate, as Eq. 32 does: the far end of a long part lags
 /// in fast free motion without any contact.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn follow(
     ctx: &mut StepContext<'_, '_>,
     index: usize,
     step: &Step,
+    x_wb: &Pose,
     planned: &PlannedStep,
     spline: &JointSpline,
     collect: bool,
@@ -263,7 +268,20 @@ pub(super) fn follow(
         }
         sink(ExecEvent::Tick { index, record: r });
     };
-    let report = match ctx.follower.follow(ctx.robot, spline, &mut tick_sink) {
+    let mut watch = StepWatch::new(
+        task,
+        step,
+        x_wb,
+        error_point_e,
+        ctx.opts.contact_fraction,
+        ctx.robot.period(),
+        ctx.last_q,
+    );
+    let followed = ctx
+        .follower
+        .follow_watched(ctx.robot, spline, &mut watch, &mut tick_sink);
+    ctx.last_q = watch.last_q;
+    let report = match followed {
         Ok(r) => r,
         Err(source) => {
             let time = ctx.robot.state().time;
@@ -276,6 +294,7 @@ pub(super) fn follow(
         report,
         sensed,
         stop_force,
+        fault: watch.found,
     })
 }
 

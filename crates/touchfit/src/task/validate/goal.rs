@@ -2,8 +2,8 @@
 //! the physical seat test's.
 
 use super::{bounds, positive_at_most, within, Bad, GoalSpecFile, TaskError};
-use crate::task::definition::{AssemblyGoal, SeatTolerances, Validation};
-use crate::task::schema::ValidationSpecFile;
+use crate::task::definition::{AssemblyGoal, Monitor, SeatTolerances, Validation};
+use crate::task::schema::{MonitorSpecFile, ValidationSpecFile};
 
 /// Validates `[goal]`.
 pub(super) fn goal(g: &GoalSpecFile, bad: Bad<'_>) -> Result<AssemblyGoal, TaskError> {
@@ -102,5 +102,39 @@ pub(super) fn validation(
             None => d.min_lean,
             Some(x) => within(x, (0.0, 90.0), "deg", "validation.min_lean_deg", bad)?.to_radians(),
         },
+    })
+}
+
+/// Validates `[monitor]`: every limit positive and finite, within what the arm can sense.
+pub(super) fn monitor(m: Option<&MonitorSpecFile>, bad: Bad<'_>) -> Result<Monitor, TaskError> {
+    let d = Monitor::default();
+    let m = m.copied().unwrap_or_default();
+    let value = |v: Option<f64>, default: f64, hi: f64, unit: &str, field: &str| match v {
+        None => Ok(default),
+        Some(x) => positive_at_most(x, hi, unit, &format!("monitor.{field}"), bad),
+    };
+    Ok(Monitor {
+        max_joint_speed: value(
+            m.max_joint_speed,
+            d.max_joint_speed,
+            1e3,
+            "rad/s",
+            "max_joint_speed",
+        )?,
+        contact_drop_fraction: value(
+            m.contact_drop_fraction,
+            d.contact_drop_fraction,
+            1.0,
+            "",
+            "contact_drop_fraction",
+        )?,
+        contact_drop_travel_m: value(
+            m.contact_drop_travel_m,
+            d.contact_drop_travel_m,
+            bounds::MAX_TRAVEL_M,
+            "m",
+            "contact_drop_travel_m",
+        )?,
+        jam_m: value(m.jam_m, d.jam_m, bounds::MAX_TRAVEL_M, "m", "jam_m")?,
     })
 }

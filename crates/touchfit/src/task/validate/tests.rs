@@ -366,3 +366,31 @@ fn a_lift_takes_a_target_or_a_direction_and_length() {
         "{e}"
     );
 }
+
+#[test]
+fn the_monitor_section_is_checked_and_defaults_what_it_leaves_out() {
+    use crate::task::Monitor;
+    // The cradle sets the jam only; the rest are the defaults, and without the section all
+    // four are.
+    let t = load(CRADLE).unwrap();
+    assert_eq!(
+        t.monitor,
+        Monitor {
+            jam_m: 0.02,
+            ..Monitor::default()
+        }
+    );
+    let without = CRADLE.replacen("[monitor]\njam_m = 0.02\n", "", 1);
+    assert_eq!(load(&without).unwrap().monitor, Monitor::default());
+    for (to, field) in [
+        ("max_joint_speed = 0.0", "monitor.max_joint_speed"),
+        ("contact_drop_fraction = 1.5", "monitor.contact_drop_fraction"),
+        ("contact_drop_travel_m = inf", "monitor.contact_drop_travel_m"),
+        ("jam_m = -0.01", "monitor.jam_m"),
+        ("jam_mm = 20", "jam_mm"),
+    ] {
+        let text = CRADLE.replacen("jam_m = 0.02", to, 1);
+        let e = load(&text).unwrap_err().to_string();
+        assert!(e.contains(field), "{to}: {e}");
+    }
+}
