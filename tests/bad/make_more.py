@@ -348,6 +348,11 @@ if os.path.exists(URDF_PATH):
     urdf("parent_unknown", "link", re.sub(r'<parent link="[^"]*"', '<parent link="nowhere"', URDF, count=1))
     urdf("truncated", "", URDF[: len(URDF) // 2])
     urdf("not_utf8", "UTF-8", URDF.encode("utf-8")[:200] + b"\xff\xfe")
+    urdf("origin_huge", "origin", re.sub(r'xyz="[^ "]+', 'xyz="1e308', URDF, count=1))
+    urdf("mass_huge", "kg", re.sub(r'<mass value="[^"]*"', '<mass value="1e308"', URDF, count=1))
+    urdf("inertia_huge", "inertia", re.sub(r'ixx="[^"]*"', 'ixx="1e300"', URDF, count=1))
+    urdf("limit_huge", "limit", re.sub(r'lower="[^"]*"', 'lower="-1e300"', URDF, count=1))
+    urdf("effort_huge", "effort", re.sub(r'effort="[^"]*"', 'effort="1e308"', URDF, count=1))
 
 # -------------------------------------------------------------------------- plant profiles
 with open(os.path.join(ROOT, "crates", "touchfit-sim", "data", "realistic.toml")) as f:
@@ -425,6 +430,26 @@ task("link_radius_negative", "arm.link_radii[2]", sub(TASK, "[arm]\n", "[arm]\nl
 task("plant_unknown", "truth.plant", sub(TASK, 'plant = "realistic"', 'plant = "realstic"'))
 task("allow_arm_contact_string", "allow_arm_contact", sub(TASK, "[goal]\n", '[goal]\nallow_arm_contact = "yes"\n'))
 task("seed_float", "seed", sub(TASK, "seed = 1\n", "seed = 1.5\n"))
+def fault(name, word, body):
+    task("fault_" + name, word, sub(TASK, "\n[goal]\n", "\n[[truth.faults]]\n" + body + "\n\n[goal]\n"))
+
+
+fault("joint_zero", "truth.faults[0].joint", 'kind = "encoder-jump"\ntime = 1.0\njoint = 0\noffset_rad = 0.1')
+fault("joint_eight", "truth.faults[0].joint", 'kind = "encoder-jump"\ntime = 1.0\njoint = 8\noffset_rad = 0.1')
+fault("offset_zero", "truth.faults[0].offset_rad", 'kind = "encoder-jump"\ntime = 1.0\njoint = 2\noffset_rad = 0.0')
+fault("offset_huge", "truth.faults[0].offset_rad", 'kind = "encoder-jump"\ntime = 1.0\njoint = 2\noffset_rad = 1e308')
+fault("time_negative", "truth.faults[0].time", 'kind = "b-moves"\ntime = -1.0\ndisplacement = [0.01, 0.0, 0.0]')
+fault("time_nan", "truth.faults[0].time", 'kind = "b-moves"\ntime = nan\ndisplacement = [0.01, 0.0, 0.0]')
+fault("displacement_zero", "truth.faults[0].displacement", 'kind = "b-moves"\ntime = 1.0\ndisplacement = [0.0, 0.0, 0.0]')
+fault("displacement_two", "displacement", 'kind = "b-moves"\ntime = 1.0\ndisplacement = [0.01, 0.0]')
+fault("half_extent_zero", "truth.faults[0].half_extents", 'kind = "obstacle"\ncentre = [0.0, 0.1, 0.0]\nhalf_extents = [0.01, 0.0, 0.01]')
+fault("centre_huge", "truth.faults[0].centre", 'kind = "obstacle"\ncentre = [1e308, 0.1, 0.0]\nhalf_extents = [0.01, 0.01, 0.01]')
+fault("kind_unknown", "kind", 'kind = "earthquake"\ntime = 1.0')
+fault("unknown_key", "mass", 'kind = "obstacle"\ncentre = [0.0, 0.1, 0.0]\nhalf_extents = [0.01, 0.01, 0.01]\nmass = 2.0')
+task("monitor_speed_zero", "monitor.max_joint_speed", sub(TASK, "[monitor]\n", "[monitor]\nmax_joint_speed = 0.0\n"))
+task("monitor_fraction_above_one", "monitor.contact_drop_fraction", sub(TASK, "[monitor]\n", "[monitor]\ncontact_drop_fraction = 2.0\n"))
+task("monitor_jam_nan", "monitor.jam_m", sub(TASK, "jam_m = 0.02", "jam_m = nan"))
+task("monitor_unknown_key", "jam_mm", sub(TASK, "jam_m = 0.02", "jam_mm = 20"))
 task("truth_x_wb_missing", "x_wb", re.sub(r"(\[truth\]\n)x_wb = .*\n", r"\1", TASK))
 step_start = TASK.index("[[steps]]")
 task("steps_missing", "steps", TASK[:step_start])
