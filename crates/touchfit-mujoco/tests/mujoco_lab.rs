@@ -53,7 +53,12 @@ fn faults_on_mujoco_are_found_or_refused_by_name() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let loaded = LoadedTask::from_file(root.join("tasks/cradle.toml")).unwrap();
     let (task, truth) = (loaded.task, loaded.truth.unwrap());
-    let small = truth.scenarios.iter().find(|s| s.name == "small").unwrap().x_wb;
+    let small = truth
+        .scenarios
+        .iter()
+        .find(|s| s.name == "small")
+        .unwrap()
+        .x_wb;
     let go = |faults: Vec<WorldFault>| {
         let mut t = truth.clone();
         t.faults = faults;

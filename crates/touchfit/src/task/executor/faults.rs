@@ -320,6 +320,9 @@ mod tests {
     #[test]
     fn no_contact_no_loss() {
         // Never pressed in beyond the contact threshold: nothing to lose.
-        assert_eq!(slide(&mut watch(), 0.08, |s| 0.0025 * (s * 300.0).sin()), None);
+        assert_eq!(
+            slide(&mut watch(), 0.08, |s| 0.0025 * (s * 300.0).sin()),
+            None
+        );
     }
 }

@@ -384,8 +384,14 @@ fn the_monitor_section_is_checked_and_defaults_what_it_leaves_out() {
     assert_eq!(load(&without).unwrap().monitor, Monitor::default());
     for (to, field) in [
         ("max_joint_speed = 0.0", "monitor.max_joint_speed"),
-        ("contact_drop_fraction = 1.5", "monitor.contact_drop_fraction"),
-        ("contact_drop_travel_m = inf", "monitor.contact_drop_travel_m"),
+        (
+            "contact_drop_fraction = 1.5",
+            "monitor.contact_drop_fraction",
+        ),
+        (
+            "contact_drop_travel_m = inf",
+            "monitor.contact_drop_travel_m",
+        ),
         ("jam_m = -0.01", "monitor.jam_m"),
         ("jam_mm = 20", "jam_mm"),
     ] {
