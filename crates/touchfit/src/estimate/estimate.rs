@@ -157,13 +157,14 @@ pub fn inverse_normal_matrix(
     // A column that is rounding noise next to the others (a sphere's rotation column is
     // ~1e-17) is a DOF the data do not see; normalising it would hide that.
     let cmax = scale.max();
-    for j in 0..n {
-        if scale[j] <= RANK_TOLERANCE * cmax {
-            return Err(EstimateError::Undetermined {
-                dof: names[j].clone(),
-                relative_singular_value: scale[j] / cmax.max(f64::MIN_POSITIVE),
-            });
-        }
+    let unseen: Vec<usize> = (0..n)
+        .filter(|&j| scale[j] <= RANK_TOLERANCE * cmax)
+        .collect();
+    if let Some(&j0) = unseen.first() {
+        return Err(EstimateError::Undetermined {
+            dof: name_list(unseen.iter().map(|&j| names[j].as_str())),
+            relative_singular_value: scale[j0] / cmax.max(f64::MIN_POSITIVE),
+        });
     }
     let mut js = jac.clone();
     for j in 0..n {
@@ -180,9 +181,26 @@ pub fn inverse_normal_matrix(
     let (imin, smin) = sv.argmin();
     let rel = if smax > 0.0 { smin / smax } else { 0.0 };
     if rel < RANK_TOLERANCE {
-        let null = v_t.row(imin).transpose();
+        // Every parameter that lies mostly in the null space is undetermined on its own;
+        // with none such, the null direction is a combination.
+        let null: Vec<usize> = (0..n)
+            .filter(|&k| smax <= 0.0 || sv[k] / smax < RANK_TOLERANCE)
+            .collect();
+        let alone: Vec<&str> = (0..n)
+            .filter(|&j| null.iter().map(|&k| v_t[(k, j)].powi(2)).sum::<f64>() > 0.75)
+            .map(|j| names[j].as_str())
+            .collect();
+        let dof = if alone.is_empty() {
+            let first = describe_direction(&v_t.row(imin).transpose(), names);
+            match null.len() {
+                0 | 1 => first,
+                k => format!("{first} (and {} more directions)", k - 1),
+            }
+        } else {
+            name_list(alone.into_iter())
+        };
         return Err(EstimateError::Undetermined {
-            dof: describe_direction(&null, names),
+            dof,
             relative_singular_value: rel,
         });
     }
@@ -201,6 +219,16 @@ pub fn inverse_normal_matrix(
 }
 
 /// Names the parameter(s) dominating a (null) direction in parameter space.
+/// Parameter names for a message: `a`, `a and b`, `a, b and c`.
+fn name_list<'a>(names: impl Iterator<Item = &'a str>) -> String {
+    let v: Vec<&str> = names.collect();
+    match v.as_slice() {
+        [] => String::new(),
+        [one] => (*one).to_string(),
+        [rest @ .., last] => format!("{} and {last}", rest.join(", ")),
+    }
+}
+
 fn describe_direction(v: &DVector<f64>, names: &[String]) -> String {
     let mut idx: Vec<usize> = (0..v.len()).collect();
     idx.sort_by(|&a, &b| v[b].abs().total_cmp(&v[a].abs()));

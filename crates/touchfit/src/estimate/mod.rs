@@ -29,7 +29,7 @@ pub use lm::LmOptions;
 pub use mesh::{
     fit_mesh, fit_meshes, mesh_cost, poses_from_params, signed_distances, DirectSearchMethod,
     MeshContact, MeshCost, MeshDistance, MeshFit, MeshFitOptions, MeshPairDistance, MeshSolver,
-    PoseDof,
+    PiecesDistance, PoseDof,
 };
 pub use plane::{
     contact_points, fit_line_plane, fit_plane, fit_plane_orthogonal, fit_plane_plane, PlaneFit,

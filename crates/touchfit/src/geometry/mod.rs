@@ -6,6 +6,7 @@
 //! things are apart, zero when they touch and negative when they overlap (its magnitude is
 //! then the penetration depth), as in the dissertation's MTD (Sec. 2.4).
 
+mod board;
 mod error;
 mod features;
 mod glam;
@@ -16,6 +17,7 @@ mod mtd_exact;
 mod mtd_fast;
 mod shapes;
 
+pub use board::{board_pieces, BoardSpec};
 pub use error::GeometryError;
 pub use features::{
     circle_plane_residual, point_plane_signed_distance, CircleEdge, CirclePlaneDistance, Cylinder,

@@ -6,7 +6,7 @@
 
 use super::bounds;
 use super::error::TaskError;
-use crate::geometry::CradleSpec;
+use crate::geometry::{BoardSpec, CradleSpec};
 use crate::math::{pose_from_row_major, pose_from_translation_axis_angle, Pose, DOF};
 use crate::model::exact;
 use nalgebra::Vector3;
@@ -158,6 +158,11 @@ pub enum ShapeSpec {
     /// centre of the top face, y up (the table normal), z along the groove towards the
     /// back wall, x across; the block reaches down to y = -height, where it stands. Built as convex pieces (tangent slabs around the groove).
     Cradle(CradleSpec),
+    /// A board with a blind round hole, its top edge chamfered at 45 deg (the peg-in-hole
+    /// family): frame origin at the hole's axis on the top face, z up (the table normal), the
+    /// board reaching down to z = -thickness, where it stands. Built as convex pieces (a
+    /// floor under the hole, one prism per sector around it).
+    Board(BoardSpec),
 }
 
 /// The arm section.

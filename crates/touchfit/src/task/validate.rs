@@ -11,8 +11,8 @@ use super::schema::{
     StepKind, StepSpecFile, TaskFile,
 };
 use crate::geometry::{
-    cradle_pieces, cuboid, cylinder_prism, read_mesh, CircleEdge, ConvexMesh, GeometryError, Plane,
-    Segment,
+    board_pieces, cradle_pieces, cuboid, cylinder_prism, read_mesh, CircleEdge, ConvexMesh,
+    GeometryError, Plane, Segment,
 };
 use crate::kinematics::{LinkOutline, TableKeepout};
 use crate::math::{Joints, Pose};
@@ -458,6 +458,21 @@ fn shape_pieces(
                 positive_at_most(v, bounds::MAX_PART_SIZE_M, "m", &f, bad)?;
             }
             Ok((s.clone(), cradle_pieces(c, part_name).map_err(geo)?))
+        }
+        ShapeSpec::Board(b) => {
+            for (name, v) in [
+                ("width", b.width),
+                ("depth", b.depth),
+                ("thickness", b.thickness),
+                ("hole_radius", b.hole_radius),
+                ("hole_depth", b.hole_depth),
+            ] {
+                let f = format!("{field}.{name}");
+                positive_at_most(v, bounds::MAX_PART_SIZE_M, "m", &f, bad)?;
+            }
+            let f = format!("{field}.chamfer");
+            within(b.chamfer, (0.0, bounds::MAX_PART_SIZE_M), "m", &f, bad)?;
+            Ok((s.clone(), board_pieces(b, part_name).map_err(geo)?))
         }
     }
 }

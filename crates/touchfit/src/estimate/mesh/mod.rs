@@ -34,9 +34,11 @@
 pub mod contact;
 mod dof;
 pub mod gauss_newton;
+mod pieces;
 
 pub use contact::{MeshContact, MeshDistance, MeshPairDistance};
 pub use dof::{poses_from_params, PoseDof};
+pub use pieces::PiecesDistance;
 
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;

@@ -400,3 +400,43 @@ fn the_monitor_section_is_checked_and_defaults_what_it_leaves_out() {
         assert!(e.contains(field), "{to}: {e}");
     }
 }
+
+#[test]
+fn a_board_with_a_hole_is_a_part_of_convex_pieces() {
+    use crate::task::ShapeSpec;
+    let cradle_shape = CRADLE
+        .lines()
+        .find(|l| l.starts_with("shape = { kind = \"cradle\""))
+        .unwrap();
+    // Laid on its side by the cradle's x_wb (B's y is the world's z): its depth reaches down
+    // to the table 25 cm below B's origin.
+    let board = "shape = { kind = \"board\", width = 0.2, depth = 0.5, thickness = 0.04, \
+                 hole_radius = 0.0081, hole_depth = 0.025, chamfer = 0.002, sectors = 16 }";
+    let t = load(&CRADLE.replacen(cradle_shape, board, 1)).unwrap();
+    assert!(matches!(t.fixed.shape, ShapeSpec::Board(_)));
+    assert_eq!(t.fixed.pieces.len(), 17);
+    assert!(t
+        .fixed
+        .pieces
+        .iter()
+        .all(|p| p.name().starts_with("cradle/")));
+    for (from, to, word) in [
+        (
+            "chamfer = 0.002",
+            "chamfer = -0.002",
+            "static.shape.chamfer",
+        ),
+        (
+            "hole_radius = 0.0081",
+            "hole_radius = 0.0",
+            "static.shape.hole_radius",
+        ),
+        ("sectors = 16", "sectors = 4", "sectors"),
+        ("hole_depth = 0.025", "hole_depth = 0.05", "floor"),
+        ("sectors = 16", "sectors = 16, holes = 2", "holes"),
+    ] {
+        let text = CRADLE.replacen(cradle_shape, &board.replacen(from, to, 1), 1);
+        let e = load(&text).unwrap_err().to_string();
+        assert!(e.contains(word), "{to}: {e}");
+    }
+}
