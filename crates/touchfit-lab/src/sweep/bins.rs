@@ -98,6 +98,15 @@ impl Bin {
     }
 }
 
+/// Of `rows`, the runs with estimation that recovered after a rejected estimate, and how
+/// many of those seated.
+pub(super) fn recovered<'a>(rows: impl Iterator<Item = &'a TrialRow>) -> (usize, usize) {
+    rows.filter(|r| !r.recovery_estimation.is_empty())
+        .fold((0, 0), |(n, s), r| {
+            (n + 1, s + usize::from(r.seated_estimation))
+        })
+}
+
 /// `n` bins over `value(row)` in [0, hi] (unit `unit`), each trial in exactly one bin.
 #[must_use]
 pub fn bins(
@@ -129,14 +138,8 @@ pub fn bins(
                 ci_without: wilson_interval(so, inside.len(), Z95),
                 estimation_failures,
                 belief_with: Confusion::of(inside.iter().copied(), true),
-                recovered_with: inside
-                    .iter()
-                    .filter(|r| !r.recovery_estimation.is_empty())
-                    .count(),
-                recovered_seated_with: inside
-                    .iter()
-                    .filter(|r| !r.recovery_estimation.is_empty() && r.seated_estimation)
-                    .count(),
+                recovered_with: recovered(inside.iter().copied()).0,
+                recovered_seated_with: recovered(inside.iter().copied()).1,
             }
         })
         .collect()
@@ -158,6 +161,18 @@ mod tests {
             },
             ..TrialRow::default()
         }
+    }
+
+    #[test]
+    fn recovered_runs_are_counted_with_those_that_seated() {
+        let mut rows: Vec<TrialRow> = (0..5).map(|t| row(t, 0.01, t % 2 == 0)).collect();
+        for t in [0, 1, 3] {
+            rows[t].recovery_estimation = "far_side".into();
+        }
+        // Trials 0, 1 and 3 recovered; of them trial 0 seated.
+        assert_eq!(recovered(rows.iter()), (3, 1));
+        let b = bins(&rows, 1, 0.02, "m", |r| r.offset_m);
+        assert_eq!((b[0].recovered_with, b[0].recovered_seated_with), (3, 1));
     }
 
     #[test]

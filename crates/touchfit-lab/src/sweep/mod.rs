@@ -299,6 +299,7 @@ pub fn summarise_rows(
         *reasons.entry(r.breakdown.clone()).or_default() += 1;
     }
     let (bo, ba) = sweep_bins(spec, &rows);
+    let recovered_runs = bins::recovered(rows.iter());
     // Where estimation stops helping: the first bin (from small errors up) whose success rate
     // with estimation falls below 90 %.
     let first_below = |bs: &[Bin]| {
@@ -341,14 +342,8 @@ pub fn summarise_rows(
             by_offset: bo,
             by_angle: ba,
             by_signed_angle: signed_angle_bins(spec, &rows),
-            recovered_estimation: rows
-                .iter()
-                .filter(|r| !r.recovery_estimation.is_empty())
-                .count(),
-            recovered_seated_estimation: rows
-                .iter()
-                .filter(|r| !r.recovery_estimation.is_empty() && r.seated_estimation)
-                .count(),
+            recovered_estimation: recovered_runs.0,
+            recovered_seated_estimation: recovered_runs.1,
         },
         wall_time_s: wall_s,
         trials_data: rows,
