@@ -17,7 +17,7 @@
 
 use nalgebra::{Point3, Vector2, Vector3};
 
-use crate::geometry::ConvexMesh;
+use crate::geometry::{ConvexMesh, Mtd};
 use crate::math::Pose;
 
 /// A signed MTD with its first-order geometry.
@@ -80,23 +80,36 @@ impl MeshDistance for MeshPairDistance<'_> {
 
     fn contact(&self, x_wa: &Pose, x_wb: &Pose) -> Option<MeshContact> {
         let m = self.fast.mtd(x_wa, x_wb).ok()?.mtd;
-        let len = m.translation.norm();
-        if len.is_nan() || len <= 0.0 || !m.distance.is_finite() || m.distance == 0.0 {
-            return None;
-        }
-        let normal = m.translation / m.distance;
-        let normal = normal / normal.norm();
-        let point = contact_point(self.mesh_a, x_wa, self.mesh_b, x_wb, &normal)?;
-        Some(MeshContact {
-            distance: m.distance,
-            normal,
-            point,
-        })
+        contact_of(&m, self.mesh_a, x_wa, self.mesh_b, x_wb)
     }
 
     fn has_contacts(&self) -> bool {
         true
     }
+}
+
+/// The contact of an MTD `m` between `a` at `x_wa` and `b` at `x_wb`: its distance, the
+/// unit normal from A towards B and a point on the line of contact; `None` when touching
+/// exactly (no direction) or not finite.
+pub(super) fn contact_of(
+    m: &Mtd,
+    a: &ConvexMesh,
+    x_wa: &Pose,
+    b: &ConvexMesh,
+    x_wb: &Pose,
+) -> Option<MeshContact> {
+    let len = m.translation.norm();
+    if len.is_nan() || len <= 0.0 || !m.distance.is_finite() || m.distance == 0.0 {
+        return None;
+    }
+    let normal = m.translation / m.distance;
+    let normal = normal / normal.norm();
+    let point = contact_point(a, x_wa, b, x_wb, &normal)?;
+    Some(MeshContact {
+        distance: m.distance,
+        normal,
+        point,
+    })
 }
 
 /// Vertices of `mesh` at `x` (world) within `tol` of the largest `n . v`.

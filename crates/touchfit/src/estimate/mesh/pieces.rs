@@ -3,8 +3,8 @@
 //! whatever piece A touched: the fit needs no label of the feature (the dissertation's
 //! convex-mesh estimator, 4.3.2, extended to compound parts).
 
-use super::contact::{contact_point, MeshContact, MeshDistance};
-use crate::geometry::{ConvexMesh, MtdFast};
+use super::contact::{contact_of, MeshContact, MeshDistance};
+use crate::geometry::{ConvexMesh, Mtd, MtdFast};
 use crate::math::Pose;
 
 /// A held mesh A against the convex pieces of B, each pair's fast MTD prepared once.
@@ -31,14 +31,18 @@ impl<'a> PiecesDistance<'a> {
     /// MTD could be computed.
     #[must_use]
     pub fn nearest(&self, x_wa: &Pose, x_wb: &Pose) -> Option<(usize, f64)> {
+        self.nearest_mtd(x_wa, x_wb).map(|(k, m)| (k, m.distance))
+    }
+
+    fn nearest_mtd(&self, x_wa: &Pose, x_wb: &Pose) -> Option<(usize, Mtd)> {
         self.pieces
             .iter()
             .enumerate()
             .filter_map(|(k, (_, fast))| {
-                let d = fast.mtd(x_wa, x_wb).ok()?.mtd.distance;
-                d.is_finite().then_some((k, d))
+                let m = fast.mtd(x_wa, x_wb).ok()?.mtd;
+                m.distance.is_finite().then_some((k, m))
             })
-            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .min_by(|a, b| a.1.distance.total_cmp(&b.1.distance))
     }
 }
 
@@ -48,20 +52,8 @@ impl MeshDistance for PiecesDistance<'_> {
     }
 
     fn contact(&self, x_wa: &Pose, x_wb: &Pose) -> Option<MeshContact> {
-        let (k, _) = self.nearest(x_wa, x_wb)?;
-        let (piece, fast) = &self.pieces[k];
-        let m = fast.mtd(x_wa, x_wb).ok()?.mtd;
-        if !m.distance.is_finite() || m.distance == 0.0 || m.translation.norm() <= 0.0 {
-            return None;
-        }
-        let normal = m.translation / m.distance;
-        let normal = normal / normal.norm();
-        let point = contact_point(self.mesh_a, x_wa, piece, x_wb, &normal)?;
-        Some(MeshContact {
-            distance: m.distance,
-            normal,
-            point,
-        })
+        let (k, m) = self.nearest_mtd(x_wa, x_wb)?;
+        contact_of(&m, self.mesh_a, x_wa, self.pieces[k].0, x_wb)
     }
 
     fn has_contacts(&self) -> bool {
@@ -163,15 +155,9 @@ mod tests {
             &Vector3::new(0.003, -0.002, 0.002),
             &Vector3::new(0.01, -0.01, 0.03),
         ) * x_wb;
-        let free = [
-            PoseDof::BTx,
-            PoseDof::BTy,
-            PoseDof::BTz,
-            PoseDof::BRx,
-            PoseDof::BRy,
-            PoseDof::BRz,
-        ];
-        let fit = fit_mesh(&poses, &x_ea, &x_wb0, &free, d, &MeshFitOptions::default()).unwrap();
+        // B's six DOFs.
+        let free = &PoseDof::ALL[..6];
+        let fit = fit_mesh(&poses, &x_ea, &x_wb0, free, d, &MeshFitOptions::default()).unwrap();
         let e = fit.x_wb.inverse() * x_wb;
         assert!(e.translation.vector.norm() < 1e-7, "{:?}", e.translation);
         assert!(e.rotation.angle() < 1e-7, "{}", e.rotation.angle());
@@ -198,16 +184,10 @@ mod tests {
         .flat_map(|at| [*at, Vector3::new(-at.y, at.x, at.z)])
         .map(|at| touch(&d, &x_wb, &x_ea, at, Vector3::zeros()))
         .collect();
-        let free = [
-            PoseDof::BTx,
-            PoseDof::BTy,
-            PoseDof::BTz,
-            PoseDof::BRx,
-            PoseDof::BRy,
-            PoseDof::BRz,
-        ];
+        // B's six DOFs.
+        let free = &PoseDof::ALL[..6];
         let x_wb0 = pose(&Vector3::new(0.0, 0.0, 0.002), &Vector3::zeros()) * x_wb;
-        match fit_mesh(&poses, &x_ea, &x_wb0, &free, d, &MeshFitOptions::default()) {
+        match fit_mesh(&poses, &x_ea, &x_wb0, free, d, &MeshFitOptions::default()) {
             Err(EstimateError::Undetermined { dof, .. }) => {
                 for name in ["b.tx", "b.ty", "b.rz"] {
                     assert!(dof.contains(name), "{dof}");
@@ -233,7 +213,7 @@ mod tests {
             })
             .collect();
         let d = PiecesDistance::new(&a, &pieces);
-        match fit_mesh(&poses, &x_ea, &x_wb, &free, d, &MeshFitOptions::default()) {
+        match fit_mesh(&poses, &x_ea, &x_wb, free, d, &MeshFitOptions::default()) {
             Err(EstimateError::Undetermined { dof, .. }) => {
                 assert!(dof.contains("more directions"), "{dof}")
             }

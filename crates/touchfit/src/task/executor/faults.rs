@@ -249,7 +249,7 @@ pub(super) fn at_end(
 
 /// How far A's feature is from the step's plane of B (outside positive), A sensed at `q`
 /// and B at the estimate `x_wb`; `None` when the step's features give no distance.
-pub(super) fn stop_distance(task: &Task, step: &Step, x_wb: &Pose, q: &Joints) -> Option<f64> {
+fn stop_distance(task: &Task, step: &Step, x_wb: &Pose, q: &Joints) -> Option<f64> {
     let (plane, _) = face_of(task, step)?;
     let fa = task.feature_a(step.feature_a.as_deref()?)?;
     let x_ba = x_wb.inverse() * fk(&task.arm, q) * task.x_ea;
