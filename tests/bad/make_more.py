@@ -467,6 +467,23 @@ task("no_goal_demo", "[goal]", re.sub(r"\n\[goal\].*?(?=\n\[)", "\n", TASK, flag
 task("no_goal_sweep", "[goal]", re.sub(r"\n\[goal\].*?(?=\n\[)", "\n", TASK, flags=re.S), cmd="sweep")
 task("no_truth_run", "[truth]", re.sub(r"\n\[truth\].*?(?=\n\[\[steps|\n\[goal)", "\n", TASK, flags=re.S))
 
+# The peg board (issue 17): the mesh estimator's DOFs and the fixture mount.
+with open(os.path.join(ROOT, "tasks", "peg_board.toml")) as f:
+    PEG = f.read()
+MESH_TZ = 'estimate = { estimator = "mesh", dofs = ["b.tz"] }'
+task("mesh_dofs_missing", "estimate.dofs", sub(PEG, MESH_TZ, 'estimate = { estimator = "mesh" }'))
+task("mesh_dofs_empty", "empty", sub(PEG, MESH_TZ, 'estimate = { estimator = "mesh", dofs = [] }'))
+task("mesh_dof_unknown", "b.tw", sub(PEG, MESH_TZ, 'estimate = { estimator = "mesh", dofs = ["b.tw"] }'))
+task("mesh_dof_of_a", "a.tz", sub(PEG, MESH_TZ, 'estimate = { estimator = "mesh", dofs = ["a.tz"] }'))
+task("mesh_dof_twice", "twice", sub(PEG, MESH_TZ, 'estimate = { estimator = "mesh", dofs = ["b.tz", "b.tz"] }'))
+task("mesh_dofs_number", "dofs", sub(PEG, MESH_TZ, 'estimate = { estimator = "mesh", dofs = [3] }'))
+task("dofs_not_mesh", "only the mesh estimator", sub(TASK, 'estimate = { estimator = "contact-translation" }', 'estimate = { estimator = "contact-translation", dofs = ["b.tx"] }'))
+task("mesh_on_free_move", "touches B", sub(PEG, 'length = 0.025\n', 'length = 0.025\n' + MESH_TZ + '\n'))
+task("mount_on_held", "held.mount", sub(PEG, 'name = "peg"\n', 'name = "peg"\nmount = "fixture"\n'))
+task("mount_unknown", "shelf", sub(PEG, 'mount = "fixture"', 'mount = "shelf"'))
+task("board_floats_on_table_mount", "floats above", sub(PEG, 'mount = "fixture"\n', ''))
+task("fixture_sinks_into_table", "sinks into", sub(PEG, "height = -0.32", "height = -0.24"))
+
 # --------------------------------------------------------------------- command-line arguments
 cli = [
     ("fk_joints_six", "expected 7", "fk --joints 0,0,0,1,0,0"),

@@ -2,7 +2,8 @@
 
 use super::calibration::Calibration;
 use super::scenarios::Truth;
-use super::schema::{EstimatorKind, MotionSpec, ShapeSpec, StepKind, TableSpec};
+use super::schema::{EstimatorKind, MotionSpec, Mount, ShapeSpec, StepKind, TableSpec};
+use crate::estimate::PoseDof;
 use crate::geometry::{CircleEdge, ConvexMesh, Plane, Segment};
 use crate::kinematics::TableKeepout;
 use crate::math::{Joints, Pose};
@@ -199,6 +200,8 @@ pub struct Part {
     pub mass: f64,
     /// Named features in the part frame.
     pub features: BTreeMap<String, Feature>,
+    /// How the static part is held (always [`Mount::Table`] for the held part).
+    pub mount: Mount,
 }
 
 /// One step after validation.
@@ -234,6 +237,9 @@ pub struct Step {
     pub stop_force: Option<f64>,
     /// The estimator run after the step, if it is exploratory.
     pub estimator: Option<EstimatorKind>,
+    /// For [`EstimatorKind::Mesh`]: the DOFs of B's pose the fit frees (the rest stay at
+    /// the current estimate); empty for the other estimators.
+    pub mesh_dofs: Vec<PoseDof>,
     /// The recovery (by name, in [`Task::recoveries`]) run when this step's estimate is
     /// rejected or its estimator finds nothing usable; `None`: such a step ends the run.
     pub on_reject: Option<String>,

@@ -28,5 +28,5 @@ pub use load::read_task_text;
 pub use plan::{feature_plane_distance, plan_step, PlanError, PlannedContact, PlannedStep};
 pub use scenarios::{PlantChoice, Reported, Scenario, Truth, WorldFault, PLANT_NAMES};
 pub use schema::{
-    EstimatorKind, FeatureSpec, MotionSpec, PoseSpec, ShapeSpec, StepKind, TableSpec,
+    EstimatorKind, FeatureSpec, MotionSpec, Mount, PoseSpec, ShapeSpec, StepKind, TableSpec,
 };

@@ -239,6 +239,22 @@ pub(super) struct PartSpecFile {
     pub(super) grasp_uncertainty: Option<GraspUncertaintySpecFile>,
     #[serde(default)]
     pub(super) features: BTreeMap<String, FeatureSpec>,
+    /// The static part only: how it is held (default `table`).
+    #[serde(default)]
+    pub(super) mount: Option<Mount>,
+}
+
+/// How the static part is held in place.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mount {
+    /// Standing on the table: its lowest point at the table's height, at every pose the task
+    /// gives it (nominal, truth, scenarios, recoveries).
+    #[default]
+    Table,
+    /// Clamped in a fixture above the table: it may stand off the table (a tilted or lowered
+    /// fixture), but never below it.
+    Fixture,
 }
 
 /// The surface the static part stands on.
@@ -355,12 +371,31 @@ pub enum EstimatorKind {
     /// constraint (Eq. 64), then a rotation about the table normal with the
     /// contact-preserving translation (Eq. 67).
     PlaneYaw,
+    /// The convex-mesh fit (4.3.2): the listed DOFs of B's pose fitted to every contact pose
+    /// of A gathered by the mesh steps so far, with the MTD against B's convex pieces (the
+    /// smallest over the pieces) as the residual; no feature of B is assumed.
+    Mesh,
+}
+
+impl EstimatorKind {
+    /// The name used in task files and reports.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EstimatorKind::ContactTranslation => "contact-translation",
+            EstimatorKind::PlaneYaw => "plane-yaw",
+            EstimatorKind::Mesh => "mesh",
+        }
+    }
 }
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct EstimateSpecFile {
     pub(super) estimator: EstimatorKind,
+    /// `mesh` only: the DOFs of B's pose to fit ("b.tx" ... "b.rz").
+    #[serde(default)]
+    pub(super) dofs: Option<Vec<String>>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

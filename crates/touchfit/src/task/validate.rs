@@ -7,8 +7,8 @@ use super::definition::{Feature, LoadedTask, Part, Step, Task};
 use super::error::TaskError;
 use super::scenarios;
 use super::schema::{
-    ArmSpecFile, EstimatorKind, FeatureSpec, GoalSpecFile, MotionSpec, PartSpecFile, ShapeSpec,
-    StepKind, StepSpecFile, TaskFile,
+    ArmSpecFile, EstimatorKind, FeatureSpec, GoalSpecFile, MotionSpec, Mount, PartSpecFile,
+    ShapeSpec, StepKind, StepSpecFile, TaskFile,
 };
 use crate::geometry::{
     board_pieces, cradle_pieces, cuboid, cylinder_prism, read_mesh, CircleEdge, ConvexMesh,
@@ -129,7 +129,7 @@ pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTa
 
 /// B stands on the table: the lowest point of its pieces at pose `x_wb` is at the table's
 /// height (within [`bounds::TABLE_CONTACT_TOLERANCE_M`]), neither floating above it nor
-/// sunk into it.
+/// sunk into it; B in a fixture ([`Mount::Fixture`]) may float, but not sink.
 fn stands_on_table(
     fixed: &Part,
     x_wb: &Pose,
@@ -143,7 +143,8 @@ fn stands_on_table(
         .flat_map(|m| m.vertices().iter().map(|v| (x_wb * v).z))
         .fold(f64::INFINITY, f64::min);
     let gap = lowest - table_height;
-    if gap.abs() > bounds::TABLE_CONTACT_TOLERANCE_M {
+    let floating_allowed = fixed.mount == Mount::Fixture && gap > 0.0;
+    if gap.abs() > bounds::TABLE_CONTACT_TOLERANCE_M && !floating_allowed {
         let how = if gap > 0.0 {
             "floats above"
         } else {
@@ -342,6 +343,15 @@ fn part(p: &PartSpecFile, section: &str, dir: &Path, bad: Bad<'_>) -> Result<Par
         }
         (_, None) => 0.0,
     };
+    let mount = match (section, p.mount) {
+        ("held", Some(_)) => {
+            return Err(bad(
+                format!("{section}.mount"),
+                "the held part is in the hand: only the static part has a mount".into(),
+            ))
+        }
+        (_, m) => m.unwrap_or_default(),
+    };
     let (shape, pieces) = shape_pieces(&p.shape, &p.name, &format!("{section}.shape"), dir, bad)?;
     Ok(Part {
         name: p.name.clone(),
@@ -349,6 +359,7 @@ fn part(p: &PartSpecFile, section: &str, dir: &Path, bad: Bad<'_>) -> Result<Par
         pieces,
         mass,
         features,
+        mount,
     })
 }
 

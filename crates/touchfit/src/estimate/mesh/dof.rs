@@ -6,7 +6,7 @@ use crate::estimate::EstimateError;
 use crate::math::Pose;
 
 /// One of the 12 pose parameters a mesh fit may free (see the module docs).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum PoseDof {
     /// B translation along world x.
     BTx,
@@ -76,6 +76,14 @@ impl PoseDof {
     /// Position in [`PoseDof::ALL`] (the order of [`full_params`]).
     pub(crate) fn index(self) -> usize {
         PoseDof::ALL.iter().position(|d| *d == self).unwrap_or(0)
+    }
+
+    /// The unit axis of the DOF: world axes for B's, E's for A's.
+    #[must_use]
+    pub fn axis(self) -> nalgebra::Vector3<f64> {
+        let mut v = nalgebra::Vector3::zeros();
+        v[self.index() % 3] = 1.0;
+        v
     }
 
     /// Whether this is a rotation (radians) rather than a translation (metres).

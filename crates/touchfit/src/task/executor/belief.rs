@@ -8,7 +8,7 @@ use super::{ExecFailure, StepRecord, UpdateRecord};
 use crate::control::StopReason;
 use crate::kinematics::fk;
 use crate::math::{Joints, Pose};
-use crate::task::{EstimatedDof, Task};
+use crate::task::{EstimatedDof, EstimatorKind, Task};
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
 
@@ -135,8 +135,10 @@ fn confidence(task: &Task, updates: &[UpdateRecord]) -> Option<f64> {
     let goal = task.goal.as_ref()?;
     let mut latest: BTreeMap<(Option<&str>, EstimatedDof), f64> = BTreeMap::new();
     for u in updates {
+        // A mesh fit assumes no feature: each fit is of B's whole pose, the latest counts.
         let feature = task
             .step_named(&u.step)
+            .filter(|_| u.estimator != EstimatorKind::Mesh)
             .and_then(|s| s.feature_b.as_deref());
         for &(dof, sigma) in &u.sigma {
             latest.insert((feature, dof), sigma);
@@ -149,9 +151,10 @@ fn confidence(task: &Task, updates: &[UpdateRecord]) -> Option<f64> {
         latest
             .iter()
             .map(|(&(_, dof), &sigma)| {
-                let tolerance = match dof {
-                    EstimatedDof::NormalOffset => goal.position_tolerance,
-                    EstimatedDof::TableYaw => goal.axis_tolerance,
+                let tolerance = if dof.is_rotation() {
+                    goal.axis_tolerance
+                } else {
+                    goal.position_tolerance
                 };
                 within(tolerance, sigma)
             })

@@ -60,6 +60,7 @@ pub(super) fn estimate(d: &StepData<'_>) -> Result<UpdateRecord, EstimationFailu
         sigma_statistical,
         sigma_systematic,
         contact_points: vec![p],
+        contact_joints: Vec::new(),
         rms_m: 0.0,
         stop_force_w: None,
         force_angle_rad: None,

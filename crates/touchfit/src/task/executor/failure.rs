@@ -208,9 +208,10 @@ impl Rejection {
 
 /// A DOF's value for people: mm for translations, deg for rotations.
 fn dof_value(dof: EstimatedDof, v: f64) -> String {
-    match dof {
-        EstimatedDof::NormalOffset => format!("{:.2} mm", v * 1e3),
-        EstimatedDof::TableYaw => format!("{:.2} deg", v.to_degrees()),
+    if dof.is_rotation() {
+        format!("{:.2} deg", v.to_degrees())
+    } else {
+        format!("{:.2} mm", v * 1e3)
     }
 }
 

@@ -17,6 +17,7 @@ mod contact;
 mod contact_translation;
 mod failure;
 mod faults;
+mod mesh;
 mod plane_yaw;
 mod preflight;
 mod records;
@@ -327,6 +328,7 @@ fn run_step(
     let estimated = match estimator {
         EstimatorKind::ContactTranslation => contact_translation::estimate(&data),
         EstimatorKind::PlaneYaw => plane_yaw::estimate(&data, ctx.opts),
+        EstimatorKind::Mesh => mesh::estimate(&data, ctx.opts, earlier),
     };
     match estimated {
         Ok(update) if !pose_is_finite(&update.x_wb) => {

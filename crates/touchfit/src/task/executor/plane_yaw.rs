@@ -79,6 +79,7 @@ pub(super) fn estimate(
         sigma_statistical,
         sigma_systematic,
         contact_points: points,
+        contact_joints: Vec::new(),
         rms_m: rms,
         stop_force_w: None,
         force_angle_rad: None,
@@ -152,7 +153,7 @@ fn solve(i: &SolveInput<'_>, arm: &ArmModel, x_ea: &Pose) -> Result<Solved, Esti
 /// along the face normal (back-drivability, 3.3). Samples of the press-in (by planned
 /// progress along the slide) and samples where the part tracks its plan (contact lost) are
 /// left out.
-fn samples_in_contact<'a>(
+pub(super) fn samples_in_contact<'a>(
     d: &StepData<'a>,
     opts: &ExecOptions,
     p_a: &Point3<f64>,

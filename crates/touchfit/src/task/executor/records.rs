@@ -1,6 +1,8 @@
 //! What an execution records: each step's outcome and each update of x_wb.
 
 use crate::control::StopReason;
+use crate::estimate::PoseDof;
+use crate::math::Joints;
 use crate::math::Pose;
 use crate::task::{EstimatorKind, StepKind};
 use nalgebra::Vector3;
@@ -12,15 +14,29 @@ pub enum EstimatedDof {
     NormalOffset,
     /// Rotation about the table normal (rad).
     TableYaw,
+    /// One of B's six pose parameters in the mesh fit's convention (world-axis translations
+    /// and rotations through B's origin; m or rad).
+    Pose(PoseDof),
 }
 
 impl EstimatedDof {
-    /// The short name used in reports: `t_n` or `rz`.
+    /// The short name used in reports: `t_n`, `rz`, or the mesh fit's `b.tx` ... `b.rz`.
     #[must_use]
     pub fn as_str(self) -> &'static str {
         match self {
             EstimatedDof::NormalOffset => "t_n",
             EstimatedDof::TableYaw => "rz",
+            EstimatedDof::Pose(d) => d.name(),
+        }
+    }
+
+    /// Whether the DOF is a rotation (rad) rather than a translation (m).
+    #[must_use]
+    pub fn is_rotation(self) -> bool {
+        match self {
+            EstimatedDof::NormalOffset => false,
+            EstimatedDof::TableYaw => true,
+            EstimatedDof::Pose(d) => d.is_rotation(),
         }
     }
 }
@@ -54,6 +70,9 @@ pub struct UpdateRecord {
     pub sigma_systematic: Vec<(EstimatedDof, f64)>,
     /// Contact points used (world, m).
     pub contact_points: Vec<Vector3<f64>>,
+    /// The sensed joints of the contact poses the update used, for the mesh estimator
+    /// (every later mesh step fits them again with its own); empty for the others.
+    pub contact_joints: Vec<Joints>,
     /// RMS residual of the fit (m), 0 for single-contact updates.
     pub rms_m: f64,
     /// The mean Eq. 22 force over the last 50 ms of the step (world, N; the force the arm

@@ -22,6 +22,11 @@ pub(super) enum DofReading<'a> {
         /// The axis.
         axis_w: Vector3<f64>,
     },
+    /// B's translation along the unit world axis `axis_w` (m).
+    Translation {
+        /// The axis.
+        axis_w: Vector3<f64>,
+    },
     /// The position of `face` (in B's frame) along its normal at the world point `p_w`
     /// (m): minus the signed distance of `p_w` from the face.
     Offset {
@@ -39,6 +44,9 @@ impl DofReading<'_> {
             DofReading::Rotation { axis_w } => (x.rotation * x_ref.rotation.inverse())
                 .scaled_axis()
                 .dot(axis_w),
+            DofReading::Translation { axis_w } => {
+                (x.translation.vector - x_ref.translation.vector).dot(axis_w)
+            }
             DofReading::Offset { face, p_w } => {
                 face.signed_distance(x_ref, p_w) - face.signed_distance(x, p_w)
             }

@@ -5,7 +5,7 @@
 //! executor then ends the run instead of planning from a model its own data contradict.
 
 use super::contact::face_of;
-use super::{EstimatedDof, Rejection, UpdateRecord};
+use super::{Rejection, UpdateRecord};
 use crate::math::Pose;
 use crate::task::{EstimatorKind, Feature, Step, Task};
 use nalgebra::{Point3, Vector3};
@@ -70,20 +70,31 @@ pub(super) fn at_most(v: f64, limit: f64) -> bool {
 pub(super) fn check(i: &CheckInput<'_>, u: &UpdateRecord) -> Result<(), Rejection> {
     let v = &i.task.validation;
     for &(dof, sigma) in &u.sigma {
-        let limit = match dof {
-            EstimatedDof::NormalOffset => v.max_sigma_m,
-            EstimatedDof::TableYaw => v.max_sigma_rad,
+        let limit = if dof.is_rotation() {
+            v.max_sigma_rad
+        } else {
+            v.max_sigma_m
         };
         // NaN fails too: a sigma that is not a number vouches for nothing.
         if !at_most(sigma, limit) {
             return Err(Rejection::Sigma { dof, sigma, limit });
         }
     }
-    if u.estimator == EstimatorKind::PlaneYaw && !at_most(u.rms_m, v.max_rms_m) {
+    let fits_many = matches!(u.estimator, EstimatorKind::PlaneYaw | EstimatorKind::Mesh);
+    if fits_many && !at_most(u.rms_m, v.max_rms_m) {
         return Err(Rejection::Residual {
             rms_m: u.rms_m,
             limit_m: v.max_rms_m,
         });
+    }
+    if u.estimator == EstimatorKind::Mesh {
+        // The mesh fit assumes no feature of B: its residual is every contact's, the
+        // agreement of earlier contacts is in it, and a stop's force has no assumed face
+        // to point into; it must still show a contact.
+        if i.step.kind.seeks_contact() {
+            weak_force(i, u)?;
+        }
+        return Ok(());
     }
     agreement(i, &u.x_wb)?;
     if i.check_lean {
@@ -138,22 +149,28 @@ fn agreement(i: &CheckInput<'_>, x_wb: &Pose) -> Result<(), Rejection> {
     Ok(())
 }
 
+/// The stop's Eq. 22 force, when it is at least `min_stop_force_n` (a contact's).
+fn weak_force(i: &CheckInput<'_>, u: &UpdateRecord) -> Result<Vector3<f64>, Rejection> {
+    let force = u.stop_force_w.ok_or(Rejection::NoForce)?;
+    let limit_n = i.task.validation.min_stop_force_n;
+    let force_n = force.norm();
+    if at_most(limit_n, force_n) {
+        Ok(force)
+    } else {
+        Err(Rejection::WeakForce { force_n, limit_n })
+    }
+}
+
 /// The force at the stop is a contact force (at least `min_stop_force_n`) and pushes into
 /// the assumed face: within `max_force_angle` of the face's inward normal as `x_wb` places it.
 fn force_direction(i: &CheckInput<'_>, u: &UpdateRecord) -> Result<(), Rejection> {
-    let force = u.stop_force_w.ok_or(Rejection::NoForce)?;
+    let force = weak_force(i, u)?;
     let Some(angle) = force_angle(i.task, i.step, &u.x_wb, &force) else {
         return Ok(());
     };
     let feature = i.step.feature_b.clone().unwrap_or_default();
     let v = &i.task.validation;
     let force_n = force.norm();
-    if !at_most(v.min_stop_force_n, force_n) {
-        return Err(Rejection::WeakForce {
-            force_n,
-            limit_n: v.min_stop_force_n,
-        });
-    }
     let limit = v.max_force_angle;
     if angle <= limit {
         Ok(())
@@ -170,6 +187,7 @@ fn force_direction(i: &CheckInput<'_>, u: &UpdateRecord) -> Result<(), Rejection
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::task::EstimatedDof;
     use std::path::Path;
 
     fn cradle() -> Task {
@@ -186,6 +204,7 @@ mod tests {
             sigma_statistical: vec![(EstimatedDof::NormalOffset, 1e-5)],
             sigma_systematic: vec![(EstimatedDof::NormalOffset, 0.0015)],
             contact_points: vec![Vector3::new(0.335, 0.055, -0.01)],
+            contact_joints: Vec::new(),
             rms_m: 0.0,
             stop_force_w: None,
             force_angle_rad: None,

@@ -2,6 +2,7 @@
 //! its geometry against B's features and its estimator.
 
 use super::*;
+use crate::estimate::PoseDof;
 
 fn known(features: &BTreeMap<String, Feature>) -> String {
     features.keys().cloned().collect::<Vec<_>>().join(", ")
@@ -43,7 +44,18 @@ pub(super) fn steps(
                 format!("step name `{}` is used twice", s.name),
             ));
         }
-        steps.push(step(i, s, held, fixed, motion, bad)?);
+        let step = step(i, s, held, fixed, motion, bad)?;
+        if step.estimator == Some(EstimatorKind::Mesh) && held.pieces.len() != 1 {
+            return Err(bad(
+                format!("steps[{i}].estimate"),
+                format!(
+                    "the mesh estimator needs a convex held part (one piece), `{}` has {} pieces",
+                    held.name,
+                    held.pieces.len()
+                ),
+            ));
+        }
+        steps.push(step);
     }
     Ok(steps)
 }
@@ -145,6 +157,7 @@ fn step(
         stop_error,
         stop_force,
         estimator: s.estimate.as_ref().map(|e| e.estimator),
+        mesh_dofs: mesh_dofs(s, &at, bad)?,
         on_reject: s.on_reject.clone(),
     };
     step_needs(&step, s, &at, bad)?;
@@ -285,6 +298,56 @@ fn step_geometry(
     Ok(())
 }
 
+/// `estimate.dofs`: given exactly for the mesh estimator, B's DOFs only, none twice.
+fn mesh_dofs(
+    s: &StepSpecFile,
+    at: &dyn Fn(&str) -> String,
+    bad: Bad<'_>,
+) -> Result<Vec<PoseDof>, TaskError> {
+    let Some(e) = &s.estimate else {
+        return Ok(Vec::new());
+    };
+    let names = match (e.estimator, &e.dofs) {
+        (EstimatorKind::Mesh, Some(names)) => names,
+        (EstimatorKind::Mesh, None) => {
+            return Err(bad(
+                at("estimate.dofs"),
+                "the mesh estimator needs the DOFs of B it fits (a list of b.tx, b.ty, b.tz, b.rx, b.ry, b.rz)".into(),
+            ))
+        }
+        (_, Some(_)) => {
+            return Err(bad(
+                at("estimate.dofs"),
+                format!("only the mesh estimator takes dofs, not {}", e.estimator.as_str()),
+            ))
+        }
+        (_, None) => return Ok(Vec::new()),
+    };
+    if names.is_empty() {
+        return Err(bad(at("estimate.dofs"), "the list of DOFs is empty".into()));
+    }
+    let mut dofs: Vec<PoseDof> = Vec::with_capacity(names.len());
+    for (k, name) in names.iter().enumerate() {
+        let here = at(&format!("estimate.dofs[{k}]"));
+        let dof = PoseDof::parse(name)
+            .ok()
+            .filter(|d| PoseDof::ALL[..6].contains(d))
+            .ok_or_else(|| {
+                bad(
+                    here.clone(),
+                    format!(
+                        "unknown DOF {name:?} (expected one of b.tx, b.ty, b.tz, b.rx, b.ry, b.rz)"
+                    ),
+                )
+            })?;
+        if dofs.contains(&dof) {
+            return Err(bad(here, format!("{name} is listed twice")));
+        }
+        dofs.push(dof);
+    }
+    Ok(dofs)
+}
+
 fn step_estimator(step: &Step, at: &dyn Fn(&str) -> String, bad: Bad<'_>) -> Result<(), TaskError> {
     match step.estimator {
         Some(EstimatorKind::ContactTranslation) if !step.kind.seeks_contact() => Err(bad(
@@ -294,6 +357,12 @@ fn step_estimator(step: &Step, at: &dyn Fn(&str) -> String, bad: Bad<'_>) -> Res
         )),
         Some(EstimatorKind::PlaneYaw) if step.kind != StepKind::Slide => {
             Err(bad(at("estimate"), "plane-yaw needs a slide".into()))
+        }
+        Some(EstimatorKind::Mesh) if !step.kind.seeks_contact() && step.kind != StepKind::Slide => {
+            Err(bad(
+                at("estimate"),
+                "the mesh estimator needs a step that touches B (guarded, insert, slide_to_stop or slide)".into(),
+            ))
         }
         _ => Ok(()),
     }

@@ -282,6 +282,7 @@ fn an_earlier_contact_off_the_fitted_face_is_a_disagreement() {
     let touch = |offset: f64| UpdateRecord {
         step: "touch_side".into(),
         contact_points: vec![first + n_w * offset],
+        contact_joints: Vec::new(),
         ..u.clone()
     };
     let input = |earlier: &[UpdateRecord]| {
@@ -314,6 +315,7 @@ fn an_earlier_contact_off_the_fitted_face_is_a_disagreement() {
     let other = UpdateRecord {
         step: "slide_in".into(),
         contact_points: vec![first + n_w * 0.05],
+        contact_joints: Vec::new(),
         ..u.clone()
     };
     assert_eq!(input(&[other]), Ok(()));
