@@ -482,7 +482,7 @@ task("mesh_on_free_move", "touches B", sub(PEG, 'length = 0.025\n', 'length = 0.
 task("mount_on_held", "held.mount", sub(PEG, 'name = "peg"\n', 'name = "peg"\nmount = "fixture"\n'))
 task("mount_unknown", "shelf", sub(PEG, 'mount = "fixture"', 'mount = "shelf"'))
 task("board_floats_on_table_mount", "floats above", sub(PEG, 'mount = "fixture"\n', ''))
-task("fixture_sinks_into_table", "sinks into", sub(PEG, "height = -0.32", "height = -0.24"))
+task("fixture_sinks_into_table", "sinks into", sub(PEG, "height = -0.22", "height = -0.14"))
 
 # --------------------------------------------------------------------- command-line arguments
 cli = [

@@ -145,6 +145,8 @@ pub struct EstimateReport {
     pub stop_force_n: Option<[f64; 3]>,
     /// Its angle from the push into the step's feature of B as estimated (deg).
     pub force_angle_deg: Option<f64>,
+    /// Wall time of the estimate (s); not part of the results' identity.
+    pub wall_s: f64,
 }
 
 /// One recovery in report.json.
@@ -229,6 +231,7 @@ impl EstimateReport {
             rms_m: u.rms_m,
             stop_force_n: u.stop_force_w.map(Into::into),
             force_angle_deg: u.force_angle_rad.map(f64::to_degrees),
+            wall_s: u.wall_s,
         }
     }
 }

@@ -39,7 +39,9 @@ fn go(task: &Task, truth: &Truth, scenario: &str, estimation: bool, seed: u64) -
 #[test]
 fn the_far_corner_seats_with_the_mesh_fit_and_misses_without() {
     let (task, truth) = peg_board();
-    let with = go(&task, &truth, "far", true, 3);
+    // The demo's run: the task's own seed (sweeps measure the rest).
+    let seed = truth.seed;
+    let with = go(&task, &truth, "far", true, seed);
     assert!(
         with.seated,
         "with estimation: {:?} / {:?}",
@@ -74,6 +76,6 @@ fn the_far_corner_seats_with_the_mesh_fit_and_misses_without() {
         let r = Vector3::new(b.x, b.y, 0.0).norm();
         assert!(r > 0.03, "a contact {:.1} mm from the hole's axis", r * 1e3);
     }
-    let without = go(&task, &truth, "far", false, 3);
+    let without = go(&task, &truth, "far", false, seed);
     assert!(!without.seated);
 }

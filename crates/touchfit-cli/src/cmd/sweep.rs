@@ -40,6 +40,13 @@ pub struct SweepArgs {
     /// Largest rotation of B about the table normal (deg), drawn in [-A, A].
     #[arg(long, default_value_t = 30.0)]
     pub max_angle_deg: f64,
+    /// Largest change of B's height (m), drawn in [-H, H] (default 0: B stays at its height).
+    #[arg(long, default_value_t = 0.0)]
+    pub max_height_m: f64,
+    /// Largest tilt of B's table normal (deg), uniform in angle about a direction uniform in
+    /// the table plane (default 0: B stays level).
+    #[arg(long, default_value_t = 0.0)]
+    pub max_tilt_deg: f64,
     /// Seed of the draws.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -100,6 +107,8 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         trials: a.trials,
         max_offset_m: a.max_offset_m,
         max_angle_deg: a.max_angle_deg,
+        max_height_m: a.max_height_m,
+        max_tilt_deg: a.max_tilt_deg,
         seed: a.seed,
         bins: a.bins,
         shard: a.shard,

@@ -176,6 +176,8 @@ pub fn draw_of(r: &TrialRow) -> Draw {
         dx: r.dx_m,
         dy: r.dy_m,
         angle: r.angle_deg.to_radians(),
+        dz: r.dz_m,
+        tilt: [r.tilt_x_deg.to_radians(), r.tilt_y_deg.to_radians()],
     }
 }
 
@@ -319,6 +321,8 @@ mod tests {
             trials: verdicts.len(),
             max_offset_m: 0.07,
             max_angle_deg: 30.0,
+            max_height_m: 0.0,
+            max_tilt_deg: 0.0,
             seed: 1,
             bins: 4,
             shard: None,

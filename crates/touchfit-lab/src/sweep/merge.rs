@@ -4,7 +4,7 @@
 //! [`summarise_rows`](super::summarise_rows) and the plots).
 
 use super::output::write_rows;
-use super::{draw, read_rows, Shard, SweepMeta, SweepSpec, TrialRow};
+use super::{draw_in, read_rows, Shard, SweepMeta, SweepSpec, TrialRow};
 use crate::LabError;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -150,7 +150,7 @@ pub struct Merged {
 }
 
 /// The arguments every shard must share, by their command-line names, with their values.
-fn shared_arguments(m: &SweepMeta) -> [(&'static str, String); 10] {
+fn shared_arguments(m: &SweepMeta) -> [(&'static str, String); 12] {
     let opt = |v: Option<String>| v.unwrap_or_else(|| "(unrecorded)".into());
     [
         ("task name", m.task.clone()),
@@ -159,6 +159,8 @@ fn shared_arguments(m: &SweepMeta) -> [(&'static str, String); 10] {
         ("--seed", m.seed.to_string()),
         ("--max-offset-m", m.max_offset_m.to_string()),
         ("--max-angle-deg", m.max_angle_deg.to_string()),
+        ("--max-height-m", m.max_height_m.to_string()),
+        ("--max-tilt-deg", m.max_tilt_deg.to_string()),
         ("--bins", opt(m.bins.map(|b| b.to_string()))),
         ("--plant", m.plant_or_ideal().to_string()),
         ("--engine", m.engine_or_rapier().to_string()),
@@ -230,13 +232,8 @@ pub fn merge(shards: &[ShardDir]) -> Result<Merged, MergeError> {
                     trial: r.trial,
                 });
             }
-            let d = draw(
-                m.seed,
-                r.trial,
-                m.max_offset_m,
-                m.max_angle_deg.to_radians(),
-            );
-            if (d.sim_seed, d.dx, d.dy) != (r.sim_seed, r.dx_m, r.dy_m) {
+            let d = draw_in(m.seed, r.trial, &spec_of(m).range());
+            if (d.sim_seed, d.dx, d.dy, d.dz) != (r.sim_seed, r.dx_m, r.dy_m, r.dz_m) {
                 return Err(MergeError::WrongDraw {
                     dir: s.dir.clone(),
                     trial: r.trial,
@@ -291,12 +288,8 @@ pub fn merge(shards: &[ShardDir]) -> Result<Merged, MergeError> {
         ..m.clone()
     };
     let spec = SweepSpec {
-        trials: m.trials,
-        max_offset_m: m.max_offset_m,
-        max_angle_deg: m.max_angle_deg,
-        seed: m.seed,
         bins: m.bins.expect("checked above"),
-        shard: None,
+        ..spec_of(m)
     };
     Ok(Merged {
         meta,
@@ -326,9 +319,24 @@ pub fn write_merged(out: &Path, merged: &Merged) -> Result<(), LabError> {
     write_rows(&csv, &merged.rows)
 }
 
+/// The spec of a sweep's meta data (bins as recorded, or 1; the whole sweep).
+fn spec_of(m: &SweepMeta) -> SweepSpec {
+    SweepSpec {
+        trials: m.trials,
+        max_offset_m: m.max_offset_m,
+        max_angle_deg: m.max_angle_deg,
+        max_height_m: m.max_height_m,
+        max_tilt_deg: m.max_tilt_deg,
+        seed: m.seed,
+        bins: m.bins.unwrap_or(1),
+        shard: None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sweep::draw;
 
     const SEED: u64 = 5;
 
@@ -353,6 +361,8 @@ mod tests {
             trials,
             max_offset_m: 0.07,
             max_angle_deg: 30.0,
+            max_height_m: 0.0,
+            max_tilt_deg: 0.0,
             seed: SEED,
             bins: 4,
             shard: Some(Shard::new(k, n).unwrap()),

@@ -19,7 +19,7 @@ pub use agree::{
 };
 pub use bins::{bins, in_bin, Bin, Confusion};
 pub use depth::{depth_rates, DepthRate, DEPTH_TOLERANCES_M};
-pub use draw::{draw, true_pose, Draw, DRAW_DESCRIPTION};
+pub use draw::{draw, draw_in, true_pose, Draw, DrawRange, DRAW_DESCRIPTION};
 pub use merge::{merge, read_shard, write_merged, MergeError, Merged, ShardDir};
 pub use output::{read_rows, SweepMeta, SweepOutput};
 pub use shard::Shard;
@@ -56,6 +56,10 @@ pub struct SweepSpec {
     pub max_offset_m: f64,
     /// Largest rotation of B about the table normal (deg), drawn in [-A, A].
     pub max_angle_deg: f64,
+    /// Largest change of B's height (m), drawn in [-H, H] (0: B stays at its height).
+    pub max_height_m: f64,
+    /// Largest tilt of B's table normal (deg; 0: B stays level).
+    pub max_tilt_deg: f64,
     /// Seed of the draws.
     pub seed: u64,
     /// Number of bins over offset and over angle.
@@ -93,6 +97,18 @@ impl SweepSpec {
                 format!("must be in (0, 180], found {}", self.max_angle_deg),
             );
         }
+        if !(self.max_height_m.is_finite() && (0.0..=1.0).contains(&self.max_height_m)) {
+            return bad(
+                "--max-height-m",
+                format!("must be in [0, 1] m, found {}", self.max_height_m),
+            );
+        }
+        if !(self.max_tilt_deg.is_finite() && (0.0..=90.0).contains(&self.max_tilt_deg)) {
+            return bad(
+                "--max-tilt-deg",
+                format!("must be in [0, 90] deg, found {}", self.max_tilt_deg),
+            );
+        }
         if !(1..=MAX_BINS).contains(&self.bins) {
             return bad(
                 "--bins",
@@ -124,15 +140,19 @@ impl SweepSpec {
     pub fn draws_except(&self, finished: &std::collections::HashSet<usize>) -> Vec<Draw> {
         (0..self.trials)
             .filter(|&i| self.runs(i) && !finished.contains(&i))
-            .map(|i| {
-                draw(
-                    self.seed,
-                    i,
-                    self.max_offset_m,
-                    self.max_angle_deg.to_radians(),
-                )
-            })
+            .map(|i| draw_in(self.seed, i, &self.range()))
             .collect()
+    }
+
+    /// The ranges of the draws.
+    #[must_use]
+    pub fn range(&self) -> DrawRange {
+        DrawRange {
+            max_offset_m: self.max_offset_m,
+            max_angle_rad: self.max_angle_deg.to_radians(),
+            max_height_m: self.max_height_m,
+            max_tilt_rad: self.max_tilt_deg.to_radians(),
+        }
     }
 }
 
@@ -198,6 +218,12 @@ pub struct SweepRecord {
     pub max_offset_m: f64,
     /// Largest rotation (deg).
     pub max_angle_deg: f64,
+    /// Largest height change (m); left out when 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub max_height_m: f64,
+    /// Largest tilt (deg); left out when 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub max_tilt_deg: f64,
     /// How the poses are drawn.
     pub draw: &'static str,
     /// Rates, intervals, causes, bins.
@@ -321,6 +347,8 @@ pub fn summarise_rows(
         seed: spec.seed,
         max_offset_m: spec.max_offset_m,
         max_angle_deg: spec.max_angle_deg,
+        max_height_m: spec.max_height_m,
+        max_tilt_deg: spec.max_tilt_deg,
         draw: DRAW_DESCRIPTION,
         summary: SweepSummary {
             success_estimation: rate(with, n),
@@ -350,6 +378,11 @@ pub fn summarise_rows(
     }
 }
 
+#[allow(clippy::trivially_copy_pass_by_ref)]
+pub(crate) fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -359,6 +392,8 @@ mod tests {
             trials: 10,
             max_offset_m: 0.07,
             max_angle_deg: 30.0,
+            max_height_m: 0.0,
+            max_tilt_deg: 0.0,
             seed: 1,
             bins: 7,
             shard: None,

@@ -25,6 +25,12 @@ pub struct SweepMeta {
     pub max_offset_m: f64,
     /// Largest rotation (deg).
     pub max_angle_deg: f64,
+    /// Largest height change (m; absent in sweeps of a level B, and before six-DOF draws).
+    #[serde(default, skip_serializing_if = "super::is_zero")]
+    pub max_height_m: f64,
+    /// Largest tilt (deg; likewise).
+    #[serde(default, skip_serializing_if = "super::is_zero")]
+    pub max_tilt_deg: f64,
     /// Number of bins of the summary.
     #[serde(default)]
     pub bins: Option<usize>,
@@ -58,6 +64,8 @@ impl SweepMeta {
             seed: spec.seed,
             max_offset_m: spec.max_offset_m,
             max_angle_deg: spec.max_angle_deg,
+            max_height_m: spec.max_height_m,
+            max_tilt_deg: spec.max_tilt_deg,
             bins: Some(spec.bins),
             shard: spec.shard,
             task_file: None,
@@ -126,6 +134,14 @@ impl SweepMeta {
         if self.max_angle_deg != other.max_angle_deg {
             let (a, b) = (self.max_angle_deg, other.max_angle_deg);
             return Some(("max_angle_deg", a.to_string(), b.to_string()));
+        }
+        if self.max_height_m != other.max_height_m {
+            let (a, b) = (self.max_height_m, other.max_height_m);
+            return Some(("max_height_m", a.to_string(), b.to_string()));
+        }
+        if self.max_tilt_deg != other.max_tilt_deg {
+            let (a, b) = (self.max_tilt_deg, other.max_tilt_deg);
+            return Some(("max_tilt_deg", a.to_string(), b.to_string()));
         }
         if let (Some(a), Some(b)) = (self.bins, other.bins) {
             if a != b {
@@ -300,6 +316,8 @@ mod tests {
             trials: 3,
             max_offset_m: 0.07,
             max_angle_deg: 30.0,
+            max_height_m: 0.0,
+            max_tilt_deg: 0.0,
             seed: 1,
             bins: 7,
             shard: None,

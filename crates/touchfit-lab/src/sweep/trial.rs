@@ -130,6 +130,37 @@ pub struct TrialRow {
     /// With estimation: the recovery that ran after a rejected estimate (empty: none).
     #[serde(default)]
     pub recovery_estimation: String,
+    // Six-DOF draws and errors (columns added after the recovery; older sweeps read them as
+    // 0 and NaN).
+    /// Offset in world z (m).
+    #[serde(default)]
+    pub dz_m: f64,
+    /// B's tilt about world x (deg, the rotation vector's component).
+    #[serde(default)]
+    pub tilt_x_deg: f64,
+    /// B's tilt about world y (deg).
+    #[serde(default)]
+    pub tilt_y_deg: f64,
+    /// The final estimate minus the truth with estimation, B's translation along world
+    /// x, y, z (m) and its rotation vector's components about world x, y, z (deg): the
+    /// mesh fit's parameters.
+    #[serde(default = "nan")]
+    pub error_x_m: f64,
+    /// See [`TrialRow::error_x_m`].
+    #[serde(default = "nan")]
+    pub error_y_m: f64,
+    /// See [`TrialRow::error_x_m`].
+    #[serde(default = "nan")]
+    pub error_z_m: f64,
+    /// See [`TrialRow::error_x_m`].
+    #[serde(default = "nan")]
+    pub error_rx_deg: f64,
+    /// See [`TrialRow::error_x_m`].
+    #[serde(default = "nan")]
+    pub error_ry_deg: f64,
+    /// See [`TrialRow::error_x_m`].
+    #[serde(default = "nan")]
+    pub error_rz_world_deg: f64,
 }
 
 fn nan() -> f64 {
@@ -260,6 +291,11 @@ pub fn run_trial_on(
     let rz = plane_yaw_sigma(&e, EstimatedDof::TableYaw).map(f64::to_degrees);
     let tn = plane_yaw_sigma(&e, EstimatedDof::NormalOffset);
     let (error_rz_deg, error_tn_m) = plane_yaw_errors(task, &e, &x_wb);
+    let x_final = &e.execution.x_wb_final;
+    let dt = x_final.translation.vector - x_wb.translation.vector;
+    let dr = (x_final.rotation * x_wb.rotation.inverse())
+        .scaled_axis()
+        .map(f64::to_degrees);
     Ok(TrialRow {
         trial: d.trial,
         sim_seed: d.sim_seed,
@@ -305,5 +341,14 @@ pub fn run_trial_on(
             .first()
             .map(|r| r.recovery.clone())
             .unwrap_or_default(),
+        dz_m: d.dz,
+        tilt_x_deg: d.tilt[0].to_degrees(),
+        tilt_y_deg: d.tilt[1].to_degrees(),
+        error_x_m: dt.x,
+        error_y_m: dt.y,
+        error_z_m: dt.z,
+        error_rx_deg: dr.x,
+        error_ry_deg: dr.y,
+        error_rz_world_deg: dr.z,
     })
 }

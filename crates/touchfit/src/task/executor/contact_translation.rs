@@ -64,6 +64,7 @@ pub(super) fn estimate(d: &StepData<'_>) -> Result<UpdateRecord, EstimationFailu
         rms_m: 0.0,
         stop_force_w: None,
         force_angle_rad: None,
+        wall_s: 0.0,
     })
 }
 

@@ -109,6 +109,7 @@ pub(super) fn estimate(
         rms_m: nominal.estimate.rms,
         stop_force_w: None,
         force_angle_rad: None,
+        wall_s: 0.0,
     })
 }
 
@@ -136,6 +137,8 @@ fn within_free(x_wb: &Pose, x: &Pose, free: &[PoseDof]) -> Pose {
 
 /// How far along the move (m) [`touching_shift`] looks for where the model touches.
 const SHIFT_RANGE_M: f64 = 0.1;
+/// The steps (m) of that look.
+const SHIFT_STEP_M: f64 = 0.004;
 
 /// The fit from several starts, the one with the smallest residual: the current estimate,
 /// and after a contact-seeking move the estimate shifted along the move until the model
@@ -168,7 +171,8 @@ fn best_fit(
     let mut first_error = None;
     for x0 in &starts {
         let x0 = within_free(d.x_wb, x0, free);
-        match solve(&task.arm, &task.x_ea, joints, &x0, free, distance, None) {
+        let r = solve(&task.arm, &task.x_ea, joints, &x0, free, distance, None);
+        match r {
             Ok(fit) => {
                 // Another start must fit clearly better: where the data leave a choice,
                 // the current estimate's stays.
@@ -208,15 +212,36 @@ fn touching_shift(
     let q = own.get(own.len() / 2)?;
     let x_wa = fk(&d.task.arm, q) * d.task.x_ea;
     let shifted = |s: f64| nalgebra::Translation3::from(dir_w * s) * d.x_wb;
-    let overlaps = |s: f64| distance.distance(&x_wa, &shifted(s)) < 0.0;
-    // B moved back towards A overlaps it; moved on along the push, it is apart.
-    let (mut lo, mut hi) = (-SHIFT_RANGE_M, SHIFT_RANGE_M);
-    if !overlaps(lo) || overlaps(hi) {
-        return None;
+    // B moved back towards A (s < 0) overlaps it; moved on along the push, it is apart.
+    // Which is true now says which way to look; the scan's steps keep every overlap it
+    // evaluates shallow (a deep one's MTD may fail), and the bisection refines the step
+    // where overlap turns to apart.
+    let overlaps = |s: f64| {
+        let dist = distance.distance(&x_wa, &shifted(s));
+        dist.is_finite().then_some(dist < 0.0)
+    };
+    let now = overlaps(0.0)?;
+    let way = if now { 1.0 } else { -1.0 };
+    let mut inside = 0.0;
+    let mut outside = None;
+    let steps = (SHIFT_RANGE_M / SHIFT_STEP_M).ceil() as usize;
+    for k in 1..=steps {
+        let s = way * SHIFT_STEP_M * k as f64;
+        if overlaps(s)? == now {
+            inside = s;
+        } else {
+            outside = Some(s);
+            break;
+        }
     }
+    let (mut lo, mut hi) = if now {
+        (inside, outside?)
+    } else {
+        (outside?, inside)
+    };
     for _ in 0..40 {
         let mid = 0.5 * (lo + hi);
-        if overlaps(mid) {
+        if overlaps(mid)? {
             lo = mid;
         } else {
             hi = mid;

@@ -325,6 +325,7 @@ fn run_step(
         report: &followed.report,
         sensed: &followed.sensed,
     };
+    let t_fit = std::time::Instant::now();
     let estimated = match estimator {
         EstimatorKind::ContactTranslation => contact_translation::estimate(&data),
         EstimatorKind::PlaneYaw => plane_yaw::estimate(&data, ctx.opts),
@@ -340,6 +341,7 @@ fn run_step(
             Err(Box::new((Some(record), failure)))
         }
         Ok(mut update) => {
+            update.wall_s = t_fit.elapsed().as_secs_f64();
             update.stop_force_w = followed.stop_force;
             update.force_angle_rad = followed
                 .stop_force

@@ -83,6 +83,7 @@ pub(super) fn estimate(
         rms_m: rms,
         stop_force_w: None,
         force_angle_rad: None,
+        wall_s: 0.0,
     })
 }
 

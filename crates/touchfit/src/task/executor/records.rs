@@ -81,6 +81,9 @@ pub struct UpdateRecord {
     /// Angle between that force and the push into the step's feature of B as this update
     /// places it (rad), `None` without a force or a plane.
     pub force_angle_rad: Option<f64>,
+    /// Wall time of the estimate (s: the fit, its sigmas and the systematic refits, after
+    /// the step; never in the control loop). Not part of the results' identity.
+    pub wall_s: f64,
 }
 
 impl UpdateRecord {

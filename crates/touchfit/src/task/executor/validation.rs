@@ -208,6 +208,7 @@ mod tests {
             rms_m: 0.0,
             stop_force_w: None,
             force_angle_rad: None,
+            wall_s: 0.0,
         }
     }
 
