@@ -78,4 +78,19 @@ fn the_far_corner_seats_with_the_mesh_fit_and_misses_without() {
     }
     let without = go(&task, &truth, "far", false, seed);
     assert!(!without.seated);
+    assert!(!without.execution.belief.seated);
+}
+
+/// Without estimation a run judges A against B's nominal pose only, so it never believes
+/// itself seated, even where B stands at that pose and the peg does seat: a peg stopped on
+/// a board lowered by the hole's depth would stand where the nominal floor is.
+#[test]
+fn without_estimation_the_run_does_not_claim_a_seat() {
+    let (task, truth) = peg_board();
+    let o = go(&task, &truth, "nominal", false, truth.seed);
+    assert!(o.seated, "{:?}", o.failure);
+    let b = &o.execution.belief;
+    assert!(!b.seated);
+    let doubt = b.doubt.as_deref().unwrap_or_default();
+    assert!(doubt.contains("nothing of B was estimated"), "{doubt}");
 }

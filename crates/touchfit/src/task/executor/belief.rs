@@ -71,7 +71,14 @@ pub(super) fn believe(
         None => (Vector3::repeat(f64::NAN), f64::NAN),
     };
     let position_error_m = position_error_goal_m.norm();
-    let doubt = doubt(task, steps, failure, position_error_m, axis_error_rad);
+    let doubt = doubt(
+        task,
+        steps,
+        updates,
+        failure,
+        position_error_m,
+        axis_error_rad,
+    );
     let confidence = confidence(task, updates).map(|c| if doubt.is_none() { c } else { 0.0 });
     Belief {
         seated: doubt.is_none(),
@@ -87,6 +94,7 @@ pub(super) fn believe(
 fn doubt(
     task: &Task,
     steps: &[StepRecord],
+    updates: &[UpdateRecord],
     failure: Option<&ExecFailure>,
     position_error: f64,
     axis_error: f64,
@@ -124,6 +132,15 @@ fn doubt(
             axis_error.to_degrees(),
             goal.axis_tolerance.to_degrees()
         ));
+    }
+    // A task that explores B and ran without estimating anything has judged A against B's
+    // nominal pose only: a peg stopped on a board lowered by the hole's depth stands where
+    // the nominal hole's floor would be.
+    let explores = task.steps.iter().any(|s| s.estimator.is_some());
+    if explores && updates.is_empty() {
+        return Some(
+            "nothing of B was estimated: A is judged against B's nominal pose only".into(),
+        );
     }
     None
 }

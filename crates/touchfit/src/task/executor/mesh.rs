@@ -74,6 +74,21 @@ pub(super) fn estimate(
         .map(|(k, &dof)| (EstimatedDof::Pose(dof), sigma[k] * widen))
         .collect();
     let readings: Vec<DofReading<'_>> = free.iter().map(|&dof| reading(dof)).collect();
+    // The refits for the systematic part move B by micrometres from the optimum, where each
+    // pose keeps its nearest piece: they use only the pieces nearest some pose there.
+    let mut near: Vec<usize> = x_we
+        .iter()
+        .filter_map(|x| {
+            distance
+                .nearest(&(x * task.x_ea), &nominal.x_wb)
+                .map(|(k, _)| k)
+        })
+        .collect();
+    near.sort_unstable();
+    near.dedup();
+    let near_pieces: Vec<crate::geometry::ConvexMesh> =
+        near.iter().map(|&k| task.fixed.pieces[k].clone()).collect();
+    let near_distance = PiecesDistance::new(mesh_a, &near_pieces);
     let sys = systematic_sigmas(task, &nominal.x_wb, &readings, &|arm, x_ea| {
         solve(
             arm,
@@ -81,7 +96,7 @@ pub(super) fn estimate(
             &joints,
             &nominal.x_wb,
             free,
-            &distance,
+            &near_distance,
             Some(SYSTEMATIC_ITERATIONS),
         )
         .ok()
