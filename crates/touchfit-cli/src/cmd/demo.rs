@@ -124,7 +124,9 @@ pub fn run(a: &DemoArgs) -> Result<()> {
             .sigma
             .iter()
             .map(|(k, v)| {
-                if k.starts_with("rz") {
+                // Keys are "<dof> (<step>)": `rz`, or the mesh fit's `b.rx` ... `b.rz`.
+                let dof = k.split_whitespace().next().unwrap_or_default();
+                if dof == "rz" || dof.strip_prefix("b.").is_some_and(|d| d.starts_with('r')) {
                     format!("{k} {:.4} deg", v.to_degrees())
                 } else {
                     format!("{k} {:.4} mm", v * 1e3)

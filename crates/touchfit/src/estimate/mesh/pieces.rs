@@ -34,6 +34,20 @@ impl<'a> PiecesDistance<'a> {
         self.nearest_mtd(x_wa, x_wb).map(|(k, m)| (k, m.distance))
     }
 
+    /// The pieces whose signed MTD to A is below `limit` (m), in order.
+    #[must_use]
+    pub fn pieces_within(&self, x_wa: &Pose, x_wb: &Pose, limit: f64) -> Vec<usize> {
+        self.pieces
+            .iter()
+            .enumerate()
+            .filter(|(_, (_, fast))| {
+                fast.mtd(x_wa, x_wb)
+                    .is_ok_and(|m| m.mtd.distance.is_finite() && m.mtd.distance < limit)
+            })
+            .map(|(k, _)| k)
+            .collect()
+    }
+
     fn nearest_mtd(&self, x_wa: &Pose, x_wb: &Pose) -> Option<(usize, Mtd)> {
         self.pieces
             .iter()

@@ -74,15 +74,15 @@ pub(super) fn estimate(
         .map(|(k, &dof)| (EstimatedDof::Pose(dof), sigma[k] * widen))
         .collect();
     let readings: Vec<DofReading<'_>> = free.iter().map(|&dof| reading(dof)).collect();
-    // The refits for the systematic part move B by micrometres from the optimum, where each
-    // pose keeps its nearest piece: they use only the pieces nearest some pose there.
+    // The refits for the systematic part move the poses by the model's perturbations (a few
+    // millimetres at most) from the optimum: they use only the pieces within
+    // [`SYSTEMATIC_REACH_M`] of some pose there. The nearest piece alone is not enough: a
+    // pose against a face that several pieces share (the sectors' outer faces) changes its
+    // nearest piece under a perturbation, and the distance to the old one through its inner
+    // faces is no distance to B.
     let mut near: Vec<usize> = x_we
         .iter()
-        .filter_map(|x| {
-            distance
-                .nearest(&(x * task.x_ea), &nominal.x_wb)
-                .map(|(k, _)| k)
-        })
+        .flat_map(|x| distance.pieces_within(&(x * task.x_ea), &nominal.x_wb, SYSTEMATIC_REACH_M))
         .collect();
     near.sort_unstable();
     near.dedup();
@@ -127,6 +127,9 @@ pub(super) fn estimate(
         wall_s: 0.0,
     })
 }
+
+/// How near a piece must be to some contact pose (m) to enter the systematic refits.
+const SYSTEMATIC_REACH_M: f64 = 0.01;
 
 /// Turns about the table normal (rad) of the extra starts of [`best_fit`]: the DOF with
 /// the largest stated uncertainty (20 deg), on either side.
