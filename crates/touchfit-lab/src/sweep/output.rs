@@ -127,21 +127,14 @@ impl SweepMeta {
         if self.seed != other.seed {
             return Some(("seed", self.seed.to_string(), other.seed.to_string()));
         }
-        if self.max_offset_m != other.max_offset_m {
-            let (a, b) = (self.max_offset_m, other.max_offset_m);
-            return Some(("max_offset_m", a.to_string(), b.to_string()));
-        }
-        if self.max_angle_deg != other.max_angle_deg {
-            let (a, b) = (self.max_angle_deg, other.max_angle_deg);
-            return Some(("max_angle_deg", a.to_string(), b.to_string()));
-        }
-        if self.max_height_m != other.max_height_m {
-            let (a, b) = (self.max_height_m, other.max_height_m);
-            return Some(("max_height_m", a.to_string(), b.to_string()));
-        }
-        if self.max_tilt_deg != other.max_tilt_deg {
-            let (a, b) = (self.max_tilt_deg, other.max_tilt_deg);
-            return Some(("max_tilt_deg", a.to_string(), b.to_string()));
+        let ranges = [
+            ("max_offset_m", self.max_offset_m, other.max_offset_m),
+            ("max_angle_deg", self.max_angle_deg, other.max_angle_deg),
+            ("max_height_m", self.max_height_m, other.max_height_m),
+            ("max_tilt_deg", self.max_tilt_deg, other.max_tilt_deg),
+        ];
+        if let Some(&(name, a, b)) = ranges.iter().find(|(_, a, b)| a != b) {
+            return Some((name, a.to_string(), b.to_string()));
         }
         if let (Some(a), Some(b)) = (self.bins, other.bins) {
             if a != b {

@@ -147,7 +147,7 @@ fn within_free(x_wb: &Pose, x: &Pose, free: &[PoseDof]) -> Pose {
     let dr = (x.rotation * x_wb.rotation.inverse()).scaled_axis();
     let mut params = nalgebra::DVector::zeros(free.len());
     for (k, dof) in free.iter().enumerate() {
-        let i = PoseDof::ALL.iter().position(|d| d == dof).unwrap_or(0);
+        let i = dof.index();
         params[k] = if i < 3 { dt[i] } else { dr[i - 3] };
     }
     crate::estimate::poses_from_params(x_wb, &Pose::identity(), free, &params).0
