@@ -10,13 +10,13 @@
 //! 5. stop test (Eq. 32 on the planned vs sensed tool plate; force threshold);
 //! 6. apply `tau` for one period (or, on a stop, switch to holding the sensed joints).
 
-use crate::control::force::{estimate_force_at, ForceEstimate};
+use crate::control::force::{estimate_force_from_frames, ForceEstimate};
 use crate::control::orientation::orientation_hold_target;
 use crate::control::pid::{JointController, TorqueCommand};
 use crate::control::stop::{hold_target, StopCriteria, StopReason};
 use crate::control::ControlError;
-use crate::kinematics::{fk_frame, WamIk};
-use crate::math::Joints;
+use crate::kinematics::{fk_frame, link_frames, Frame, WamIk};
+use crate::math::{Joints, DOF};
 use crate::model::ArmModel;
 use crate::path::JointSpline;
 use crate::robot::{Robot, RobotState};
@@ -452,27 +452,27 @@ impl<'a> TrajectoryFollower<'a> {
     ) -> (TickRecord, TorqueCommand) {
         let (q_planned, qd_planned) = reference.sample(t);
         let mut wrist_from_ik = None;
+        // Each configuration's forward kinematics once: the planned tool plate serves the
+        // orientation hold and the Eq. 32 error, the sensed links the error and Eq. 22.
+        let f_planned = fk_frame(self.model, &q_planned);
         let q_target = match self.orientation_hold {
             Some(ik) => {
-                let r_we = fk_frame(self.model, &q_planned).r;
-                let h = orientation_hold_target(ik, &q_planned, &state.q, &r_we);
+                let h = orientation_hold_target(ik, &q_planned, &state.q, &f_planned.r);
                 wrist_from_ik = Some(h.from_ik);
                 h.q
             }
             None => q_planned,
         };
-        let at = |q: &Joints| {
-            let f = fk_frame(self.model, q);
-            f.r * self.options.error_point_e + f.p
-        };
-        let p_planned = at(&q_planned);
-        let p_sensed = at(&state.q);
+        let sensed = link_frames(self.model, &state.q);
+        let at = |f: &Frame| f.r * self.options.error_point_e + f.p;
+        let p_planned = at(&f_planned);
+        let p_sensed = at(&sensed[DOF - 1]);
         let position_error = (p_planned - p_sensed).norm();
         let cmd = self
             .controller
             .update(dt, &q_target, &qd_planned, &state.q, &state.qd);
         let force = if self.options.estimate_force {
-            estimate_force_at(self.model, &state.q, &cmd.pid, &self.options.force_point_e).ok()
+            estimate_force_from_frames(&sensed, &cmd.pid, &self.options.force_point_e).ok()
         } else {
             None
         };
@@ -522,15 +522,13 @@ impl<'a> TrajectoryFollower<'a> {
         let dt = robot.period();
         let mut state = robot.state();
         let z = Joints::zeros();
-        let at = |q: &Joints| {
-            let f = fk_frame(self.model, q);
-            f.r * self.options.error_point_e + f.p
-        };
-        let p_hold = at(hold);
+        let at = |f: &Frame| f.r * self.options.error_point_e + f.p;
+        let p_hold = at(&fk_frame(self.model, hold));
         while state.time - stop_time < self.options.hold_time - 0.5 * dt {
             let cmd = self.controller.update(dt, hold, &z, &state.q, &state.qd);
+            let sensed = link_frames(self.model, &state.q);
             let force = if self.options.estimate_force {
-                estimate_force_at(self.model, &state.q, &cmd.pid, &self.options.force_point_e).ok()
+                estimate_force_from_frames(&sensed, &cmd.pid, &self.options.force_point_e).ok()
             } else {
                 None
             };
@@ -543,7 +541,7 @@ impl<'a> TrajectoryFollower<'a> {
                 q: state.q,
                 qd: state.qd,
                 torque: cmd,
-                position_error: (p_hold - at(&state.q)).norm(),
+                position_error: (p_hold - at(&sensed[DOF - 1])).norm(),
                 force,
                 stop: None,
                 wrist_from_ik: None,

@@ -3,7 +3,7 @@
 //! `J(q)^T F = tau_PID = tau_TOTAL - G_hat(q)`, solved by least squares with QR.
 
 use crate::control::ControlError;
-use crate::kinematics::{jacobian_from_frames, link_frames, Jacobian};
+use crate::kinematics::{jacobian_from_frames, link_frames, Frame, Jacobian};
 use crate::math::{Joints, DOF};
 use crate::model::ArmModel;
 use nalgebra::{SMatrix, Vector3, Vector6};
@@ -111,10 +111,19 @@ pub fn estimate_force_at(
     tau_pid: &Joints,
     point_e: &Vector3<f64>,
 ) -> Result<ForceEstimate, ControlError> {
-    let frames = link_frames(model, q);
+    estimate_force_from_frames(&link_frames(model, q), tau_pid, point_e)
+}
+
+/// [`estimate_force_at`] from the link frames `x_w1 .. x_w7` of the sensed configuration
+/// ([`link_frames`]), for a caller that has them already.
+pub fn estimate_force_from_frames(
+    frames: &[Frame; DOF],
+    tau_pid: &Joints,
+    point_e: &Vector3<f64>,
+) -> Result<ForceEstimate, ControlError> {
     let e = &frames[DOF - 1];
     let p = e.p + e.r * point_e;
-    estimate_wrench(&jacobian_from_frames(&frames, &p), tau_pid, &p)
+    estimate_wrench(&jacobian_from_frames(frames, &p), tau_pid, &p)
 }
 
 #[cfg(test)]

@@ -24,7 +24,8 @@ pub use follower::{
     TickWatch, TrajectoryFollower,
 };
 pub use force::{
-    estimate_force, estimate_force_at, estimate_wrench, ForceEstimate, SINGULAR_PIVOT_RATIO,
+    estimate_force, estimate_force_at, estimate_force_from_frames, estimate_wrench, ForceEstimate,
+    SINGULAR_PIVOT_RATIO,
 };
 pub use impedance::{orientation_error, CartesianImpedance, ImpedanceGains};
 pub use model_robot::{ModelRobot, PenaltyWall};
