@@ -68,18 +68,32 @@ pub struct BenchArgs {
     /// Fewer repetitions (for smoke tests); the figures are noisier.
     #[arg(long)]
     pub quick: bool,
+    /// Run only these sections (repeatable): kinematics, control, path, estimate, geometry,
+    /// sim, assembly. Default: all of them.
+    #[arg(long = "section", value_name = "SECTION", value_parser = clap::builder::PossibleValuesParser::new(SECTIONS.map(|(name, _)| name)))]
+    pub sections: Vec<String>,
 }
+
+/// The bench's sections, in the order they run.
+const SECTIONS: [(&str, fn(bool) -> Vec<BenchRow>); 7] = [
+    ("kinematics", kinematics::run),
+    ("control", control::run),
+    ("path", path::run),
+    ("estimate", estimate::run),
+    ("geometry", geometry::run),
+    ("sim", sim::run),
+    ("assembly", assembly::run),
+];
 
 /// Runs every section and prints the rows.
 pub fn run(a: &BenchArgs) -> Result<()> {
     let mut rows: Vec<BenchRow> = Vec::new();
-    rows.extend(kinematics::run(a.quick));
-    rows.extend(control::run(a.quick));
-    rows.extend(path::run(a.quick));
-    rows.extend(estimate::run(a.quick));
-    rows.extend(geometry::run(a.quick));
-    rows.extend(sim::run(a.quick));
-    rows.extend(assembly::run(a.quick));
+    let wanted = |s: &str| a.sections.is_empty() || a.sections.iter().any(|w| w == s);
+    for (name, section) in SECTIONS {
+        if wanted(name) {
+            rows.extend(section(a.quick));
+        }
+    }
     if a.json {
         println!("{}", serde_json::json!({ "rows": rows }));
     } else {

@@ -16,7 +16,7 @@ use touchfit::{
     math::{Joints, Pose},
     model::ArmModel,
 };
-use touchfit_sim::{FixedPart, HeldPart, PartShape, Scene, SimRobot, SimWorld};
+use touchfit_sim::{FixedPart, HeldPart, PartShape, PlantProfile, Scene, SimRobot, SimWorld};
 
 const FACE_Z: f64 = -0.25;
 const PEG: f64 = 0.10;
@@ -76,6 +76,10 @@ fn cases() -> Vec<Case> {
     slide4.physics.solver_iterations = 4;
     let mut free = Scene::wam_free(ik(&m, Vector3::new(0.4, -0.06, FACE_Z + 0.05 + PEG)));
     free.held = Some(peg.clone());
+    // The same move on a realistic plant (the sweeps' default): joint friction and stops are
+    // constraints of rapier's multibody, solved every step.
+    let mut free_realistic = free.clone();
+    free_realistic.plant = PlantProfile::realistic().draw(1);
     // Cradle: the peg's end pressed into the groove (many convex pieces near the contact),
     // sliding across it: the task files' cradle (geometry::cradle_pieces), 18 slabs a side.
     let spec = CradleSpec {
@@ -107,6 +111,12 @@ fn cases() -> Vec<Case> {
             from: free.q0,
             to: ik(&m, Vector3::new(0.4, 0.06, FACE_Z + 0.05 + PEG)),
             scene: free,
+        },
+        Case {
+            name: "free space, realistic plant",
+            from: free_realistic.q0,
+            to: ik(&m, Vector3::new(0.4, 0.06, FACE_Z + 0.05 + PEG)),
+            scene: free_realistic,
         },
         Case {
             name: "sliding on a block face, 1 substep",
