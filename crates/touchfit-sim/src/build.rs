@@ -110,6 +110,8 @@ fn physics_world(ph: &PhysicsSettings, period: f64) -> PhysicsWorld {
     // without impulses; the ground-truth contact forces read the latter.
     ip.contact_clustering = false;
     ip.static_contact_softness.natural_frequency = ph.contact_natural_frequency;
+    // The length unit is rapier's default 1 (m), so the normalized distance is in metres.
+    ip.normalized_prediction_distance = ph.prediction_distance;
     world
 }
 

@@ -163,6 +163,17 @@ pub struct PhysicsSettings {
     pub contact_natural_frequency: f64,
     /// Gravity along -z (m/s^2).
     pub gravity: f64,
+    /// rapier's contact prediction distance (m): every pair of shapes closer than this gets
+    /// contact constraints, touching or not. Default 2 mm, a tenth of rapier's own 2 cm:
+    /// still ten times the farthest anything in these scenes moves in one 2 ms step (0.1 m/s,
+    /// 0.2 mm), while at 2 cm every slab of the cradle's groove within 2 cm of the peg was
+    /// a constraint of its own, and the groove ran 3.5x slower (docs/sim.md, "Speed").
+    #[serde(default = "default_prediction_distance")]
+    pub prediction_distance: f64,
+}
+
+fn default_prediction_distance() -> f64 {
+    0.002
 }
 
 impl Default for PhysicsSettings {
@@ -172,6 +183,7 @@ impl Default for PhysicsSettings {
             solver_iterations: 1,
             contact_natural_frequency: 120.0,
             gravity: 9.81,
+            prediction_distance: default_prediction_distance(),
         }
     }
 }

@@ -47,6 +47,12 @@ pub(super) fn check_settings(scene: &Scene) -> Result<(), SimError> {
     )?;
     setting("physics.gravity", ph.gravity, true, "must be finite")?;
     setting(
+        "physics.prediction_distance",
+        ph.prediction_distance,
+        ph.prediction_distance > 0.0,
+        "must be positive",
+    )?;
+    setting(
         "friction",
         scene.friction,
         scene.friction >= 0.0,
