@@ -77,6 +77,13 @@ fn bad_input_is_named() {
         .unwrap_err()
         .to_string()
         .contains("substeps"));
+
+    for bad in [0.0, -1e-3, f64::NAN] {
+        let mut scene = Scene::wam_free(Joints::zeros());
+        scene.physics.prediction_distance = bad;
+        let e = SimRobot::new(&scene).unwrap_err().to_string();
+        assert!(e.contains("physics.prediction_distance"), "{e}");
+    }
 }
 
 /// Presses a held part straight down at (0.4, 0) with the tool down, planned `overlap`
