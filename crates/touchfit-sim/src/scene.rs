@@ -167,7 +167,7 @@ pub struct PhysicsSettings {
     /// contact constraints, touching or not. Default 2 mm, a tenth of rapier's own 2 cm:
     /// still ten times the farthest anything in these scenes moves in one 2 ms step (0.1 m/s,
     /// 0.2 mm), while at 2 cm every slab of the cradle's groove within 2 cm of the peg was
-    /// a constraint of its own, and the groove ran 3.5x slower (docs/sim.md, "Speed").
+    /// a constraint of its own, and the groove ran 3.4x slower (docs/sim.md, "Speed").
     #[serde(default = "default_prediction_distance")]
     pub prediction_distance: f64,
 }
