@@ -74,8 +74,11 @@ pub struct BenchArgs {
     pub sections: Vec<String>,
 }
 
+/// A section's measurement: its rows (fewer repetitions with `quick`).
+type Section = fn(bool) -> Vec<BenchRow>;
+
 /// The bench's sections, in the order they run.
-const SECTIONS: [(&str, fn(bool) -> Vec<BenchRow>); 7] = [
+const SECTIONS: [(&str, Section); 7] = [
     ("kinematics", kinematics::run),
     ("control", control::run),
     ("path", path::run),

@@ -102,10 +102,88 @@ pub fn dh_chain_frames(dh: &[DhRow; DOF], q: &Joints) -> [Frame; DOF] {
     out
 }
 
+/// A DH table ready for many evaluations: each row's twist sine and cosine computed once.
+/// [`DhChain::frame`] is bitwise [`compose_dh_chain`]'s tool plate (the same products in the
+/// same order, the twist's sine and cosine being the same numbers); [`DhChain::frame_sin_cos`]
+/// takes the joint angles' sines and cosines from the caller, for one who steps them along a
+/// segment instead of evaluating them afresh.
+#[derive(Debug, Clone, Copy)]
+pub struct DhChain {
+    rows: [ChainRow; DOF],
+}
+
+#[derive(Debug, Clone, Copy)]
+struct ChainRow {
+    a: f64,
+    d: f64,
+    theta_offset: f64,
+    sa: f64,
+    ca: f64,
+}
+
+impl DhChain {
+    /// The chain of `dh`.
+    #[must_use]
+    pub fn new(dh: &[DhRow; DOF]) -> DhChain {
+        DhChain {
+            rows: std::array::from_fn(|i| {
+                let (sa, ca) = dh[i].alpha.sin_cos();
+                ChainRow {
+                    a: dh[i].a,
+                    d: dh[i].d,
+                    theta_offset: dh[i].theta_offset,
+                    sa,
+                    ca,
+                }
+            }),
+        }
+    }
+
+    /// Each joint's DH angle `q_i + theta_offset_i`.
+    #[must_use]
+    pub fn angles(&self, q: &Joints) -> [f64; DOF] {
+        std::array::from_fn(|i| q[i] + self.rows[i].theta_offset)
+    }
+
+    /// The tool-plate frame at `q`, bitwise equal to [`compose_dh_chain`]'s.
+    #[must_use]
+    pub fn frame(&self, q: &Joints) -> Frame {
+        let th = self.angles(q);
+        self.frame_sin_cos(&std::array::from_fn(|i| th[i].sin_cos()))
+    }
+
+    /// The tool-plate frame from each DH angle's `(sin, cos)`.
+    #[must_use]
+    pub fn frame_sin_cos(&self, sc: &[(f64, f64); DOF]) -> Frame {
+        let mut acc = Frame::IDENTITY;
+        for (row, &(st, ct)) in self.rows.iter().zip(sc) {
+            let (sa, ca) = (row.sa, row.ca);
+            acc = acc.compose(&Frame {
+                r: Matrix3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca),
+                p: Vector3::new(row.a * ct, row.a * st, row.d),
+            });
+        }
+        acc
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::model::ArmModel;
+
+    #[test]
+    fn the_chain_is_bitwise_the_composed_dh_chain() {
+        let mut m = ArmModel::wam();
+        m.dh[2].theta_offset = 0.3;
+        let chain = DhChain::new(&m.dh);
+        for k in 0..200 {
+            let q = Joints::from_fn(|i, _| ((k * 7 + i * 13) as f64 * 0.731).sin() * 2.5);
+            let a = chain.frame(&q);
+            let b = compose_dh_chain(&m.dh, &q, |_, _| {});
+            assert_eq!(a, b, "configuration {k}");
+        }
+    }
 
     #[test]
     fn dh_matches_printed_matrices() {

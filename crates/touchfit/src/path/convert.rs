@@ -4,7 +4,7 @@
 use super::cartesian::CartesianPath;
 use super::PathError;
 use crate::kinematics::{
-    closest_ik, fk, fk_frame, grasp_posture, SearchMethod, SearchOptions, WamIk,
+    closest_ik, fk, grasp_posture, DhChain, Frame, SearchMethod, SearchOptions, WamIk,
 };
 use crate::math::{rotation_angle_between, rotation_cos_angle, Joints, Pose, DOF};
 use crate::model::ArmModel;
@@ -199,14 +199,27 @@ pub fn check_segment(
     let p_target = x_earlier.translation.vector;
     let r_target = x_earlier.rotation.to_rotation_matrix().into_inner();
     let cos_floor = opts.angle_floor.cos();
-    let measure = |q: &Joints| {
-        let f = fk_frame(model, q);
-        ((f.p - p_target).norm(), rotation_cos_angle(&f.r, &r_target))
-    };
-    let (mut d_prev, mut c_prev) = measure(q_later);
+    let measure = |f: &Frame| ((f.p - p_target).norm(), rotation_cos_angle(&f.r, &r_target));
+    // The samples' DH angles step by a constant dTheta/n, so their sines and cosines follow by
+    // the angle-sum rule, recomputed afresh every REANCHOR samples so that rounding cannot build
+    // up (each FK then costs its products only, not seven sin_cos).
+    const REANCHOR: usize = 16;
+    let chain = DhChain::new(&model.dh);
+    let th0 = chain.angles(q_later);
+    let step: [(f64, f64); DOF] = std::array::from_fn(|i| (dq[i] / n as f64).sin_cos());
+    let mut sc: [(f64, f64); DOF] = std::array::from_fn(|i| th0[i].sin_cos());
+    let (mut d_prev, mut c_prev) = measure(&chain.frame_sin_cos(&sc));
     for j in 1..=n {
-        let q = q_later + dq * (j as f64 / n as f64);
-        let (d, c) = measure(&q);
+        if j % REANCHOR == 0 {
+            let th = chain.angles(&(q_later + dq * (j as f64 / n as f64)));
+            sc = std::array::from_fn(|i| th[i].sin_cos());
+        } else {
+            for (v, &(sd, cd)) in sc.iter_mut().zip(&step) {
+                let (s0, c0) = *v;
+                *v = (s0 * cd + c0 * sd, c0 * cd - s0 * sd);
+            }
+        }
+        let (d, c) = measure(&chain.frame_sin_cos(&sc));
         let reason = if d > d_prev + opts.epsilon && d > opts.position_floor {
             Some(SingularityReason::Position) // Eq. 27
         } else if c < c_prev - opts.epsilon && c < cos_floor {
@@ -375,6 +388,72 @@ fn goal_joints(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::kinematics::fk_frame;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Eqs. 26-29 evaluated directly: every sample's joints interpolated and put through the
+    /// forward kinematics afresh (the reference for the stepped sines and cosines).
+    fn check_segment_direct(
+        model: &ArmModel,
+        q_later: &Joints,
+        q_earlier: &Joints,
+        x_earlier: &Pose,
+        opts: &SingularityOptions,
+    ) -> Option<(SingularityReason, usize, f64)> {
+        let dq = q_earlier - q_later;
+        let n = ((dq.abs().max() * opts.samples_per_rad).ceil() as usize)
+            .clamp(opts.min_samples.max(1), opts.max_samples.max(1));
+        let r_target = x_earlier.rotation.to_rotation_matrix().into_inner();
+        let measure = |q: &Joints| {
+            let f = fk_frame(model, q);
+            (
+                (f.p - x_earlier.translation.vector).norm(),
+                rotation_cos_angle(&f.r, &r_target),
+            )
+        };
+        let (mut d_prev, mut c_prev) = measure(q_later);
+        for j in 1..=n {
+            let (d, c) = measure(&(q_later + dq * (j as f64 / n as f64)));
+            if d > d_prev + opts.epsilon && d > opts.position_floor {
+                return Some((SingularityReason::Position, j, d));
+            }
+            if c < c_prev - opts.epsilon && c < opts.angle_floor.cos() {
+                return Some((SingularityReason::Orientation, j, d));
+            }
+            d_prev = d;
+            c_prev = c;
+        }
+        None
+    }
+
+    #[test]
+    fn the_stepped_check_finds_what_the_direct_one_finds() {
+        // Segments from a small step (the common case) to a wrist flip (hundreds of samples,
+        // re-anchored every 16), toward a neighbour's FK (a smooth segment) or a far pose.
+        let m = ArmModel::wam();
+        let opts = SingularityOptions::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(26);
+        let (mut faults, mut free) = (0, 0);
+        for k in 0..3000 {
+            let q = Joints::from_fn(|i, _| rng.random_range(m.joint_min[i]..m.joint_max[i]));
+            let scale = [0.002, 0.02, 0.3, 3.0][k % 4];
+            let q2 = q + Joints::from_fn(|_, _| rng.random_range(-scale..scale));
+            let target = if k % 3 == 0 { fk(&m, &q) } else { fk(&m, &q2) };
+            let stepped = check_segment(&m, &q, &q2, &target, &opts);
+            let direct = check_segment_direct(&m, &q, &q2, &target, &opts);
+            match (stepped, direct) {
+                (None, None) => free += 1,
+                (Some(f), Some((reason, sample, d))) => {
+                    assert_eq!((f.reason, f.sample), (reason, sample), "segment {k}");
+                    assert!((f.distance.1 - d).abs() < 1e-12, "segment {k}");
+                    faults += 1;
+                }
+                (a, b) => panic!("segment {k}: stepped {a:?}, direct {b:?}"),
+            }
+        }
+        assert!(faults > 300 && free > 300, "{faults} faults, {free} free");
+    }
 
     #[test]
     fn sample_count_follows_the_largest_joint_change() {

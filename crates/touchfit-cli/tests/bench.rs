@@ -1,0 +1,64 @@
+//! `touchfit bench --section`: only the sections asked for run, their rows keep their names,
+//! and an unknown section is refused naming the ones there are.
+
+use std::process::{Command, Output};
+
+fn touchfit(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_touchfit"))
+        .args(args)
+        .output()
+        .expect("the touchfit binary runs")
+}
+
+#[test]
+fn only_the_sections_asked_for_run() {
+    let out = touchfit(&[
+        "bench",
+        "--quick",
+        "--json",
+        "--section",
+        "path",
+        "--section",
+        "geometry",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("valid JSON");
+    let rows = v["rows"].as_array().expect("rows");
+    let sections: std::collections::BTreeSet<&str> = rows
+        .iter()
+        .map(|r| r["section"].as_str().expect("a section name"))
+        .collect();
+    assert_eq!(
+        sections.into_iter().collect::<Vec<_>>(),
+        ["geometry", "path"],
+        "{v}"
+    );
+    // Row names are stable over time (figures are compared across builds by name).
+    let names: Vec<&str> = rows.iter().filter_map(|r| r["name"].as_str()).collect();
+    for name in [
+        "convert+time+spline, Refined search",
+        "singularity check (Eqs. 26-29) alone",
+        "spline fit, joint + tool-plate limits",
+    ] {
+        assert!(names.contains(&name), "no row {name:?} in {names:?}");
+    }
+    for r in rows {
+        let value = r["value"].as_f64().expect("a number");
+        assert!(value.is_finite() && value >= 0.0, "{r}");
+    }
+}
+
+#[test]
+fn an_unknown_section_is_refused_by_name() {
+    let out = touchfit(&["bench", "--quick", "--section", "warp-drive"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("warp-drive") && err.contains("kinematics") && err.contains("assembly"),
+        "{err}"
+    );
+}
