@@ -353,4 +353,91 @@ mod tests {
             other => panic!("{other:?}"),
         }
     }
+
+    #[test]
+    fn a_mesh_update_is_gated_by_sigma_residual_and_force_but_assumes_no_face() {
+        use crate::estimate::PoseDof;
+        let task = Task::from_file(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tasks/peg_board.toml"),
+        )
+        .unwrap();
+        let step = task.step_named("touch_top").unwrap();
+        assert!(step.kind.seeks_contact());
+        let mesh_update =
+            |sigma_z: f64, sigma_rx: f64, rms_m: f64, f: Option<Vector3<f64>>| UpdateRecord {
+                step: step.name.clone(),
+                estimator: EstimatorKind::Mesh,
+                x_wb: task.x_wb_nominal,
+                sigma: vec![
+                    (EstimatedDof::Pose(PoseDof::BTz), sigma_z),
+                    (EstimatedDof::Pose(PoseDof::BRx), sigma_rx),
+                ],
+                sigma_statistical: Vec::new(),
+                sigma_systematic: Vec::new(),
+                contact_points: vec![Vector3::new(0.45, 0.0, -0.12)],
+                contact_joints: Vec::new(),
+                rms_m,
+                stop_force_w: f,
+                force_angle_rad: None,
+                wall_s: 0.0,
+            };
+        // An earlier update whose contacts lie 5 cm off the top face as this estimate places
+        // it: the agreement check is the plane fits', not the mesh fit's (its residual has
+        // every contact in it).
+        let earlier = UpdateRecord {
+            step: "touch_top_b".into(),
+            contact_points: vec![Vector3::new(0.45, 0.0, -0.07)],
+            ..mesh_update(0.001, 0.001, 1e-4, Some(Vector3::new(0.0, 0.0, -10.0)))
+        };
+        let i = CheckInput {
+            task: &task,
+            step,
+            earlier: std::slice::from_ref(&earlier),
+            x_wa_start: Pose::identity(),
+            check_lean: true,
+        };
+        let down = Some(Vector3::new(0.0, 0.0, -10.0));
+        let run = |u: UpdateRecord| check(&i, &u);
+        assert_eq!(run(mesh_update(0.001, 0.001, 1e-4, down)), Ok(()));
+        // Any direction of a contact force will do: no face is assumed, even one pulling up.
+        let up = Some(Vector3::new(3.0, 0.0, 8.0));
+        assert_eq!(run(mesh_update(0.001, 0.001, 1e-4, up)), Ok(()));
+        // Translations against 4 mm, rotations against 1 deg; NaN passes neither.
+        let one_deg = 1f64.to_radians();
+        assert_eq!(run(mesh_update(0.0039, 0.99 * one_deg, 1e-4, down)), Ok(()));
+        for (sz, srx, dof) in [
+            (0.0041, 0.001, PoseDof::BTz),
+            (f64::NAN, 0.001, PoseDof::BTz),
+            (0.001, 1.01 * one_deg, PoseDof::BRx),
+            (0.001, f64::NAN, PoseDof::BRx),
+        ] {
+            match run(mesh_update(sz, srx, 1e-4, down)) {
+                Err(Rejection::Sigma { dof: d, .. }) => assert_eq!(d, EstimatedDof::Pose(dof)),
+                other => panic!("{sz} {srx}: {other:?}"),
+            }
+        }
+        // The fit's RMS residual against 1 mm.
+        match run(mesh_update(0.001, 0.001, 0.0011, down)) {
+            Err(r @ Rejection::Residual { .. }) => assert_eq!(r.name(), "residual"),
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(
+            run(mesh_update(0.001, 0.001, f64::NAN, down)).map_err(|r| r.name()),
+            Err("residual")
+        );
+        // A contact-seeking step must still show a contact at its stop.
+        assert_eq!(
+            run(mesh_update(0.001, 0.001, 1e-4, None)),
+            Err(Rejection::NoForce)
+        );
+        match run(mesh_update(
+            0.001,
+            0.001,
+            1e-4,
+            Some(Vector3::new(0.0, 0.0, -0.5)),
+        )) {
+            Err(r @ Rejection::WeakForce { .. }) => assert_eq!(r.name(), "weak-force"),
+            other => panic!("{other:?}"),
+        }
+    }
 }
