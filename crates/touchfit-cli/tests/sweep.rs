@@ -141,6 +141,12 @@ fn estimation_is_at_least_as_successful_as_nominal_in_every_bin() {
         assert!(t["angle_deg"].as_f64().unwrap().abs() <= 30.0 + 1e-9);
         if t["seated_estimation"] == false {
             assert!(!t["breakdown"].as_str().unwrap().is_empty(), "{t}");
+        } else {
+            // A seated run's last force-stopped update passed the validation's force gates
+            // (tasks/cradle.toml: at least 1 N, within 50 deg of the push into the face).
+            let force = t["last_stop_force_estimation_n"].as_f64().unwrap();
+            let angle = t["last_stop_angle_estimation_deg"].as_f64().unwrap();
+            assert!(force >= 1.0 && (0.0..=50.0).contains(&angle), "{t}");
         }
     }
     let png = std::fs::read(dir.join("success.png")).unwrap();

@@ -161,6 +161,16 @@ pub struct TrialRow {
     /// See [`TrialRow::error_x_m`].
     #[serde(default = "nan")]
     pub error_rz_world_deg: f64,
+    // The force signature of the estimation run's last update that stopped on a sensed force
+    // (columns added after the six-DOF errors; older sweeps read them as NaN): for the cradle
+    // the slide-in's stop against what it takes for the back wall.
+    /// The Eq. 22 force at that stop (N; NaN if no update had one).
+    #[serde(default = "nan")]
+    pub last_stop_force_estimation_n: f64,
+    /// Its angle to the push into the step's assumed face (deg; NaN if none, or when the
+    /// step assumes no plane, as the mesh fit does).
+    #[serde(default = "nan")]
+    pub last_stop_angle_estimation_deg: f64,
 }
 
 fn nan() -> f64 {
@@ -182,6 +192,24 @@ fn seat_columns(task: &Task, o: &RunOutcome) -> (f64, f64, f64, f64, bool, bool)
         ),
         _ => (f64::NAN, f64::NAN, f64::NAN, f64::NAN, false, before),
     }
+}
+
+/// The force at the stop of the run's last update that has one (N) and its angle to the
+/// push into the assumed face (deg), NaN where there is none.
+fn last_stop_force(o: &RunOutcome) -> (f64, f64) {
+    o.execution
+        .updates
+        .iter()
+        .rev()
+        .find_map(|u| {
+            u.stop_force_w.map(|f| {
+                (
+                    f.norm(),
+                    u.force_angle_rad.map_or(f64::NAN, f64::to_degrees),
+                )
+            })
+        })
+        .unwrap_or((f64::NAN, f64::NAN))
 }
 
 /// The last plane-yaw update of a run.
@@ -291,6 +319,7 @@ pub fn run_trial_on(
     let rz = plane_yaw_sigma(&e, EstimatedDof::TableYaw).map(f64::to_degrees);
     let tn = plane_yaw_sigma(&e, EstimatedDof::NormalOffset);
     let (error_rz_deg, error_tn_m) = plane_yaw_errors(task, &e, &x_wb);
+    let (last_stop_force_estimation_n, last_stop_angle_estimation_deg) = last_stop_force(&e);
     let x_final = &e.execution.x_wb_final;
     let dt = x_final.translation.vector - x_wb.translation.vector;
     let dr = (x_final.rotation * x_wb.rotation.inverse())
@@ -350,5 +379,7 @@ pub fn run_trial_on(
         error_rx_deg: dr.x,
         error_ry_deg: dr.y,
         error_rz_world_deg: dr.z,
+        last_stop_force_estimation_n,
+        last_stop_angle_estimation_deg,
     })
 }
