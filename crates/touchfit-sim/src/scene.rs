@@ -165,9 +165,10 @@ pub struct PhysicsSettings {
     pub gravity: f64,
     /// rapier's contact prediction distance (m): every pair of shapes closer than this gets
     /// contact constraints, touching or not. Default 2 mm, a tenth of rapier's own 2 cm:
-    /// still ten times the farthest anything in these scenes moves in one 2 ms step (0.1 m/s,
-    /// 0.2 mm), while at 2 cm every slab of the cradle's groove within 2 cm of the peg was
-    /// a constraint of its own, and the groove ran 3.4x slower (docs/sim.md, "Speed").
+    /// A at the tasks' tool speed limit (0.03 m/s) moves 0.06 mm in one 2 ms step, and a
+    /// part released 2 cm above a face falls 1.3 mm in its last step (sqrt(2 g h) dt), while
+    /// at 2 cm every slab of the cradle's groove within 2 cm of the peg was a constraint of
+    /// its own, and the groove ran 3.4x slower (docs/sim.md, "Speed").
     #[serde(default = "default_prediction_distance")]
     pub prediction_distance: f64,
 }

@@ -75,6 +75,7 @@ fn cases() -> Vec<Case> {
     let mut slide4 = slide.clone();
     slide4.physics.solver_iterations = 4;
     let mut free = Scene::wam_free(ik(&m, Vector3::new(0.4, -0.06, FACE_Z + 0.05 + PEG)));
+    let free_to = ik(&m, Vector3::new(0.4, 0.06, FACE_Z + 0.05 + PEG));
     free.held = Some(peg.clone());
     // The same move on a realistic plant (the sweeps' default): joint friction and stops are
     // constraints of rapier's multibody, solved every step.
@@ -109,13 +110,13 @@ fn cases() -> Vec<Case> {
         Case {
             name: "free space",
             from: free.q0,
-            to: ik(&m, Vector3::new(0.4, 0.06, FACE_Z + 0.05 + PEG)),
+            to: free_to,
             scene: free,
         },
         Case {
             name: "free space, realistic plant",
             from: free_realistic.q0,
-            to: ik(&m, Vector3::new(0.4, 0.06, FACE_Z + 0.05 + PEG)),
+            to: free_to,
             scene: free_realistic,
         },
         Case {

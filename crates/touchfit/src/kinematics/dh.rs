@@ -60,8 +60,13 @@ impl Frame {
 #[inline]
 #[must_use]
 pub fn dh_transform(a: f64, alpha: f64, d: f64, theta: f64) -> Frame {
-    let (st, ct) = theta.sin_cos();
-    let (sa, ca) = alpha.sin_cos();
+    dh_frame(a, d, alpha.sin_cos(), theta.sin_cos())
+}
+
+/// Eq. 14 from the twist's and the joint angle's `(sin, cos)`: the one place its matrix is
+/// written, for [`dh_transform`] and [`DhChain`] alike.
+#[inline]
+fn dh_frame(a: f64, d: f64, (sa, ca): (f64, f64), (st, ct): (f64, f64)) -> Frame {
     Frame {
         r: Matrix3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca),
         p: Vector3::new(a * ct, a * st, d),
@@ -156,12 +161,8 @@ impl DhChain {
     #[must_use]
     pub fn frame_sin_cos(&self, sc: &[(f64, f64); DOF]) -> Frame {
         let mut acc = Frame::IDENTITY;
-        for (row, &(st, ct)) in self.rows.iter().zip(sc) {
-            let (sa, ca) = (row.sa, row.ca);
-            acc = acc.compose(&Frame {
-                r: Matrix3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca),
-                p: Vector3::new(row.a * ct, row.a * st, row.d),
-            });
+        for (row, &theta) in self.rows.iter().zip(sc) {
+            acc = acc.compose(&dh_frame(row.a, row.d, (row.sa, row.ca), theta));
         }
         acc
     }
