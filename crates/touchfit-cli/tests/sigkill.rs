@@ -143,31 +143,32 @@ fn sweep_cmd(out: &Path, resume: bool) -> Command {
     c
 }
 
-/// sweep.csv's rows without the wall time (the `wall_s` column), in trial order. The
-/// columns after `wall_s` are numbers and flags, so it is found counting from the end (a
-/// failure text before it may hold a quoted comma).
+/// sweep.csv's rows without the wall time (the `wall_s` column), in trial order, parsed as
+/// CSV (text cells, failures and doubts, hold quoted commas). An absent file has no rows.
 fn rows(dir: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(dir.join("sweep.csv")).unwrap_or_default();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines
-        .next()
-        .map(|h| h.split(',').collect())
-        .unwrap_or_default();
-    let after_wall = header
-        .iter()
-        .position(|c| *c == "wall_s")
-        .map(|w| header.len() - w);
-    let mut r: Vec<String> = lines
-        .map(|l| {
-            let mut f: Vec<&str> = l.split(',').collect();
-            if let Some(n) = after_wall.filter(|n| *n <= f.len()) {
-                f.remove(f.len() - n);
-            }
-            f.join(",")
+    let Ok(mut r) = csv::Reader::from_path(dir.join("sweep.csv")) else {
+        return Vec::new();
+    };
+    let wall = r
+        .headers()
+        .ok()
+        .and_then(|h| h.iter().position(|c| c == "wall_s"));
+    let mut out: Vec<(u64, String)> = r
+        .records()
+        .map(|rec| {
+            let rec = rec.unwrap();
+            let trial = rec[0].parse::<u64>().unwrap();
+            let cells: Vec<&str> = rec
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| Some(*i) != wall)
+                .map(|(_, c)| c)
+                .collect();
+            (trial, cells.join("|"))
         })
         .collect();
-    r.sort_by_key(|l| l.split(',').next().unwrap().parse::<u64>().unwrap());
-    r
+    out.sort_by_key(|(t, _)| *t);
+    out.into_iter().map(|(_, l)| l).collect()
 }
 
 /// sweep.json is absent, or complete and of every row in sweep.csv.

@@ -69,17 +69,26 @@ fn without_wall_times(dir: &Path) -> Value {
 /// `wall_s` are numbers and flags, so it is found counting from the end (a failure text
 /// before it may hold a quoted comma).
 fn csv_rows(dir: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let w = header.iter().position(|c| *c == "wall_s").unwrap();
-    let after_wall = header.len() - w;
-    let mut rows: Vec<(usize, String)> = lines
-        .map(|l| {
-            let trial = l.split(',').next().unwrap().parse().unwrap();
-            let mut f: Vec<&str> = l.split(',').collect();
-            f.remove(f.len() - after_wall);
-            (trial, f.join(","))
+    // Parsed as CSV: text cells (failures, doubts) hold quoted commas.
+    let mut r = csv::Reader::from_path(dir.join("sweep.csv")).unwrap();
+    let w = r
+        .headers()
+        .unwrap()
+        .iter()
+        .position(|c| c == "wall_s")
+        .unwrap();
+    let mut rows: Vec<(usize, String)> = r
+        .records()
+        .map(|rec| {
+            let rec = rec.unwrap();
+            let trial = rec[0].parse().unwrap();
+            let cells: Vec<&str> = rec
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| *i != w)
+                .map(|(_, c)| c)
+                .collect();
+            (trial, cells.join("|"))
         })
         .collect();
     rows.sort();

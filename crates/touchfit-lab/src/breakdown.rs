@@ -199,6 +199,7 @@ mod tests {
                 knots: 10,
             }],
             recoveries: Vec::new(),
+            set_aside: Vec::new(),
             updates: Vec::new(),
             x_wb_final: Pose::identity(),
             failure: None,

@@ -6,12 +6,13 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 use touchfit::math::{pose_to_row_major, Pose};
 use touchfit::task::{
-    Belief, EstimatedDof, ExecFailure, Execution, RecoveryRecord, StepRecord, UpdateRecord,
+    Belief, EstimatedDof, ExecFailure, Execution, RecoveryRecord, SetAside, StepRecord,
+    UpdateRecord,
 };
 use touchfit_sim::{JointStopHit, PlantDraw};
 
 /// The version of report.json's layout; raised whenever a field changes meaning or goes.
-pub const REPORT_SCHEMA_VERSION: u32 = 5;
+pub const REPORT_SCHEMA_VERSION: u32 = 6;
 
 /// report.json.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -48,6 +49,9 @@ pub struct RunReport {
     pub strategy: &'static str,
     /// The recoveries that ran, with the updates each set aside (since schema version 5).
     pub recoveries: Vec<RecoveryReport>,
+    /// Estimates rejected at steps with `on_reject = "continue"`: the run went on from the
+    /// estimate before each (since schema version 6).
+    pub set_aside: Vec<SetAsideReport>,
     /// Nominal against true: translation in the table plane (m).
     pub initial_error_m: f64,
     /// Nominal against true: rotation about the table normal (deg).
@@ -173,12 +177,40 @@ impl RecoveryReport {
             step: r.step.clone(),
             recovery: r.recovery.clone(),
             cause: r.cause.to_string(),
-            cause_kind: match &r.cause {
-                ExecFailure::Rejected { reason, .. } => reason.name(),
-                other => other.reason(),
-            },
+            cause_kind: cause_kind(&r.cause),
             superseded: r.superseded.iter().map(EstimateReport::of).collect(),
         }
+    }
+}
+
+/// An estimate set aside in report.json.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SetAsideReport {
+    /// The step whose estimate was set aside.
+    pub step: String,
+    /// Why, for people.
+    pub cause: String,
+    /// The check that rejected it, or `estimation` when the estimator found nothing usable.
+    pub cause_kind: &'static str,
+}
+
+impl SetAsideReport {
+    /// From the executor's record.
+    #[must_use]
+    pub fn of(s: &SetAside) -> SetAsideReport {
+        SetAsideReport {
+            step: s.step.clone(),
+            cause: s.cause.to_string(),
+            cause_kind: cause_kind(&s.cause),
+        }
+    }
+}
+
+/// The check that rejected an estimate, or the failure's class when there was none.
+pub(crate) fn cause_kind(f: &ExecFailure) -> &'static str {
+    match f {
+        ExecFailure::Rejected { reason, .. } => reason.name(),
+        other => other.reason(),
     }
 }
 

@@ -8,7 +8,7 @@ use crate::engine::EngineRef;
 use crate::logs::{LogWriter, TruthWriter};
 use crate::release::{release_and_settle, ReleaseOptions, Settled};
 use crate::report::{
-    row_major, BeliefReport, EstimateReport, RecoveryReport, RunReport, StepReport,
+    row_major, BeliefReport, EstimateReport, RecoveryReport, RunReport, SetAsideReport, StepReport,
     REPORT_SCHEMA_VERSION,
 };
 use crate::scene::scene_for;
@@ -431,6 +431,7 @@ fn report(
             .iter()
             .map(RecoveryReport::of)
             .collect(),
+        set_aside: execution.set_aside.iter().map(SetAsideReport::of).collect(),
         initial_error_m: e0_m,
         initial_error_deg: e0_deg,
         final_error_m: e1_m,

@@ -46,6 +46,24 @@ fn a_seated_run_believes_it_and_a_nominal_miss_does_not() {
     assert!(c > 0.5 && c <= 1.0, "confidence {c}");
     assert!(b.position_error_m <= task.goal.unwrap().position_tolerance);
     assert_eq!(with.report.belief.seated, with.report.success);
+    // The put-down read the groove floor's height and no later update moved it, so A's
+    // height is judged against the floor as the same arm sensed it: within 2.5 mm (1.4 mm
+    // measured on the realistic plant; 3.2 mm against the nominal height, before the
+    // put-down estimated it, the arm's kinematic and grasp errors).
+    let put_down = with
+        .execution
+        .updates
+        .iter()
+        .find(|u| u.step == "put_down")
+        .expect("the put-down's height is in force");
+    let height = |x: &touchfit::math::Pose| x.translation.vector.z;
+    assert!((height(&put_down.x_wb) - height(&with.execution.x_wb_final)).abs() < 1e-12);
+    assert!(with.execution.set_aside.is_empty());
+    assert!(
+        b.position_error_goal_m.y.abs() < 2.5e-3,
+        "height against the floor as measured: {} m",
+        b.position_error_goal_m.y
+    );
     // Without estimation the cylinder never reaches the nominal seat: the run knows, from
     // where A stands against the goal as it (nominally) believes B to be.
     let without = one(false);

@@ -207,3 +207,88 @@ fn a_plan_no_posture_keeps_clear_fails_before_the_arm_moves() {
         "{msg}"
     );
 }
+
+/// The wall task with the guarded touch's estimate made to fail its force check (a floor no
+/// stop reaches), `on_reject` set to `on_reject` (or left out), B as in
+/// `guarded_move_and_slide_recover_the_face`.
+fn rejected_touch(
+    on_reject: Option<&str>,
+    strategy: touchfit::task::Strategy,
+) -> touchfit::task::Execution {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/wall_task.toml"),
+    )
+    .unwrap();
+    let marked = "estimate = { estimator = \"contact-translation\" }";
+    assert!(text.contains(marked));
+    let text = match on_reject {
+        Some(v) => text.replacen(marked, &format!("{marked}\non_reject = \"{v}\""), 1),
+        None => text,
+    };
+    let mut t = Task::from_toml_str(&text, "wall.toml", Path::new(".")).unwrap();
+    t.validation.min_stop_force_n = 1e9;
+    let x_wb_true = Translation3::new(-0.015, 0.004, 0.0)
+        * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 8f64.to_radians())
+        * t.x_wb_nominal;
+    let Feature::Plane(face_b) = t.feature_b("side_face").unwrap() else {
+        panic!()
+    };
+    let face_w = face_b.transformed(&x_wb_true);
+    let Feature::Point(tip_a) = t.feature_a("tip").unwrap() else {
+        panic!()
+    };
+    let mut robot = model_robot(&t);
+    robot.wall = Some(PenaltyWall {
+        point_w: face_w.point.coords,
+        normal_w: face_w.normal.into_inner(),
+        stiffness: 2e5,
+        damping: 200.0,
+        contact_point_e: (t.x_ea * tip_a).coords,
+    });
+    let opts = ExecOptions {
+        strategy,
+        ..ExecOptions::default()
+    };
+    execute(&t, &mut robot, &opts, &mut |_| {})
+}
+
+#[test]
+fn a_rejected_estimate_marked_continue_is_set_aside_and_the_run_goes_on() {
+    use touchfit::task::{ExecFailure, Rejection, Strategy};
+    // Without `on_reject` the rejection ends the run at the touch.
+    let ended = rejected_touch(None, Strategy::Recovering);
+    let f = ended.failure.as_ref().expect("the rejection ends the run");
+    assert!(
+        matches!(f, ExecFailure::Rejected { step, reason: Rejection::WeakForce { .. } } if step == "touch"),
+        "{f}"
+    );
+    assert_eq!(ended.steps.len(), 2);
+    assert!(ended.set_aside.is_empty());
+    // With `on_reject = "continue"` the touch's estimate is recorded as set aside, no update
+    // of it is in force, and the slide runs from the nominal estimate; under either strategy.
+    for strategy in Strategy::ALL {
+        let ex = rejected_touch(Some("continue"), strategy);
+        assert_eq!(ex.set_aside.len(), 1, "{strategy:?}");
+        let s = &ex.set_aside[0];
+        assert_eq!(s.step, "touch");
+        assert!(
+            matches!(
+                s.cause,
+                ExecFailure::Rejected {
+                    reason: Rejection::WeakForce { .. },
+                    ..
+                }
+            ),
+            "{}",
+            s.cause
+        );
+        assert!(ex.updates.iter().all(|u| u.step != "touch"));
+        assert_eq!(ex.steps.len(), 3, "{strategy:?}: {:?}", ex.failure);
+        assert_eq!(ex.steps[2].name, "explore");
+        assert!(
+            ex.updates.iter().any(|u| u.step == "explore"),
+            "{:?}",
+            ex.failure
+        );
+    }
+}

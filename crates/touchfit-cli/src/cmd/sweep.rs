@@ -233,6 +233,12 @@ pub fn print_record(out: &Path, record: &SweepRecord, json: bool) -> Result<()> 
             sm.recovered_estimation, sm.recovered_seated_estimation
         );
     }
+    if !sm.set_aside_estimation.is_empty() {
+        println!("estimates set aside (on_reject = \"continue\"), by step and check:");
+        for (k, v) in &sm.set_aside_estimation {
+            println!("  {v:>4}  {k}");
+        }
+    }
     if !sm.estimation_failures.is_empty() {
         println!("estimation runs that did not seat, by cause:");
         for (k, v) in &sm.estimation_failures {

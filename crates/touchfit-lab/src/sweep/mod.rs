@@ -38,7 +38,7 @@ use touchfit::task::{Task, Truth};
 use touchfit_sim::PlantProfile;
 
 /// The version of sweep.json's layout.
-pub const SWEEP_SCHEMA_VERSION: u32 = 5;
+pub const SWEEP_SCHEMA_VERSION: u32 = 6;
 
 /// Most trials one sweep (or the whole of a sharded sweep) may ask for: its draws are made
 /// before the first trial runs, so an unbounded count would allocate without end.
@@ -278,6 +278,20 @@ pub struct SweepSummary {
     pub recovered_estimation: usize,
     /// Of those, the ones that seated.
     pub recovered_seated_estimation: usize,
+    /// Estimates set aside by estimation runs (`on_reject = "continue"`), counted by
+    /// `step:check` (since schema version 6).
+    pub set_aside_estimation: BTreeMap<String, usize>,
+}
+
+/// How often each `step:check` of the rows' `set_aside_estimation` occurs.
+fn set_aside_counts(rows: &[TrialRow]) -> BTreeMap<String, usize> {
+    let mut m = BTreeMap::new();
+    for r in rows {
+        for k in r.set_aside_estimation.split(';').filter(|k| !k.is_empty()) {
+            *m.entry(k.to_string()).or_default() += 1;
+        }
+    }
+    m
 }
 
 /// Bins over the signed angle: `2 * spec.bins` bins over [-max, max] (deg).
@@ -372,6 +386,7 @@ pub fn summarise_rows(
             by_signed_angle: signed_angle_bins(spec, &rows),
             recovered_estimation: recovered_runs.0,
             recovered_seated_estimation: recovered_runs.1,
+            set_aside_estimation: set_aside_counts(&rows),
         },
         wall_time_s: wall_s,
         trials_data: rows,

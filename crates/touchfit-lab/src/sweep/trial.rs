@@ -171,6 +171,28 @@ pub struct TrialRow {
     /// step assumes no plane, as the mesh fit does).
     #[serde(default = "nan")]
     pub last_stop_angle_estimation_deg: f64,
+    // The belief's reading (columns added after the force signature; older sweeps read them
+    // as NaN and empty), see [`Belief`](touchfit::task::Belief).
+    /// With estimation: A's sensed origin against the goal as finally estimated, along the
+    /// goal frame's x axis (m; for the cradle across the groove).
+    #[serde(default = "nan")]
+    pub belief_error_goal_x_m: f64,
+    /// The same along the goal frame's y axis (m; for the cradle the height above the seat).
+    #[serde(default = "nan")]
+    pub belief_error_goal_y_m: f64,
+    /// The same along the goal frame's z axis (m; for the cradle past the back wall).
+    #[serde(default = "nan")]
+    pub belief_error_goal_z_m: f64,
+    /// A's sensed axis against the goal's as estimated (deg).
+    #[serde(default = "nan")]
+    pub belief_axis_error_deg: f64,
+    /// Why the estimation run believes A is not seated (empty when it believes it is).
+    #[serde(default)]
+    pub doubt_estimation: String,
+    /// The estimation run's estimates set aside (`on_reject = "continue"`), as
+    /// `step:check` joined by `;` (empty: none).
+    #[serde(default)]
+    pub set_aside_estimation: String,
 }
 
 fn nan() -> f64 {
@@ -320,6 +342,7 @@ pub fn run_trial_on(
     let tn = plane_yaw_sigma(&e, EstimatedDof::NormalOffset);
     let (error_rz_deg, error_tn_m) = plane_yaw_errors(task, &e, &x_wb);
     let (last_stop_force_estimation_n, last_stop_angle_estimation_deg) = last_stop_force(&e);
+    let belief = &e.execution.belief;
     let x_final = &e.execution.x_wb_final;
     let dt = x_final.translation.vector - x_wb.translation.vector;
     let dr = (x_final.rotation * x_wb.rotation.inverse())
@@ -381,5 +404,17 @@ pub fn run_trial_on(
         error_rz_world_deg: dr.z,
         last_stop_force_estimation_n,
         last_stop_angle_estimation_deg,
+        belief_error_goal_x_m: belief.position_error_goal_m.x,
+        belief_error_goal_y_m: belief.position_error_goal_m.y,
+        belief_error_goal_z_m: belief.position_error_goal_m.z,
+        belief_axis_error_deg: belief.axis_error_rad.to_degrees(),
+        doubt_estimation: belief.doubt.clone().unwrap_or_default(),
+        set_aside_estimation: e
+            .execution
+            .set_aside
+            .iter()
+            .map(|s| format!("{}:{}", s.step, crate::report::cause_kind(&s.cause)))
+            .collect::<Vec<_>>()
+            .join(";"),
     })
 }

@@ -240,9 +240,48 @@ pub struct Step {
     /// For [`EstimatorKind::Mesh`]: the DOFs of B's pose the fit frees (the rest stay at
     /// the current estimate); empty for the other estimators.
     pub mesh_dofs: Vec<PoseDof>,
-    /// The recovery (by name, in [`Task::recoveries`]) run when this step's estimate is
-    /// rejected or its estimator finds nothing usable; `None`: such a step ends the run.
-    pub on_reject: Option<String>,
+    /// What a rejected estimate of this step (or one its estimator could not make) leads to.
+    pub on_reject: OnReject,
+}
+
+/// What a step's rejected estimate leads to (`on_reject` in the task file).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum OnReject {
+    /// The run ends with the rejection named (no `on_reject`).
+    #[default]
+    End,
+    /// The estimate is set aside and the run goes on from the estimate of B it had before
+    /// the step (`on_reject = "continue"`): for a step whose estimate refines what the run
+    /// can do without, such as the floor's height read where a part is put down. The
+    /// rejection is recorded ([`Execution::set_aside`](crate::task::Execution::set_aside)).
+    Continue,
+    /// The named recovery (in [`Task::recoveries`]) runs, under the recovering strategy
+    /// (`on_reject = "NAME"`); under the dissertation's, the run ends.
+    Recover(String),
+}
+
+impl OnReject {
+    /// The reserved `on_reject` value that sets a rejected estimate aside.
+    pub const CONTINUE: &'static str = "continue";
+
+    /// From the task file's `on_reject`.
+    #[must_use]
+    pub fn from_field(field: Option<&str>) -> Self {
+        match field {
+            None => OnReject::End,
+            Some(Self::CONTINUE) => OnReject::Continue,
+            Some(name) => OnReject::Recover(name.to_string()),
+        }
+    }
+
+    /// The recovery it names, if any.
+    #[must_use]
+    pub fn recovery(&self) -> Option<&str> {
+        match self {
+            OnReject::Recover(name) => Some(name),
+            OnReject::End | OnReject::Continue => None,
+        }
+    }
 }
 
 /// `[[recovery]]`: another way to explore, run when a step that names it in `on_reject`

@@ -358,6 +358,13 @@ impl StepKind {
             StepKind::Guarded | StepKind::Insert | StepKind::SlideToStop
         )
     }
+
+    /// Whether the step puts A into or onto B (`insert`, `slide_to_stop`) rather than
+    /// exploring a face of it.
+    #[must_use]
+    pub fn is_insertion(self) -> bool {
+        matches!(self, StepKind::Insert | StepKind::SlideToStop)
+    }
 }
 
 /// Which estimator an exploratory step runs on its data.

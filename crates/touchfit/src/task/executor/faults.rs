@@ -235,8 +235,14 @@ pub(super) fn at_end(
             at_w: [p.x, p.y, p.z],
         });
     }
-    let insertion = matches!(step.kind, StepKind::Insert | StepKind::SlideToStop);
-    if !(insertion && guard && informed && step.estimator.is_none()) {
+    // A `slide_to_stop` that estimates is the one that locates its feature (the back wall:
+    // nothing before it bounds where that is), so its stop is no jam. An `insert` is judged
+    // against the estimate before its own update, which it is there to refine: a cylinder
+    // put down on B's top instead of into the groove is a jam whether or not the step then
+    // reads the floor's height.
+    let judged = step.kind == StepKind::Insert
+        || (step.kind == StepKind::SlideToStop && step.estimator.is_none());
+    if !(judged && guard && informed) {
         return None;
     }
     let short_m = stop_distance(task, step, x_wb, &report.final_state.q)?;

@@ -31,9 +31,9 @@ pub use failure::{EstimationFailure, ExecFailure, Rejection};
 pub use faults::Fault;
 pub use preflight::{preflight, step_feature_distance};
 pub use records::{EstimatedDof, StepRecord, UpdateRecord};
-pub use recovery::{RecoveryRecord, Strategy};
+pub use recovery::{RecoveryRecord, SetAside, Strategy};
 
-use recovery::recovery_for;
+use recovery::{recovery_for, set_aside};
 
 use crate::control::{JointController, JointPid, PidGains, TickRecord, TrajectoryFollower};
 use crate::dynamics::{ArmDynamics, Payload};
@@ -84,6 +84,9 @@ pub struct Execution {
     pub updates: Vec<UpdateRecord>,
     /// Recoveries that ran (at most one).
     pub recoveries: Vec<RecoveryRecord>,
+    /// Estimates rejected at steps with `on_reject = "continue"`, in order: the run went on
+    /// from the estimate it had before each.
+    pub set_aside: Vec<SetAside>,
     /// The estimate at the end.
     pub x_wb_final: Pose,
     /// Why it ended early; `None` when every step ran.
@@ -178,6 +181,7 @@ pub fn execute(
         steps: Vec::new(),
         updates: Vec::new(),
         recoveries: Vec::new(),
+        set_aside: Vec::new(),
         x_wb_final: task.x_wb_nominal,
         failure: None,
         end_time: robot.state().time,
@@ -222,6 +226,16 @@ pub fn execute(
                 if let Some(r) = record {
                     sink(ExecEvent::StepEnd(&r));
                     out.steps.push(r);
+                }
+                if set_aside(step, &failure) {
+                    // The step moved and its estimate alone failed: go on from the
+                    // estimate before it.
+                    out.set_aside.push(SetAside {
+                        step: step.name.clone(),
+                        cause: failure,
+                    });
+                    index += 1;
+                    continue;
                 }
                 let recovery = recovery_for(task, step, &failure, opts, &out.recoveries);
                 let Some(recovery) = recovery else {

@@ -2,7 +2,7 @@
 //! recovery that ran.
 
 use super::{ExecFailure, ExecOptions, UpdateRecord};
-use crate::task::{Recovery, Step, Task};
+use crate::task::{OnReject, Recovery, Step, Task};
 
 /// How the executor treats a rejected estimate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -70,5 +70,26 @@ pub(super) fn recovery_for<'t>(
     if opts.strategy != Strategy::Recovering || !rejected || !done.is_empty() {
         return None;
     }
-    task.recovery(step.on_reject.as_deref()?)
+    task.recovery(step.on_reject.recovery()?)
+}
+
+/// An estimate rejected at a step with `on_reject = "continue"`: the run went on from the
+/// estimate of B it had before the step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SetAside {
+    /// The step whose estimate was set aside.
+    pub step: String,
+    /// Why (a rejection, or an estimate that could not be made).
+    pub cause: ExecFailure,
+}
+
+/// Whether `failure` of `step` sets the step's estimate aside rather than ending the run or
+/// starting a recovery: the step says `on_reject = "continue"` and its estimate alone failed
+/// (rejected or not computable), under either strategy, since the run's sequence is the same.
+pub(super) fn set_aside(step: &Step, failure: &ExecFailure) -> bool {
+    step.on_reject == OnReject::Continue
+        && matches!(
+            failure,
+            ExecFailure::Rejected { .. } | ExecFailure::Estimation { .. }
+        )
 }

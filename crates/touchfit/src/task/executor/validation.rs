@@ -97,7 +97,11 @@ pub(super) fn check(i: &CheckInput<'_>, u: &UpdateRecord) -> Result<(), Rejectio
         return Ok(());
     }
     agreement(i, &u.x_wb)?;
-    if i.check_lean {
+    // The lean concerns a face explored with the rim (a guarded touch, a slide): a body
+    // leaning towards the face touches its edge instead. An insertion lays A into or onto
+    // B by design, its body along the feature (a cylinder put down lies on the groove's
+    // floor with a lean of about zero), so its lean is not checked.
+    if i.check_lean && !i.step.kind.is_insertion() {
         if let Some(lean_rad) = lean(i.task, i.step, &u.x_wb, &i.x_wa_start) {
             let limit = v.min_lean;
             if !at_most(limit, lean_rad) {

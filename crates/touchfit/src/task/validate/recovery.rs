@@ -3,7 +3,7 @@
 //! main sequence.
 
 use super::{stands_on_table, steps, Bad, TaskError};
-use crate::task::definition::{Part, Recovery, Step};
+use crate::task::definition::{OnReject, Part, Recovery, Step};
 use crate::task::schema::{MotionSpec, RecoverySpecFile};
 use std::collections::BTreeSet;
 
@@ -28,6 +28,16 @@ pub(super) fn recoveries(
                 "a recovery needs a name (reports name it)".into(),
             ));
         }
+        if r.name == OnReject::CONTINUE {
+            return Err(bad(
+                at("name"),
+                format!(
+                    "`{}` is on_reject's reserved value (go on with the estimate from \
+                     before the step); name the recovery otherwise",
+                    OnReject::CONTINUE
+                ),
+            ));
+        }
         if out.iter().any(|o| o.name == r.name) {
             return Err(bad(
                 at("name"),
@@ -49,7 +59,8 @@ pub(super) fn recoveries(
                     ),
                 ));
             }
-            if s.on_reject.is_some() {
+            rejectable(s, &at(&format!("steps[{i}].on_reject")), bad)?;
+            if s.on_reject.recovery().is_some() {
                 return Err(bad(
                     at(&format!("steps[{i}].on_reject")),
                     "a recovery's steps cannot start another recovery".into(),
@@ -72,7 +83,7 @@ pub(super) fn recoveries(
         let callers: Vec<usize> = main
             .iter()
             .enumerate()
-            .filter(|(_, s)| s.on_reject.as_deref() == Some(r.name.as_str()))
+            .filter(|(_, s)| s.on_reject.recovery() == Some(r.name.as_str()))
             .map(|(i, _)| i)
             .collect();
         if callers.is_empty() {
@@ -102,18 +113,10 @@ pub(super) fn recoveries(
         });
     }
     for (i, s) in main.iter().enumerate() {
-        let Some(name) = s.on_reject.as_deref() else {
+        rejectable(s, &format!("steps[{i}].on_reject"), bad)?;
+        let Some(name) = s.on_reject.recovery() else {
             continue;
         };
-        if s.estimator.is_none() {
-            return Err(bad(
-                format!("steps[{i}].on_reject"),
-                format!(
-                    "step `{}` estimates nothing, so nothing of it can be rejected",
-                    s.name
-                ),
-            ));
-        }
         if !out.iter().any(|r| r.name == name) {
             let known: Vec<&str> = out.iter().map(|r| r.name.as_str()).collect();
             return Err(bad(
@@ -130,4 +133,18 @@ pub(super) fn recoveries(
         }
     }
     Ok(out)
+}
+
+/// A step with an `on_reject` estimates something that can be rejected.
+fn rejectable(s: &Step, at: &str, bad: Bad<'_>) -> Result<(), TaskError> {
+    if s.on_reject != OnReject::End && s.estimator.is_none() {
+        return Err(bad(
+            at.to_string(),
+            format!(
+                "step `{}` estimates nothing, so nothing of it can be rejected",
+                s.name
+            ),
+        ));
+    }
+    Ok(())
 }

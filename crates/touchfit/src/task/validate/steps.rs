@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::estimate::PoseDof;
+use crate::task::definition::OnReject;
 
 fn known(features: &BTreeMap<String, Feature>) -> String {
     features.keys().cloned().collect::<Vec<_>>().join(", ")
@@ -158,7 +159,7 @@ fn step(
         stop_force,
         estimator: s.estimate.as_ref().map(|e| e.estimator),
         mesh_dofs: mesh_dofs(s, &at, bad)?,
-        on_reject: s.on_reject.clone(),
+        on_reject: OnReject::from_field(s.on_reject.as_deref()),
     };
     step_needs(&step, s, &at, bad)?;
     step_geometry(&step, fixed, &at, bad)?;

@@ -288,7 +288,7 @@ fn recoveries_load_and_every_reference_to_one_is_checked() {
         r.steps.iter().find(|s| s.name == "explore_far")
     );
     assert_eq!(
-        t.step_named("explore_side").unwrap().on_reject.as_deref(),
+        t.step_named("explore_side").unwrap().on_reject.recovery(),
         Some("far_side")
     );
     // The recovery's prior stands on the table, turned about its normal.
@@ -337,6 +337,55 @@ fn recoveries_load_and_every_reference_to_one_is_checked() {
             CRADLE.replacen("min_lean_deg = 0.0", "min_lean_deg = 95.0", 1),
             "validation.min_lean_deg",
             "95",
+        ),
+    ];
+    for (text, field, message) in cases {
+        let e = load(&text).unwrap_err().to_string();
+        assert!(e.contains(field) && e.contains(message), "{field}: {e}");
+    }
+}
+
+#[test]
+fn on_reject_continue_sets_an_estimate_aside_and_is_reserved() {
+    use crate::task::OnReject;
+    let t = load(CRADLE).unwrap();
+    assert_eq!(
+        t.step_named("put_down").unwrap().on_reject,
+        OnReject::Continue
+    );
+    assert_eq!(t.step_named("slide_in").unwrap().on_reject, OnReject::End);
+    assert_eq!(
+        t.step_named("explore_side").unwrap().on_reject,
+        OnReject::Recover("far_side".into())
+    );
+    let cases = [
+        (
+            // A step that estimates nothing has nothing to set aside.
+            CRADLE.replacen(
+                "name = \"over_slot\"\nkind = \"place\"",
+                "name = \"over_slot\"\nkind = \"place\"\non_reject = \"continue\"",
+                1,
+            ),
+            "steps[6].on_reject",
+            "estimates nothing",
+        ),
+        (
+            // Nor in a recovery.
+            CRADLE.replacen(
+                "name = \"retreat\"\nkind = \"lift\"",
+                "name = \"retreat\"\nkind = \"lift\"\non_reject = \"continue\"",
+                1,
+            ),
+            "recovery[0].steps[0].on_reject",
+            "estimates nothing",
+        ),
+        (
+            // `continue` is not a recovery's name.
+            CRADLE
+                .replacen("name = \"far_side\"", "name = \"continue\"", 1)
+                .replacen("on_reject = \"far_side\"", "on_reject = \"continue\"", 1),
+            "recovery[0].name",
+            "reserved",
         ),
     ];
     for (text, field, message) in cases {
