@@ -200,6 +200,7 @@ mod tests {
             }],
             recoveries: Vec::new(),
             set_aside: Vec::new(),
+            retries: Vec::new(),
             updates: Vec::new(),
             x_wb_final: Pose::identity(),
             failure: None,

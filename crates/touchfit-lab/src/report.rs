@@ -6,8 +6,8 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 use touchfit::math::{pose_to_row_major, Pose};
 use touchfit::task::{
-    Belief, EstimatedDof, ExecFailure, Execution, RecoveryRecord, SetAside, StepRecord,
-    UpdateRecord,
+    Belief, EstimatedDof, ExecFailure, Execution, RecoveryRecord, RetryRecord, SetAside,
+    StepRecord, UpdateRecord,
 };
 use touchfit_sim::{JointStopHit, PlantDraw};
 
@@ -52,6 +52,12 @@ pub struct RunReport {
     /// Estimates rejected at steps with `on_reject = "continue"`: the run went on from the
     /// estimate before each (since schema version 6).
     pub set_aside: Vec<SetAsideReport>,
+    /// Attempts made: 1, plus one per retry after a believed failure (since schema version
+    /// 6).
+    pub attempts: usize,
+    /// The retries (`[retry]`), each with the doubt that started it and the updates it set
+    /// aside (since schema version 6).
+    pub retries: Vec<RetryReport>,
     /// Nominal against true: translation in the table plane (m).
     pub initial_error_m: f64,
     /// Nominal against true: rotation about the table normal (deg).
@@ -178,6 +184,26 @@ impl RecoveryReport {
             recovery: r.recovery.clone(),
             cause: r.cause.to_string(),
             cause_kind: cause_kind(&r.cause),
+            superseded: r.superseded.iter().map(EstimateReport::of).collect(),
+        }
+    }
+}
+
+/// One retry in report.json.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RetryReport {
+    /// Why the attempt before believed A was not seated.
+    pub doubt: String,
+    /// That attempt's updates from the retry's `resume` step on, set aside.
+    pub superseded: Vec<EstimateReport>,
+}
+
+impl RetryReport {
+    /// From the executor's record.
+    #[must_use]
+    pub fn of(r: &RetryRecord) -> RetryReport {
+        RetryReport {
+            doubt: r.doubt.clone(),
             superseded: r.superseded.iter().map(EstimateReport::of).collect(),
         }
     }

@@ -8,8 +8,8 @@ use crate::engine::EngineRef;
 use crate::logs::{LogWriter, TruthWriter};
 use crate::release::{release_and_settle, ReleaseOptions, Settled};
 use crate::report::{
-    row_major, BeliefReport, EstimateReport, RecoveryReport, RunReport, SetAsideReport, StepReport,
-    REPORT_SCHEMA_VERSION,
+    row_major, BeliefReport, EstimateReport, RecoveryReport, RetryReport, RunReport,
+    SetAsideReport, StepReport, REPORT_SCHEMA_VERSION,
 };
 use crate::scene::scene_for;
 use crate::scored::{FirstContacts, Scored};
@@ -432,6 +432,8 @@ fn report(
             .map(RecoveryReport::of)
             .collect(),
         set_aside: execution.set_aside.iter().map(SetAsideReport::of).collect(),
+        attempts: execution.retries.len() + 1,
+        retries: execution.retries.iter().map(RetryReport::of).collect(),
         initial_error_m: e0_m,
         initial_error_deg: e0_deg,
         final_error_m: e1_m,

@@ -106,3 +106,88 @@ fn a_run_that_cannot_reach_b_ends_named_and_believes_it_failed() {
     assert!(doubt.contains("touch_far"), "{doubt}");
     assert!(!o.report.belief.seated);
 }
+
+#[test]
+fn a_run_that_believes_it_failed_retries_up_to_the_task_limit() {
+    // The cradle with a retry (withdraw 3 cm along the groove, slide in again) and a goal
+    // tolerance no held cylinder meets (0.1 mm): every attempt doubts its seat, so the run
+    // makes all three attempts the task allows, each retry setting the slide-in's update
+    // aside, and the final estimate is the last slide-in's.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let text = std::fs::read_to_string(root.join("tasks/cradle.toml")).unwrap();
+    let tight = "position_tolerance = 0.004";
+    assert!(text.contains(tight));
+    // The cradle's own retry replaced by one that allows three attempts.
+    let text = text[..text.find("\n[retry]").expect("the cradle retries")].replacen(
+        tight,
+        "position_tolerance = 0.0001",
+        1,
+    ) + r#"
+[retry]
+max_attempts = 3
+resume = "slide_in"
+
+[[retry.steps]]
+name = "withdraw"
+kind = "lift"
+direction = [0.0, 0.0, -1.0]
+length = 0.03
+"#;
+    let l = LoadedTask::from_toml_str(&text, "retry.toml", &root.join("tasks")).unwrap();
+    let (task, truth) = (l.task, l.truth.unwrap());
+    let small = scenario(&truth, "small");
+    let o = run(
+        &task,
+        &truth,
+        &RunOptions {
+            estimation: true,
+            seed: truth.seed,
+            x_wb_true: Some(small),
+            ..RunOptions::default()
+        },
+    )
+    .unwrap();
+    let ex = &o.execution;
+    assert!(ex.failure.is_none(), "{:?}", ex.failure);
+    assert_eq!(ex.retries.len(), 2);
+    for r in &ex.retries {
+        assert!(
+            r.doubt.contains("from the goal as estimated"),
+            "{}",
+            r.doubt
+        );
+        let steps: Vec<&str> = r.superseded.iter().map(|u| u.step.as_str()).collect();
+        assert_eq!(steps, ["slide_in"]);
+    }
+    let count = |name: &str| ex.steps.iter().filter(|s| s.name == name).count();
+    assert_eq!((count("slide_in"), count("withdraw")), (3, 2));
+    // What came before the slide-in stays in force; one slide-in update, the last.
+    let in_force: Vec<&str> = ex.updates.iter().map(|u| u.step.as_str()).collect();
+    assert_eq!(in_force.iter().filter(|s| **s == "slide_in").count(), 1);
+    assert!(in_force.contains(&"explore_side") && in_force.contains(&"put_down"));
+    assert_eq!(ex.updates.last().unwrap().x_wb, ex.x_wb_final);
+    assert!(!ex.belief.seated);
+    assert_eq!(o.report.attempts, 3);
+    assert_eq!(o.report.retries.len(), 2);
+    // Without estimation there is nothing learned to retry with, and the dissertation's
+    // strategy makes one attempt: neither retries.
+    for (estimation, strategy) in [
+        (false, touchfit::task::Strategy::Recovering),
+        (true, touchfit::task::Strategy::Dissertation),
+    ] {
+        let o = run(
+            &task,
+            &truth,
+            &RunOptions {
+                estimation,
+                seed: truth.seed,
+                x_wb_true: Some(small),
+                strategy,
+                ..RunOptions::default()
+            },
+        )
+        .unwrap();
+        assert!(o.execution.retries.is_empty(), "{estimation} {strategy:?}");
+        assert_eq!(o.report.attempts, 1);
+    }
+}

@@ -233,6 +233,12 @@ pub fn print_record(out: &Path, record: &SweepRecord, json: bool) -> Result<()> 
             sm.recovered_estimation, sm.recovered_seated_estimation
         );
     }
+    if sm.retried_estimation > 0 {
+        println!(
+            "retries after a believed failure: {} runs, {} of them seated",
+            sm.retried_estimation, sm.retried_seated_estimation
+        );
+    }
     if !sm.set_aside_estimation.is_empty() {
         println!("estimates set aside (on_reject = \"continue\"), by step and check:");
         for (k, v) in &sm.set_aside_estimation {

@@ -281,6 +281,11 @@ pub struct SweepSummary {
     /// Estimates set aside by estimation runs (`on_reject = "continue"`), counted by
     /// `step:check` (since schema version 6).
     pub set_aside_estimation: BTreeMap<String, usize>,
+    /// Estimation runs that retried after a believed failure (`[retry]`; since schema
+    /// version 6).
+    pub retried_estimation: usize,
+    /// Of those, the ones that seated.
+    pub retried_seated_estimation: usize,
 }
 
 /// How often each `step:check` of the rows' `set_aside_estimation` occurs.
@@ -387,6 +392,11 @@ pub fn summarise_rows(
             recovered_estimation: recovered_runs.0,
             recovered_seated_estimation: recovered_runs.1,
             set_aside_estimation: set_aside_counts(&rows),
+            retried_estimation: rows.iter().filter(|r| r.attempts_estimation > 1).count(),
+            retried_seated_estimation: rows
+                .iter()
+                .filter(|r| r.attempts_estimation > 1 && r.seated_estimation)
+                .count(),
         },
         wall_time_s: wall_s,
         trials_data: rows,

@@ -193,6 +193,14 @@ pub struct TrialRow {
     /// `step:check` joined by `;` (empty: none).
     #[serde(default)]
     pub set_aside_estimation: String,
+    /// The estimation run's attempts: 1, plus one per retry after a believed failure
+    /// (`[retry]`; older sweeps read 1).
+    #[serde(default = "one")]
+    pub attempts_estimation: usize,
+}
+
+fn one() -> usize {
+    1
 }
 
 fn nan() -> f64 {
@@ -416,5 +424,6 @@ pub fn run_trial_on(
             .map(|s| format!("{}:{}", s.step, crate::report::cause_kind(&s.cause)))
             .collect::<Vec<_>>()
             .join(";"),
+        attempts_estimation: e.execution.retries.len() + 1,
     })
 }

@@ -284,6 +284,23 @@ impl OnReject {
     }
 }
 
+/// `[retry]`: when a run has run every step and believes A is not seated (its
+/// [`Belief`](crate::task::Belief) doubts the pose), it sets aside the updates made from
+/// `resume` on, runs `steps` (backing A off) and the main sequence from `resume` on again,
+/// planned from the estimate it holds: what it learned before `resume` stays in force. At most
+/// `max_attempts` attempts in all, the first included. Only runs with estimation under the
+/// recovering strategy retry.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Retry {
+    /// Attempts in all, the first included (at least 1; 1 never retries).
+    pub max_attempts: u32,
+    /// The step of the main sequence each retry runs again from.
+    pub resume: String,
+    /// The steps that back A off before the main sequence resumes (names unique across the
+    /// task; no `on_reject` naming a recovery).
+    pub steps: Vec<Step>,
+}
+
 /// `[[recovery]]`: another way to explore, run when a step that names it in `on_reject`
 /// has its estimate rejected. The recovery plans from its own prior estimate of B (what the
 /// rejection implies about where B stands), drops the updates made so far, runs its steps
@@ -346,6 +363,8 @@ pub struct Task {
     pub steps: Vec<Step>,
     /// Other ways to explore, run when a step's estimate is rejected (`on_reject`).
     pub recoveries: Vec<Recovery>,
+    /// What a run that believes it failed does next (`[retry]`); `None`: it ends.
+    pub retry: Option<Retry>,
 }
 
 impl Task {
@@ -355,6 +374,7 @@ impl Task {
         self.steps
             .iter()
             .chain(self.recoveries.iter().flat_map(|r| r.steps.iter()))
+            .chain(self.retry.iter().flat_map(|r| r.steps.iter()))
             .find(|s| s.name == name)
     }
 

@@ -15,14 +15,14 @@ mod validate;
 
 pub use calibration::Calibration;
 pub use definition::{
-    AssemblyGoal, Feature, LoadedTask, Monitor, OnReject, Part, Recovery, SeatTolerances, Step,
-    Task, Validation,
+    AssemblyGoal, Feature, LoadedTask, Monitor, OnReject, Part, Recovery, Retry, SeatTolerances,
+    Step, Task, Validation,
 };
 pub use error::TaskError;
 pub use executor::{
     execute, preflight, step_feature_distance, task_controller, Belief, EstimatedDof,
     EstimationFailure, ExecEvent, ExecFailure, ExecOptions, Execution, Fault, RecoveryRecord,
-    Rejection, SetAside, StepRecord, Strategy, UpdateRecord,
+    Rejection, RetryRecord, SetAside, StepRecord, Strategy, UpdateRecord,
 };
 pub use load::read_task_text;
 pub use plan::{feature_plane_distance, plan_step, PlanError, PlannedContact, PlannedStep};

@@ -450,6 +450,16 @@ pub(super) struct RecoverySpecFile {
     pub(super) steps: Vec<StepSpecFile>,
 }
 
+/// `[retry]`: what a run that believes A is not seated does next.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RetrySpecFile {
+    pub(super) max_attempts: u32,
+    pub(super) resume: String,
+    #[serde(default)]
+    pub(super) steps: Vec<StepSpecFile>,
+}
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct TaskFile {
@@ -471,6 +481,8 @@ pub(super) struct TaskFile {
     pub(super) steps: Vec<StepSpecFile>,
     #[serde(default)]
     pub(super) recovery: Vec<RecoverySpecFile>,
+    #[serde(default)]
+    pub(super) retry: Option<RetrySpecFile>,
 }
 
 /// `[validation]`: the limits of the checks on every estimate (see `Validation`); a key left

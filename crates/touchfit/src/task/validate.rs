@@ -102,6 +102,11 @@ pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTa
         f.table.height,
         bad,
     )?;
+    let retry = f
+        .retry
+        .as_ref()
+        .map(|r| recovery::retry(r, &steps, &recoveries, &held, &fixed, &f.motion, bad))
+        .transpose()?;
     Ok(LoadedTask {
         task: Task {
             name: f.name,
@@ -122,6 +127,7 @@ pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTa
             monitor,
             steps,
             recoveries,
+            retry,
         },
         truth,
     })

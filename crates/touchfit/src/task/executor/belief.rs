@@ -110,7 +110,8 @@ fn doubt(
         .iter()
         .rev()
         .find(|s| s.kind.seeks_contact())
-        .and_then(|s| steps.iter().find(|r| r.name == s.name));
+        // The latest record of it: a retry runs it again.
+        .and_then(|s| steps.iter().rev().find(|r| r.name == s.name));
     if let Some(r) = last_contact {
         if r.stop == StopReason::Completed {
             return Some(format!(

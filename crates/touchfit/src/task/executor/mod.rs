@@ -31,7 +31,7 @@ pub use failure::{EstimationFailure, ExecFailure, Rejection};
 pub use faults::Fault;
 pub use preflight::{preflight, step_feature_distance};
 pub use records::{EstimatedDof, StepRecord, UpdateRecord};
-pub use recovery::{RecoveryRecord, SetAside, Strategy};
+pub use recovery::{RecoveryRecord, RetryRecord, SetAside, Strategy};
 
 use recovery::{recovery_for, set_aside};
 
@@ -58,7 +58,8 @@ pub struct ExecOptions {
     /// A slide sample counts as in contact when the part is held back from its plan along
     /// the face normal by more than this fraction of the planned penetration.
     pub contact_fraction: f64,
-    /// Whether a rejected estimate starts the step's recovery (`on_reject`).
+    /// Whether a rejected estimate starts the step's recovery (`on_reject`), and a believed
+    /// failure the task's retry (`[retry]`).
     pub strategy: Strategy,
 }
 
@@ -87,6 +88,9 @@ pub struct Execution {
     /// Estimates rejected at steps with `on_reject = "continue"`, in order: the run went on
     /// from the estimate it had before each.
     pub set_aside: Vec<SetAside>,
+    /// Retries after a believed failure (`[retry]`; with estimation, under the recovering
+    /// strategy), in order: the run made `retries.len() + 1` attempts.
+    pub retries: Vec<RetryRecord>,
     /// The estimate at the end.
     pub x_wb_final: Pose,
     /// Why it ended early; `None` when every step ran.
@@ -182,6 +186,7 @@ pub fn execute(
         updates: Vec::new(),
         recoveries: Vec::new(),
         set_aside: Vec::new(),
+        retries: Vec::new(),
         x_wb_final: task.x_wb_nominal,
         failure: None,
         end_time: robot.state().time,
@@ -208,60 +213,103 @@ pub fn execute(
     // The run's sequence: the task's steps, with a recovery's spliced in when one starts.
     let mut sequence: Vec<&Step> = task.steps.iter().collect();
     let mut index = 0;
-    while let Some(&step) = sequence.get(index) {
-        sink(ExecEvent::StepStart { index, step });
-        match run_step(&mut ctx, index, step, &x_wb, &out.updates, sink) {
-            Ok((record, update)) => {
-                sink(ExecEvent::StepEnd(&record));
-                out.steps.push(record);
-                if let Some(u) = update {
-                    // Stage: update. Every later step is planned from the new x_wb.
-                    x_wb = u.x_wb;
-                    sink(ExecEvent::Update(&u));
-                    out.updates.push(u);
-                }
+    // The estimate and the number of updates in force when the retry's `resume` step last
+    // started: a retry goes back to them.
+    let mut at_resume: Option<(Pose, usize)> = None;
+    loop {
+        while let Some(&step) = sequence.get(index) {
+            sink(ExecEvent::StepStart { index, step });
+            if task.retry.as_ref().is_some_and(|r| r.resume == step.name) {
+                at_resume = Some((x_wb, out.updates.len()));
             }
-            Err(failed) => {
-                let (record, failure) = *failed;
-                if let Some(r) = record {
-                    sink(ExecEvent::StepEnd(&r));
-                    out.steps.push(r);
+            match run_step(&mut ctx, index, step, &x_wb, &out.updates, sink) {
+                Ok((record, update)) => {
+                    sink(ExecEvent::StepEnd(&record));
+                    out.steps.push(record);
+                    if let Some(u) = update {
+                        // Stage: update. Every later step is planned from the new x_wb.
+                        x_wb = u.x_wb;
+                        sink(ExecEvent::Update(&u));
+                        out.updates.push(u);
+                    }
                 }
-                if set_aside(step, &failure) {
-                    // The step moved and its estimate alone failed: go on from the
-                    // estimate before it.
-                    out.set_aside.push(SetAside {
+                Err(failed) => {
+                    let (record, failure) = *failed;
+                    if let Some(r) = record {
+                        sink(ExecEvent::StepEnd(&r));
+                        out.steps.push(r);
+                    }
+                    if set_aside(step, &failure) {
+                        // The step moved and its estimate alone failed: go on from the
+                        // estimate before it.
+                        out.set_aside.push(SetAside {
+                            step: step.name.clone(),
+                            cause: failure,
+                        });
+                        index += 1;
+                        continue;
+                    }
+                    let recovery = recovery_for(task, step, &failure, opts, &out.recoveries);
+                    let Some(recovery) = recovery else {
+                        out.failure = Some(failure);
+                        break;
+                    };
+                    // Stage: recover. Plan from the recovery's prior, set aside what came before,
+                    // run its steps and then the main sequence from `resume` on.
+                    let resume = task
+                        .steps
+                        .iter()
+                        .position(|s| s.name == recovery.resume)
+                        .expect("the loader checks that `resume` is a main step");
+                    out.recoveries.push(RecoveryRecord {
                         step: step.name.clone(),
+                        recovery: recovery.name.clone(),
                         cause: failure,
+                        superseded: std::mem::take(&mut out.updates),
                     });
-                    index += 1;
-                    continue;
+                    x_wb = recovery.x_wb;
+                    sequence.truncate(index + 1);
+                    sequence.extend(recovery.steps.iter());
+                    sequence.extend(task.steps[resume..].iter());
                 }
-                let recovery = recovery_for(task, step, &failure, opts, &out.recoveries);
-                let Some(recovery) = recovery else {
-                    out.failure = Some(failure);
-                    break;
-                };
-                // Stage: recover. Plan from the recovery's prior, set aside what came before,
-                // run its steps and then the main sequence from `resume` on.
-                let resume = task
-                    .steps
-                    .iter()
-                    .position(|s| s.name == recovery.resume)
-                    .expect("the loader checks that `resume` is a main step");
-                out.recoveries.push(RecoveryRecord {
-                    step: step.name.clone(),
-                    recovery: recovery.name.clone(),
-                    cause: failure,
-                    superseded: std::mem::take(&mut out.updates),
-                });
-                x_wb = recovery.x_wb;
-                sequence.truncate(index + 1);
-                sequence.extend(recovery.steps.iter());
-                sequence.extend(task.steps[resume..].iter());
             }
+            index += 1;
         }
-        index += 1;
+        // Stage: retry. Every step ran and the run believes A is not seated: set aside what was
+        // estimated from `resume` on, back off and run the sequence from `resume` again.
+        let Some(retry) = task.retry.as_ref() else {
+            break;
+        };
+        let Some((x_wb_resume, kept)) = at_resume else {
+            break;
+        };
+        // Only a run that estimates retries, under the recovering strategy: without
+        // estimation it has learned nothing to retry with, and the dissertation's runs made
+        // one attempt.
+        let may_retry = opts.estimation && opts.strategy == Strategy::Recovering;
+        if !may_retry
+            || out.failure.is_some()
+            || out.retries.len() + 1 >= retry.max_attempts as usize
+        {
+            break;
+        }
+        let q = ctx.robot.state().q;
+        let belief = belief::believe(task, &out.steps, &out.updates, None, &x_wb, &q);
+        let Some(doubt) = belief.doubt else {
+            break;
+        };
+        let resume = task
+            .steps
+            .iter()
+            .position(|s| s.name == retry.resume)
+            .expect("the loader checks that `resume` is a main step");
+        out.retries.push(RetryRecord {
+            doubt,
+            superseded: out.updates.split_off(kept.min(out.updates.len())),
+        });
+        x_wb = x_wb_resume;
+        sequence.extend(retry.steps.iter());
+        sequence.extend(task.steps[resume..].iter());
     }
     out.x_wb_final = x_wb;
     let end = ctx.robot.state();

@@ -93,3 +93,13 @@ pub(super) fn set_aside(step: &Step, failure: &ExecFailure) -> bool {
             ExecFailure::Rejected { .. } | ExecFailure::Estimation { .. }
         )
 }
+
+/// A retry that ran (`[retry]`): why the attempt before it believed A was not seated, and the
+/// updates it set aside (those made from the retry's `resume` step on).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RetryRecord {
+    /// The belief's doubt at the end of the attempt before.
+    pub doubt: String,
+    /// The updates of that attempt from `resume` on, no longer in force.
+    pub superseded: Vec<UpdateRecord>,
+}

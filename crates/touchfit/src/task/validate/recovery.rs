@@ -3,8 +3,8 @@
 //! main sequence.
 
 use super::{stands_on_table, steps, Bad, TaskError};
-use crate::task::definition::{OnReject, Part, Recovery, Step};
-use crate::task::schema::{MotionSpec, RecoverySpecFile};
+use crate::task::definition::{OnReject, Part, Recovery, Retry, Step};
+use crate::task::schema::{MotionSpec, RecoverySpecFile, RetrySpecFile};
 use std::collections::BTreeSet;
 
 /// The recoveries of `specs`, checked against the main sequence `main` (whose `on_reject`
@@ -147,4 +147,67 @@ fn rejectable(s: &Step, at: &str, bad: Bad<'_>) -> Result<(), TaskError> {
         ));
     }
     Ok(())
+}
+
+/// `[retry]`: at least one attempt, `resume` a main step, and its steps valid, named apart
+/// from every other step of the task, none naming a recovery.
+pub(super) fn retry(
+    spec: &RetrySpecFile,
+    main: &[Step],
+    recoveries: &[Recovery],
+    held: &Part,
+    fixed: &Part,
+    motion: &MotionSpec,
+    bad: Bad<'_>,
+) -> Result<Retry, TaskError> {
+    if spec.max_attempts < 1 {
+        return Err(bad(
+            "retry.max_attempts".into(),
+            "at least 1 (the first attempt counts; 1 never retries)".into(),
+        ));
+    }
+    if !main.iter().any(|s| s.name == spec.resume) {
+        return Err(bad(
+            "retry.resume".into(),
+            format!(
+                "`{}` is not a step of the main sequence (known: {})",
+                spec.resume,
+                main.iter()
+                    .map(|s| s.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ));
+    }
+    let inner = |field: String, message: String| bad(format!("retry.{field}"), message);
+    let steps = steps(&spec.steps, held, fixed, motion, &inner)?;
+    let mut names: BTreeSet<&str> = main
+        .iter()
+        .chain(recoveries.iter().flat_map(|r| r.steps.iter()))
+        .map(|s| s.name.as_str())
+        .collect();
+    for (i, s) in steps.iter().enumerate() {
+        if !names.insert(s.name.as_str()) {
+            return Err(bad(
+                format!("retry.steps[{i}].name"),
+                format!(
+                    "step name `{}` is used twice (names are unique across the main \
+                     sequence, every recovery and the retry)",
+                    s.name
+                ),
+            ));
+        }
+        rejectable(s, &format!("retry.steps[{i}].on_reject"), bad)?;
+        if s.on_reject.recovery().is_some() {
+            return Err(bad(
+                format!("retry.steps[{i}].on_reject"),
+                "a retry's steps cannot start a recovery".into(),
+            ));
+        }
+    }
+    Ok(Retry {
+        max_attempts: spec.max_attempts,
+        resume: spec.resume.clone(),
+        steps,
+    })
 }

@@ -395,6 +395,52 @@ fn on_reject_continue_sets_an_estimate_aside_and_is_reserved() {
 }
 
 #[test]
+fn a_retry_is_checked_when_the_task_is_loaded() {
+    // The cradle's own retry, then the task without it and with others.
+    let t = load(CRADLE).unwrap();
+    let own = t.retry.as_ref().expect("the cradle retries");
+    assert_eq!((own.max_attempts, own.resume.as_str()), (2, "slide_in"));
+    assert_eq!(own.steps[0].name, "withdraw");
+    let without = &CRADLE[..CRADLE.find("\n[retry]").expect("a [retry] table")];
+    assert_eq!(load(without).unwrap().retry, None);
+    let retry = |max: &str, resume: &str, name: &str, extra: &str| {
+        format!(
+            "{without}\n[retry]\nmax_attempts = {max}\nresume = \"{resume}\"\n\n[[retry.steps]]\nname = \"{name}\"\nkind = \"lift\"\ndirection = [0.0, 0.0, -1.0]\nlength = 0.03\n{extra}"
+        )
+    };
+    let t = load(&retry("3", "put_down", "back_away", "")).unwrap();
+    let r = t.retry.as_ref().expect("a retry");
+    assert_eq!((r.max_attempts, r.resume.as_str()), (3, "put_down"));
+    assert_eq!(t.step_named("back_away"), r.steps.first());
+    let cases = [
+        (
+            retry("0", "slide_in", "withdraw", ""),
+            "retry.max_attempts",
+            "at least 1",
+        ),
+        (
+            retry("2", "slide_out", "withdraw", ""),
+            "retry.resume",
+            "not a step of the main sequence",
+        ),
+        (
+            retry("2", "slide_in", "rise", ""),
+            "retry.steps[0].name",
+            "used twice",
+        ),
+        (
+            retry("2", "slide_in", "withdraw", "on_reject = \"far_side\"\n"),
+            "retry.steps[0].on_reject",
+            "estimates nothing",
+        ),
+    ];
+    for (text, field, message) in cases {
+        let e = load(&text).unwrap_err().to_string();
+        assert!(e.contains(field) && e.contains(message), "{field}: {e}");
+    }
+}
+
+#[test]
 fn a_lift_takes_a_target_or_a_direction_and_length() {
     let t = load(CRADLE).unwrap();
     let rise = t.step_named("rise").unwrap();
