@@ -7,6 +7,7 @@ use std::path::Path;
 use touchfit::{
     control::{ModelRobot, PenaltyWall, PidGains},
     dynamics::ArmDynamics,
+    geometry::Plane,
     task::{execute, preflight, ExecEvent, ExecOptions, Feature, Task},
 };
 
@@ -30,11 +31,10 @@ fn model_robot(t: &Task) -> ModelRobot {
     robot
 }
 
-#[test]
-fn guarded_move_and_slide_recover_the_face() {
-    let t = task();
-    preflight(&t).unwrap();
-    // Truth: B turned 8 deg about the table normal and shifted 1.5 cm towards the robot.
+/// The model robot with a penalty wall at the side face where the truth puts it: B turned
+/// 8 deg about the table normal and shifted 1.5 cm towards the robot. Also the face in B's
+/// frame and in the world.
+fn robot_at_the_true_wall(t: &Task) -> (ModelRobot, Plane, Plane) {
     let x_wb_true = Translation3::new(-0.015, 0.004, 0.0)
         * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 8f64.to_radians())
         * t.x_wb_nominal;
@@ -45,7 +45,7 @@ fn guarded_move_and_slide_recover_the_face() {
     let Feature::Point(tip_a) = t.feature_a("tip").unwrap() else {
         panic!()
     };
-    let mut robot = model_robot(&t);
+    let mut robot = model_robot(t);
     robot.wall = Some(PenaltyWall {
         point_w: face_w.point.coords,
         normal_w: face_w.normal.into_inner(),
@@ -53,6 +53,14 @@ fn guarded_move_and_slide_recover_the_face() {
         damping: 200.0,
         contact_point_e: (t.x_ea * tip_a).coords,
     });
+    (robot, *face_b, face_w)
+}
+
+#[test]
+fn guarded_move_and_slide_recover_the_face() {
+    let t = task();
+    preflight(&t).unwrap();
+    let (mut robot, face_b, face_w) = robot_at_the_true_wall(&t);
     let mut ticks = 0usize;
     let ex = execute(&t, &mut robot, &ExecOptions::default(), &mut |e| {
         if let ExecEvent::Tick { .. } = e {
@@ -227,24 +235,7 @@ fn rejected_touch(
     };
     let mut t = Task::from_toml_str(&text, "wall.toml", Path::new(".")).unwrap();
     t.validation.min_stop_force_n = 1e9;
-    let x_wb_true = Translation3::new(-0.015, 0.004, 0.0)
-        * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 8f64.to_radians())
-        * t.x_wb_nominal;
-    let Feature::Plane(face_b) = t.feature_b("side_face").unwrap() else {
-        panic!()
-    };
-    let face_w = face_b.transformed(&x_wb_true);
-    let Feature::Point(tip_a) = t.feature_a("tip").unwrap() else {
-        panic!()
-    };
-    let mut robot = model_robot(&t);
-    robot.wall = Some(PenaltyWall {
-        point_w: face_w.point.coords,
-        normal_w: face_w.normal.into_inner(),
-        stiffness: 2e5,
-        damping: 200.0,
-        contact_point_e: (t.x_ea * tip_a).coords,
-    });
+    let (mut robot, _, _) = robot_at_the_true_wall(&t);
     let opts = ExecOptions {
         strategy,
         ..ExecOptions::default()

@@ -256,11 +256,7 @@ pub fn execute(
                     };
                     // Stage: recover. Plan from the recovery's prior, set aside what came before,
                     // run its steps and then the main sequence from `resume` on.
-                    let resume = task
-                        .steps
-                        .iter()
-                        .position(|s| s.name == recovery.resume)
-                        .expect("the loader checks that `resume` is a main step");
+                    let resume = main_index(task, &recovery.resume);
                     out.recoveries.push(RecoveryRecord {
                         step: step.name.clone(),
                         recovery: recovery.name.clone(),
@@ -268,6 +264,8 @@ pub fn execute(
                         superseded: std::mem::take(&mut out.updates),
                     });
                     x_wb = recovery.x_wb;
+                    // What the retry would go back to was set aside with the updates.
+                    at_resume = None;
                     sequence.truncate(index + 1);
                     sequence.extend(recovery.steps.iter());
                     sequence.extend(task.steps[resume..].iter());
@@ -298,11 +296,7 @@ pub fn execute(
         let Some(doubt) = belief.doubt else {
             break;
         };
-        let resume = task
-            .steps
-            .iter()
-            .position(|s| s.name == retry.resume)
-            .expect("the loader checks that `resume` is a main step");
+        let resume = main_index(task, &retry.resume);
         out.retries.push(RetryRecord {
             doubt,
             superseded: out.updates.split_off(kept.min(out.updates.len())),
@@ -323,6 +317,15 @@ pub fn execute(
         &end.q,
     );
     out
+}
+
+/// The index in the main sequence of the step named `name` (a recovery's or the retry's
+/// `resume`, which the loader checks is a main step).
+fn main_index(task: &Task, name: &str) -> usize {
+    task.steps
+        .iter()
+        .position(|s| s.name == name)
+        .expect("the loader checks that `resume` is a main step")
 }
 
 fn pose_is_finite(x: &Pose) -> bool {

@@ -67,19 +67,7 @@ pub(super) fn recoveries(
                 ));
             }
         }
-        let Some(resume) = main.iter().position(|s| s.name == r.resume) else {
-            return Err(bad(
-                at("resume"),
-                format!(
-                    "`{}` is not a step of the main sequence (known: {})",
-                    r.resume,
-                    main.iter()
-                        .map(|s| s.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            ));
-        };
+        let resume = main_step(main, &r.resume, &at("resume"), bad)?;
         let callers: Vec<usize> = main
             .iter()
             .enumerate()
@@ -166,19 +154,7 @@ pub(super) fn retry(
             "at least 1 (the first attempt counts; 1 never retries)".into(),
         ));
     }
-    if !main.iter().any(|s| s.name == spec.resume) {
-        return Err(bad(
-            "retry.resume".into(),
-            format!(
-                "`{}` is not a step of the main sequence (known: {})",
-                spec.resume,
-                main.iter()
-                    .map(|s| s.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        ));
-    }
+    main_step(main, &spec.resume, "retry.resume", bad)?;
     let inner = |field: String, message: String| bad(format!("retry.{field}"), message);
     let steps = steps(&spec.steps, held, fixed, motion, &inner)?;
     let mut names: BTreeSet<&str> = main
@@ -209,5 +185,21 @@ pub(super) fn retry(
         max_attempts: spec.max_attempts,
         resume: spec.resume.clone(),
         steps,
+    })
+}
+
+/// The index of the main step named `name` (a `resume`), or the error at `at` listing them.
+fn main_step(main: &[Step], name: &str, at: &str, bad: Bad<'_>) -> Result<usize, TaskError> {
+    main.iter().position(|s| s.name == name).ok_or_else(|| {
+        bad(
+            at.to_string(),
+            format!(
+                "`{name}` is not a step of the main sequence (known: {})",
+                main.iter()
+                    .map(|s| s.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        )
     })
 }
