@@ -11,6 +11,10 @@ use crate::model::ArmModel;
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::{PI, TAU};
 
+/// Index of the wrist's pitch joint (joint 6): the wrist is singular at `theta6 = 0`, where
+/// the axes of joints 5 and 7 line up.
+pub const WRIST_JOINT: usize = 5;
+
 /// Below this `sin(theta6)` the axes of joints 5 and 7 are taken as aligned (wrist
 /// singularity): only theta5 + theta7 is determined.
 const WRIST_SINGULAR: f64 = 1e-10;

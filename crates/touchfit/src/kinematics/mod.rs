@@ -13,7 +13,7 @@ pub use fk::{
     fk, fk_all, fk_frame, jacobian_from_frames, jacobian_world, jacobian_world_at, link_frames,
     manipulability, manipulability_of, Jacobian,
 };
-pub use ik::{IkSolutions, IkStructureError, WamIk};
+pub use ik::{IkSolutions, IkStructureError, WamIk, WRIST_JOINT};
 pub use search::{
     closest_ik, closest_ik_exhaustive, grasp_posture, grasp_posture_score, max_manipulability,
     ClosestIk, SearchMethod, SearchOptions,

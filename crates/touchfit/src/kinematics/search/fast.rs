@@ -300,3 +300,80 @@ pub(super) fn refine_model(ev: &mut Evaluator<'_>, grid: &Grid, max_steps: usize
 fn same_branch(a: &Sample, b: &Sample) -> bool {
     crate::math::manhattan(&a.q, &b.q) <= 100.0 * (a.t3 - b.t3).abs() + 1e-9
 }
+
+/// Below this |theta6| (rad), of the reference or of the best solution so far, the refined
+/// search also runs [`near_wrist`]: the Manhattan distance's valley in theta3 narrows there as
+/// |theta6| does, and the grid and its linear model step over it. On 3,000 seeded pairs 2 mrad
+/// a joint apart, above 0.05 rad the linear model lands at most 0.007 rad (Manhattan) farther
+/// than the known solution; under 0.02 rad, up to 0.06 rad farther, or on another branch.
+pub(super) const WRIST_NEAR: f64 = 0.05;
+
+/// Half-width (rad of theta3) of the window about the reference's theta3 that [`near_wrist`]
+/// scans, and the scan's step. Between neighbouring knots of a dense path theta3 moves by a
+/// few mrad, and up to about 0.03 rad in a re-alignment's 0.02 rad turns near the singularity
+/// (a 0.02 rad window missed one there).
+const WRIST_WINDOW: f64 = 0.05;
+const WRIST_SCAN_STEP: f64 = 5e-4;
+
+/// Golden-section steps of [`near_wrist`] inside the best scan sample's neighbourhood (the
+/// bracket shrinks to 1e-3 * 0.618^40, far below rounding of the angles).
+const WRIST_GOLDEN_STEPS: usize = 40;
+
+/// The search near the wrist singularity (`theta6 = 0`, joints 5 and 7 aligned).
+///
+/// There, at fixed theta3, joints 5 and 7 swing by up to pi as the target passes the
+/// singularity: the solution whose joint 5 stays where the reference's is lies in a theta3
+/// valley about |theta6| wide, and a path crosses the singularity smoothly (theta6 through
+/// zero, joints 5 and 7 continuous) only if every knot finds that valley. The valley is far
+/// narrower than the grid step, so: a dense scan of the window about the reference's theta3,
+/// then golden section about the best sample. Runs only when the reference's or the best
+/// solution's |theta6| is under [`WRIST_NEAR`] (there the linear model of [`refine_model`]
+/// lands up to 0.06 rad off the valley's floor even when it finds the valley); every sample
+/// goes through the evaluator, so only an improvement changes the answer. About 240 IK
+/// evaluations a knot near the singularity, against 5-10 elsewhere.
+pub(super) fn near_wrist(ev: &mut Evaluator<'_>, grid: &Grid) {
+    let wrist = crate::kinematics::WRIST_JOINT;
+    let near = |q: &crate::math::Joints| q[wrist].abs() < WRIST_NEAR;
+    if !(near(ev.reference) || ev.best.is_some_and(|b| near(&b.q))) {
+        return;
+    }
+    let t_ref = ev.reference[2];
+    let (lo, hi) = (
+        (t_ref - WRIST_WINDOW).max(grid.lo),
+        (t_ref + WRIST_WINDOW).min(grid.hi),
+    );
+    if lo >= hi {
+        return;
+    }
+    let n = ((hi - lo) / WRIST_SCAN_STEP).ceil() as usize;
+    let h = (hi - lo) / n as f64;
+    let mut best: Option<(f64, f64)> = None; // (t3, distance)
+    for k in 0..=n {
+        let t = lo + h * k as f64;
+        let d = ev.eval(t);
+        if d.is_finite() && best.is_none_or(|(_, b)| d < b) {
+            best = Some((t, d));
+        }
+    }
+    let Some((t0, _)) = best else { return };
+    let (mut a, mut b) = ((t0 - h).max(lo), (t0 + h).min(hi));
+    const G: f64 = 0.618_033_988_749_894_9;
+    let mut c = b - G * (b - a);
+    let mut d = a + G * (b - a);
+    let (mut fc, mut fd) = (ev.eval(c), ev.eval(d));
+    for _ in 0..WRIST_GOLDEN_STEPS {
+        if fc < fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - G * (b - a);
+            fc = ev.eval(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + G * (b - a);
+            fd = ev.eval(d);
+        }
+    }
+}

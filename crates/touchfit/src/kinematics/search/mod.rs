@@ -42,7 +42,10 @@ pub enum SearchMethod {
     /// [`SearchMethod::Local`], then refinement of theta3 between the neighbouring grid points
     /// by minimising the piecewise-linear model of the Manhattan distance (the joint angles
     /// interpolated linearly between evaluated points; its minimum lies at a kink where some
-    /// joint meets its reference value). The continuous counterpart of Fig. 8.
+    /// joint meets its reference value). The continuous counterpart of Fig. 8. Near the
+    /// wrist singularity (|theta6| under 0.05 rad, of the reference or of the answer so far)
+    /// also a dense scan of theta3 about the reference's and golden section: the distance's
+    /// valley there is about |theta6| wide, far narrower than the grid step.
     Refined,
     /// The local search of Fig. 6 as printed: outward from the reference's theta3 in steps
     /// of `step` (an off-grid sequence), each side stopping once the distance exceeds the
@@ -146,6 +149,7 @@ pub fn closest_ik(
         SearchMethod::Refined => {
             fast::local_on_grid(&mut ev, &grid, opts.epsilon);
             fast::refine_model(&mut ev, &grid, opts.refine_iterations);
+            fast::near_wrist(&mut ev, &grid);
         }
         SearchMethod::LocalFig6 => baselines::local_fig6(&mut ev, &grid, opts.epsilon),
         SearchMethod::RefinedFig8 => {
@@ -360,5 +364,54 @@ mod tests {
                 assert!(f6.manhattan <= near + 1e-12);
             }
         }
+    }
+
+    /// Pairs across the wrist singularity: a random in-limit configuration with |theta6|
+    /// under 0.02 rad, and the pose of it moved by a random step of up to 2 mrad per joint
+    /// that takes theta6 to the other side of zero. That moved configuration is itself a
+    /// solution 1-norm |dq| away, so the closest one is at most that far: an independent bound.
+    fn crossing_pairs(n: usize, seed: u64) -> Vec<(Pose, Joints, f64)> {
+        use rand::{Rng, SeedableRng};
+        let m = ArmModel::wam();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut out = Vec::with_capacity(n);
+        while out.len() < n {
+            let mut q = Joints::from_fn(|i, _| {
+                let (lo, hi) = (m.joint_min[i] + 0.05, m.joint_max[i] - 0.05);
+                rng.random_range(lo..hi)
+            });
+            q[crate::kinematics::WRIST_JOINT] = rng.random_range(-0.02..0.02);
+            let mut dq = Joints::from_fn(|_, _| rng.random_range(-2e-3..2e-3));
+            let w = crate::kinematics::WRIST_JOINT;
+            dq[w] = -q[w].signum() * (q[w].abs() + rng.random_range(1e-4..2e-3));
+            out.push((fk(&m, &(q + dq)), q, dq.abs().sum()));
+        }
+        out
+    }
+
+    #[test]
+    fn the_refined_search_finds_the_valley_across_the_wrist_singularity() {
+        let m = ArmModel::wam();
+        let ik = WamIk::new(&m).unwrap();
+        let opts = SearchOptions::default();
+        let mut local_jumps = 0;
+        for (x, r, bound) in crossing_pairs(60, 2026) {
+            let refined = closest_ik(&ik, &x, &r, SearchMethod::Refined, &opts).unwrap();
+            assert!(
+                refined.manhattan <= bound + 1e-6,
+                "refined {} against a known solution {bound} away",
+                refined.manhattan
+            );
+            let local = closest_ik(&ik, &x, &r, SearchMethod::Local, &opts).unwrap();
+            if local.manhattan > bound + 0.1 {
+                local_jumps += 1;
+            }
+        }
+        // The grid search steps over the valley in most of them (joints 5 and 7 swing): the
+        // case the dense scan is there for.
+        assert!(
+            local_jumps > 30,
+            "the grid search jumped in {local_jumps} of 60"
+        );
     }
 }
