@@ -283,3 +283,44 @@ fn a_rejected_estimate_marked_continue_is_set_aside_and_the_run_goes_on() {
         );
     }
 }
+
+/// A free slide across the wrist singularity (tests/data/wrist_task.toml): the goal closest
+/// to the start joints, converted backwards, starts 0.85 rad from them in joints 5 and 7, and
+/// the patch of 4.4 would swing the held part off its line. The executor converts forwards
+/// from the arm's joints instead: the commanded tool plate stays on the straight line from
+/// start to end, at its start orientation, over the whole step.
+#[test]
+fn a_slide_across_the_wrist_singularity_keeps_the_arms_branch() {
+    let t =
+        Task::from_file(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/wrist_task.toml"))
+            .unwrap();
+    preflight(&t).unwrap();
+    let mut robot = model_robot(&t);
+    let start = touchfit::kinematics::fk(&t.arm, &t.start_joints);
+    let mut planned = Vec::new();
+    let ex = execute(&t, &mut robot, &ExecOptions::default(), &mut |e| {
+        if let ExecEvent::Tick { record, .. } = e {
+            planned.push(record.q_planned);
+        }
+    });
+    assert!(ex.failure.is_none(), "{:?}", ex.failure);
+    let w = touchfit::kinematics::WRIST_JOINT;
+    let (first, last) = (planned[0], planned[planned.len() - 1]);
+    assert!(
+        first[w] > 0.5 && last[w] < 0.0,
+        "theta6 {} -> {}",
+        first[w],
+        last[w]
+    );
+    let end = touchfit::kinematics::fk(&t.arm, &last);
+    let line = end.translation.vector - start.translation.vector;
+    assert!((line.norm() - 0.179).abs() < 1e-3, "travel {}", line.norm());
+    for q in &planned {
+        let x = touchfit::kinematics::fk(&t.arm, q);
+        let p = x.translation.vector - start.translation.vector;
+        let off_line = (p - line * (p.dot(&line) / line.norm_squared())).norm();
+        assert!(off_line < 1e-3, "{off_line} m off the line at {q:?}");
+        let turn = x.rotation.angle_to(&start.rotation);
+        assert!(turn < 0.01, "{turn} rad off the start orientation at {q:?}");
+    }
+}

@@ -11,11 +11,13 @@
 //!
 //! For comparing the closest-IK searches over a whole path, [`closest_ik_chain`] walks the
 //! same way without the singularity check, and [`sample_slide_turn`] is a fixed sample path
-//! through the wrist singularity.
+//! through the wrist singularity. [`convert_path_forward`] walks the other way, from the arm's
+//! configuration, for a path whose backwards conversion lands on another branch.
 
 mod cartesian;
 mod chain;
 mod convert;
+mod forward;
 mod patch;
 mod samples;
 mod speed_bound;
@@ -28,6 +30,7 @@ pub use convert::{
     check_segment, convert_path, Conversion, ConvertOptions, Goal, SegmentFault, Singularity,
     SingularityOptions, SingularityReason,
 };
+pub use forward::convert_path_forward;
 pub use patch::{closest_knot, patch, PatchMode, Patched};
 pub use samples::{sample_slide_turn, SAMPLE_SLIDE_TURN_MID};
 pub use spline::{
@@ -103,6 +106,12 @@ pub enum PathError {
     NonFiniteJoints {
         /// Knot index.
         knot: usize,
+    },
+    /// The configuration a conversion starts from has a NaN or infinite entry.
+    #[error("start joints: joint {joint} is not finite")]
+    NonFiniteStart {
+        /// Joint number (1-based).
+        joint: usize,
     },
     /// Poses and joint knots differ in number.
     #[error("{poses} poses but {joints} joint knots")]

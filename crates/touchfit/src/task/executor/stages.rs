@@ -10,8 +10,8 @@ use crate::control::{FollowOptions, FollowReport, Phase, StopCriteria, TickRecor
 use crate::kinematics::{closest_clear_ik, fk, Clearance, WamIk};
 use crate::math::{Joints, Pose};
 use crate::path::{
-    convert_path, patch, time_knots, Conversion, ConvertOptions, Goal, JointSpline, PatchMode,
-    PathError, SingularityReason, SpeedLimits,
+    convert_path, convert_path_forward, patch, time_knots, Conversion, ConvertOptions, Goal,
+    JointSpline, PatchMode, PathError, SingularityReason, SpeedLimits,
 };
 use crate::task::plan::{plan_step, PlannedStep};
 use crate::task::{Step, StepKind, Task};
@@ -42,7 +42,7 @@ pub(super) fn convert(
     planned: &PlannedStep,
     q_now: &Joints,
 ) -> Result<Conversion, ExecFailure> {
-    let conv = convert_from(task, ik, step, planned, &Goal::Closest(*q_now))?;
+    let conv = convert_near(task, ik, step, planned, q_now)?;
     let Some(low) = too_low(task, &conv, q_now) else {
         return Ok(conv);
     };
@@ -66,6 +66,62 @@ pub(super) fn convert(
         Some(low) => Err(clearance_failure(task, step, low)),
     }
 }
+
+/// The path of `planned` converted backwards from the goal closest to `q_now` (3.2.1), or,
+/// when that conversion is singular or starts far from the arm, forwards from `q_now`.
+///
+/// The closest goal is found at the path's far end, so nothing ties its redundancy (theta3,
+/// and the split of a turn between joints 5 and 7 near the wrist singularity) to the arm's at
+/// the start: when the path crosses the wrist singularity the backwards walk can arrive on
+/// another branch, and stop there (a singular segment) or start [`PATCH_FAR`] or more away in
+/// joint space, which the patch of 4.4 would cover by a joint-space swing with A against B.
+/// The forward conversion ([`convert_path_forward`]) keeps the arm's own branch; it is used
+/// when it is complete and starts nearer than [`PATCH_FAR`]; otherwise the backwards one
+/// stands, with its failure if it had one.
+fn convert_near(
+    task: &Task,
+    ik: &WamIk,
+    step: &Step,
+    planned: &PlannedStep,
+    q_now: &Joints,
+) -> Result<Conversion, ExecFailure> {
+    let first = convert_from(task, ik, step, planned, &Goal::Closest(*q_now));
+    if first
+        .as_ref()
+        .is_ok_and(|c| patch_span(c, q_now) < PATCH_FAR)
+    {
+        return first;
+    }
+    let singular = matches!(first, Err(ExecFailure::Singular { .. }));
+    if first.is_err() && !singular {
+        return first; // out of reach or a bad path: no walk changes that
+    }
+    let forward = convert_path_forward(
+        &task.arm,
+        ik,
+        &planned.path,
+        q_now,
+        &ConvertOptions::default(),
+    );
+    match forward {
+        Ok(c) if c.is_complete() && patch_span(&c, q_now) < PATCH_FAR => Ok(c),
+        _ => first,
+    }
+}
+
+/// The largest joint change (rad) of the patch from `q_now` to the conversion's first knot.
+fn patch_span(conv: &Conversion, q_now: &Joints) -> f64 {
+    conv.joints
+        .first()
+        .map_or(f64::INFINITY, |q| (q - q_now).abs().max())
+}
+
+/// A patch (rad, the largest joint change from the arm's joints to a plan's first knot)
+/// beyond which the executor looks for a conversion that starts nearer. Along the cradle's
+/// runs the patches are under 0.13 rad (the largest, a free-space approach, 0.11); a
+/// conversion that came through the wrist singularity on the other branch starts 0.5 rad or
+/// more away in joints 5 and 7.
+const PATCH_FAR: f64 = 0.3;
 
 /// theta3 grid spacing (rad) of the search for a goal that clears the table.
 const CLEAR_GOAL_STEP: f64 = 0.01;
