@@ -210,9 +210,13 @@ fn demo_runs_and_the_fast_searches_are_never_farther() {
             .unwrap_or_else(|| panic!("no row for {method} in\n{text}"));
         let cols: Vec<&str> = row.split_whitespace().collect();
         // Evaluations over the 80 knots: 561 each for exhaustive, far fewer for the others.
+        // The refined search also scans theta3 densely within 0.05 rad of the wrist
+        // singularity, which this path follows for most of its length (about 110 a knot).
         let evals: usize = cols[1].parse().unwrap();
         if method == "exhaustive" {
             assert_eq!(evals, 80 * 561);
+        } else if method == "refined" {
+            assert!(evals * 4 <= 80 * 561, "{row}");
         } else {
             assert!(evals * 20 <= 80 * 561, "{row}");
         }
