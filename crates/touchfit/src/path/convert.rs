@@ -277,53 +277,35 @@ pub fn convert_path(
     goal: &Goal,
     opts: &ConvertOptions,
 ) -> Result<Conversion, PathError> {
-    super::positive("search step", opts.search.step)?;
+    check_walk_options(opts)?;
     super::positive("goal tolerance", opts.goal_tolerance)?;
-    if !(opts.singularity.epsilon >= 0.0 && opts.singularity.samples_per_rad.is_finite()) {
-        return Err(PathError::BadParameter {
-            name: "singularity epsilon",
-            value: opts.singularity.epsilon,
-        });
-    }
     let knots = path.knots();
     let g = knots.len() - 1;
     let x_g = &knots[g];
-    let (q_goal, mut evaluations) = goal_joints(model, ik, x_g, g, goal, opts)?;
+    let (q_goal, evaluations) = goal_joints(model, ik, x_g, g, goal, opts)?;
 
     // Walk backwards: rev[0] = Theta_G, rev[1] = Theta_{G-1}, ...
     let mut rev = vec![q_goal];
-    let mut fallbacks = 0;
     let mut singularity = None;
+    let mut walk = Walk {
+        model,
+        ik,
+        opts,
+        knots,
+        evaluations,
+        fallbacks: 0,
+    };
     for i in (1..=g).rev() {
         let q_i = rev[rev.len() - 1];
-        let x_prev = &knots[i - 1];
-        let found = super::chain::closest_with_fallback(
-            ik,
-            x_prev,
-            &q_i,
-            opts.method,
-            &opts.search,
-            &mut evaluations,
-            &mut fallbacks,
-        );
-        let Some(sol) = found else {
-            singularity = Some(Singularity {
-                between: (i - 1, i),
-                reason: SingularityReason::Unreachable,
-                fault: None,
-            });
-            break;
-        };
-        if let Some(fault) = check_segment(model, &q_i, &sol.joints, x_prev, &opts.singularity) {
-            singularity = Some(Singularity {
-                between: (i - 1, i),
-                reason: fault.reason,
-                fault: Some(fault),
-            });
-            break;
+        match walk.step((i - 1, i), false, &q_i) {
+            Ok(q) => rev.push(q),
+            Err(s) => {
+                singularity = Some(s);
+                break;
+            }
         }
-        rev.push(sol.joints);
     }
+    let (evaluations, fallbacks) = (walk.evaluations, walk.fallbacks);
     rev.reverse();
     Ok(Conversion {
         valid_from: knots.len() - rev.len(),
@@ -332,6 +314,87 @@ pub fn convert_path(
         ik_evaluations: evaluations,
         fallbacks,
     })
+}
+
+/// The options every conversion walk checks: a positive, finite search step and a usable
+/// singularity threshold.
+pub(super) fn check_walk_options(opts: &ConvertOptions) -> Result<(), PathError> {
+    super::positive("search step", opts.search.step)?;
+    if !(opts.singularity.epsilon >= 0.0 && opts.singularity.samples_per_rad.is_finite()) {
+        return Err(PathError::BadParameter {
+            name: "singularity epsilon",
+            value: opts.singularity.epsilon,
+        });
+    }
+    Ok(())
+}
+
+/// A conversion walk over a path's knots, backwards ([`convert_path`]) or forwards
+/// ([`convert_path_forward`](super::convert_path_forward)), with its IK cost so far.
+pub(super) struct Walk<'a> {
+    pub(super) model: &'a ArmModel,
+    pub(super) ik: &'a WamIk,
+    pub(super) opts: &'a ConvertOptions,
+    pub(super) knots: &'a [Pose],
+    /// Analytic IK evaluations so far.
+    pub(super) evaluations: usize,
+    /// Knots for which the configured search found nothing and the exhaustive one ran.
+    pub(super) fallbacks: usize,
+}
+
+impl Walk<'_> {
+    /// The closest solution at `knot` to `reference` (the configured search, the
+    /// exhaustive one when that finds nothing); `None` when out of reach.
+    pub(super) fn closest(&mut self, knot: usize, reference: &Joints) -> Option<Joints> {
+        super::chain::closest_with_fallback(
+            self.ik,
+            &self.knots[knot],
+            reference,
+            self.opts.method,
+            &self.opts.search,
+            &mut self.evaluations,
+            &mut self.fallbacks,
+        )
+        .map(|s| s.joints)
+    }
+
+    /// One step across the segment `between = (i - 1, i)`: the new knot is `i` when walking
+    /// `forwards`, else `i - 1`, solved closest to `q_from` (the other end's joints), and the
+    /// segment checked by [`check_segment`] from the later knot towards the earlier. A knot
+    /// out of reach or a singular segment ends the walk with its [`Singularity`].
+    pub(super) fn step(
+        &mut self,
+        between: (usize, usize),
+        forwards: bool,
+        q_from: &Joints,
+    ) -> Result<Joints, Singularity> {
+        let (earlier, later) = between;
+        let new = if forwards { later } else { earlier };
+        let q_new = self.closest(new, q_from).ok_or(Singularity {
+            between,
+            reason: SingularityReason::Unreachable,
+            fault: None,
+        })?;
+        let (q_later, q_earlier) = if forwards {
+            (&q_new, q_from)
+        } else {
+            (q_from, &q_new)
+        };
+        match check_segment(
+            self.model,
+            q_later,
+            q_earlier,
+            &self.knots[earlier],
+            &self.opts.singularity,
+        ) {
+            None => Ok(q_new),
+            Some(fault) => Err(Singularity {
+                between,
+                reason: fault.reason,
+                fault: Some(fault),
+            }),
+        }
+    }
 }
 
 /// The goal configuration `Theta_G` for the last knot `x_g` (knot `g`) and the IK

@@ -11,8 +11,9 @@
 //! through the crossing.
 
 use super::cartesian::CartesianPath;
-use super::chain::closest_with_fallback;
-use super::convert::{check_segment, Conversion, ConvertOptions, Singularity, SingularityReason};
+use super::convert::{
+    check_walk_options, Conversion, ConvertOptions, Singularity, SingularityReason, Walk,
+};
 use super::PathError;
 use crate::kinematics::WamIk;
 use crate::math::Joints;
@@ -30,7 +31,8 @@ use crate::model::ArmModel;
 /// of a forward walk is a head, and a step cannot end on a head).
 ///
 /// # Errors
-/// A search step that is not positive and finite, or a start that is not finite.
+/// A search step that is not positive and finite, an unusable singularity threshold, or a
+/// start that is not finite.
 ///
 /// # Example
 /// ```
@@ -55,51 +57,39 @@ pub fn convert_path_forward(
     start: &Joints,
     opts: &ConvertOptions,
 ) -> Result<Conversion, PathError> {
-    super::positive("search step", opts.search.step)?;
+    check_walk_options(opts)?;
     if let Some(k) = (0..start.len()).find(|&k| !start[k].is_finite()) {
         return Err(PathError::NonFiniteStart { joint: k + 1 });
     }
     let knots = path.knots();
+    let mut walk = Walk {
+        model,
+        ik,
+        opts,
+        knots,
+        evaluations: 0,
+        fallbacks: 0,
+    };
     let mut joints: Vec<Joints> = Vec::with_capacity(knots.len());
-    let mut evaluations = 0;
-    let mut fallbacks = 0;
     let mut singularity = None;
-    for (i, x) in knots.iter().enumerate() {
-        let reference = joints.last().copied().unwrap_or(*start);
-        let found = closest_with_fallback(
-            ik,
-            x,
-            &reference,
-            opts.method,
-            &opts.search,
-            &mut evaluations,
-            &mut fallbacks,
-        );
-        let Some(sol) = found else {
+    match walk.closest(0, start) {
+        Some(q) => joints.push(q),
+        None => {
             singularity = Some(Singularity {
-                between: (i.saturating_sub(1), i),
+                between: (0, 0),
                 reason: SingularityReason::Unreachable,
                 fault: None,
             });
-            break;
-        };
-        if i > 0 {
-            if let Some(fault) = check_segment(
-                model,
-                &sol.joints,
-                &reference,
-                &knots[i - 1],
-                &opts.singularity,
-            ) {
-                singularity = Some(Singularity {
-                    between: (i - 1, i),
-                    reason: fault.reason,
-                    fault: Some(fault),
-                });
-                break;
-            }
         }
-        joints.push(sol.joints);
+    }
+    for i in 1..knots.len() {
+        if singularity.is_some() {
+            break;
+        }
+        match walk.step((i - 1, i), true, &joints[i - 1]) {
+            Ok(q) => joints.push(q),
+            Err(s) => singularity = Some(s),
+        }
     }
     if singularity.is_some() {
         joints.clear();
@@ -108,8 +98,8 @@ pub fn convert_path_forward(
         valid_from: knots.len() - joints.len(),
         joints,
         singularity,
-        ik_evaluations: evaluations,
-        fallbacks,
+        ik_evaluations: walk.evaluations,
+        fallbacks: walk.fallbacks,
     })
 }
 
