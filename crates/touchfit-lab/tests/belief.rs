@@ -117,7 +117,8 @@ fn a_run_that_believes_it_failed_retries_up_to_the_task_limit() {
     let text = std::fs::read_to_string(root.join("tasks/cradle.toml")).unwrap();
     let tight = "position_tolerance = 0.004";
     assert!(text.contains(tight));
-    // The cradle's own retry replaced by one that allows three attempts.
+    // The cradle's own retry written out (three attempts), so that the test does not hang on
+    // the task file's choice.
     let text = text[..text.find("\n[retry]").expect("the cradle retries")].replacen(
         tight,
         "position_tolerance = 0.0001",

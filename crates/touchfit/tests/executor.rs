@@ -284,6 +284,90 @@ fn a_rejected_estimate_marked_continue_is_set_aside_and_the_run_goes_on() {
     }
 }
 
+/// The wall task whose guarded touch retries when its estimate is rejected: a `[retry]` that
+/// backs the tip 2 cm off the face and touches again, three attempts in all, and the touch's
+/// force check made to fail every time (a floor no stop reaches).
+fn retried_touch(strategy: touchfit::task::Strategy) -> touchfit::task::Execution {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/wall_task.toml"),
+    )
+    .unwrap();
+    let marked = "estimate = { estimator = \"contact-translation\" }";
+    let text = text.replacen(marked, &format!("{marked}\non_reject = \"retry\""), 1)
+        + r#"
+[retry]
+max_attempts = 3
+resume = "touch"
+
+[[retry.steps]]
+name = "back"
+kind = "lift"
+direction = [-1.0, 0.0, 0.0]
+length = 0.02
+"#;
+    let mut t = Task::from_toml_str(&text, "wall.toml", Path::new(".")).unwrap();
+    t.validation.min_stop_force_n = 1e9;
+    let (mut robot, _, _) = robot_at_the_true_wall(&t);
+    let opts = ExecOptions {
+        strategy,
+        ..ExecOptions::default()
+    };
+    execute(&t, &mut robot, &opts, &mut |_| {})
+}
+
+#[test]
+fn a_rejected_estimate_marked_retry_backs_off_and_tries_again_up_to_the_limit() {
+    use touchfit::task::{ExecFailure, Rejection, Strategy};
+    let ex = retried_touch(Strategy::Recovering);
+    let names: Vec<&str> = ex.steps.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(
+        names,
+        ["approach", "touch", "back", "touch", "back", "touch"],
+        "{:?}",
+        ex.failure
+    );
+    // Each retry names the rejection that started it; the third attempt's rejection, with no
+    // attempt left, ends the run as a rejection does.
+    assert_eq!(ex.retries.len(), 2);
+    for r in &ex.retries {
+        assert!(
+            r.doubt.contains("touch") && r.doubt.contains("estimate rejected"),
+            "{}",
+            r.doubt
+        );
+        assert!(r.superseded.is_empty(), "a rejected touch updated nothing");
+    }
+    let f = ex
+        .failure
+        .as_ref()
+        .expect("the last rejection ends the run");
+    assert!(
+        matches!(f, ExecFailure::Rejected { step, reason: Rejection::WeakForce { .. } } if step == "touch"),
+        "{f}"
+    );
+    assert!(ex.updates.is_empty());
+    assert!(!ex.belief.seated);
+    // Each back-off moved the tip off the face, and the touch after it reached the face
+    // again (it stopped on contact, not at the end of its path).
+    for k in [2, 4] {
+        let (back, touch) = (&ex.steps[k], &ex.steps[k + 1]);
+        assert!(back.t_end > back.t_start && touch.t_start >= back.t_end);
+        assert!(
+            matches!(
+                touch.stop,
+                touchfit::control::StopReason::PositionError { .. }
+            ),
+            "{:?}",
+            touch.stop
+        );
+    }
+    // The dissertation's strategy makes one attempt: the first rejection ends the run.
+    let one = retried_touch(Strategy::Dissertation);
+    assert!(one.retries.is_empty());
+    assert_eq!(one.steps.len(), 2);
+    assert!(matches!(one.failure, Some(ExecFailure::Rejected { .. })));
+}
+
 /// A free slide across the wrist singularity (tests/data/wrist_task.toml): the goal closest
 /// to the start joints, converted backwards, starts 0.85 rad from them in joints 5 and 7, and
 /// the patch of 4.4 would swing the held part off its line. The executor converts forwards

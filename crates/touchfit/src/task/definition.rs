@@ -255,6 +255,13 @@ pub enum OnReject {
     /// can do without, such as the floor's height read where a part is put down. The
     /// rejection is recorded ([`Execution::set_aside`](crate::task::Execution::set_aside)).
     Continue,
+    /// The estimate is set aside and the run retries (`on_reject = "retry"`, the task's
+    /// [`Retry`]): the updates from the retry's `resume` step on are set aside, its steps back
+    /// A off and the main sequence runs again from `resume`, as after a believed failure; when
+    /// no attempt is left, or under the dissertation's strategy, the run ends with the
+    /// rejection. For a step whose stop can be a snag rather than the feature it seeks, such
+    /// as a slide along a groove that halts short of the back wall.
+    Retry,
     /// The named recovery (in [`Task::recoveries`]) runs, under the recovering strategy
     /// (`on_reject = "NAME"`); under the dissertation's, the run ends.
     Recover(String),
@@ -263,6 +270,14 @@ pub enum OnReject {
 impl OnReject {
     /// The reserved `on_reject` value that sets a rejected estimate aside.
     pub const CONTINUE: &'static str = "continue";
+    /// The reserved `on_reject` value that retries (`[retry]`).
+    pub const RETRY: &'static str = "retry";
+
+    /// Whether `name` is one of the reserved values (no recovery may be named so).
+    #[must_use]
+    pub fn is_reserved(name: &str) -> bool {
+        name == Self::CONTINUE || name == Self::RETRY
+    }
 
     /// From the task file's `on_reject`.
     #[must_use]
@@ -270,6 +285,7 @@ impl OnReject {
         match field {
             None => OnReject::End,
             Some(Self::CONTINUE) => OnReject::Continue,
+            Some(Self::RETRY) => OnReject::Retry,
             Some(name) => OnReject::Recover(name.to_string()),
         }
     }
@@ -279,7 +295,7 @@ impl OnReject {
     pub fn recovery(&self) -> Option<&str> {
         match self {
             OnReject::Recover(name) => Some(name),
-            OnReject::End | OnReject::Continue => None,
+            OnReject::End | OnReject::Continue | OnReject::Retry => None,
         }
     }
 }
@@ -287,9 +303,10 @@ impl OnReject {
 /// `[retry]`: when a run has run every step and believes A is not seated (its
 /// [`Belief`](crate::task::Belief) doubts the pose), it sets aside the updates made from
 /// `resume` on, runs `steps` (backing A off) and the main sequence from `resume` on again,
-/// planned from the estimate it holds: what it learned before `resume` stays in force. At most
-/// `max_attempts` attempts in all, the first included. Only runs with estimation under the
-/// recovering strategy retry.
+/// planned from the estimate it holds: what it learned before `resume` stays in force. A main
+/// step from `resume` on with `on_reject = "retry"` ([`OnReject::Retry`]) starts a retry the
+/// same way when its estimate is rejected. At most `max_attempts` attempts in all, the first
+/// included. Only runs with estimation under the recovering strategy retry.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Retry {
     /// Attempts in all, the first included (at least 1; 1 never retries).

@@ -107,6 +107,9 @@ pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTa
         .as_ref()
         .map(|r| recovery::retry(r, &steps, &recoveries, &held, &fixed, &f.motion, bad))
         .transpose()?;
+    if retry.is_none() {
+        recovery::retry_named_without_retry(&steps, bad)?;
+    }
     Ok(LoadedTask {
         task: Task {
             name: f.name,

@@ -33,7 +33,7 @@ pub use preflight::{preflight, step_feature_distance};
 pub use records::{EstimatedDof, StepRecord, UpdateRecord};
 pub use recovery::{RecoveryRecord, RetryRecord, SetAside, Strategy};
 
-use recovery::{recovery_for, set_aside};
+use recovery::{recovery_for, retry_on_reject, set_aside};
 
 use crate::control::{JointController, JointPid, PidGains, TickRecord, TrajectoryFollower};
 use crate::dynamics::{ArmDynamics, Payload};
@@ -246,6 +246,23 @@ pub fn execute(
                             step: step.name.clone(),
                             cause: failure,
                         });
+                        index += 1;
+                        continue;
+                    }
+                    if let Some((retry, (x_wb_resume, kept))) =
+                        retry_on_reject(task, step, &failure, opts, &out.retries).zip(at_resume)
+                    {
+                        // Stage: retry, on the step's own word (`on_reject = "retry"`): its
+                        // stop was no reading of the feature; back off and go again.
+                        out.retries.push(RetryRecord {
+                            doubt: failure.to_string(),
+                            superseded: out.updates.split_off(kept.min(out.updates.len())),
+                        });
+                        x_wb = x_wb_resume;
+                        let resume = main_index(task, &retry.resume);
+                        sequence.truncate(index + 1);
+                        sequence.extend(retry.steps.iter());
+                        sequence.extend(task.steps[resume..].iter());
                         index += 1;
                         continue;
                     }

@@ -2,7 +2,7 @@
 //! recovery that ran.
 
 use super::{ExecFailure, ExecOptions, UpdateRecord};
-use crate::task::{OnReject, Recovery, Step, Task};
+use crate::task::{OnReject, Recovery, Retry, Step, Task};
 
 /// How the executor treats a rejected estimate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -73,6 +73,29 @@ pub(super) fn recovery_for<'t>(
     task.recovery(step.on_reject.recovery()?)
 }
 
+/// The task's retry, when `failure` of `step` starts one: the step says `on_reject = "retry"`,
+/// its estimate alone failed, the run estimates under the recovering strategy and an attempt
+/// is left (`done` the retries made so far).
+pub(super) fn retry_on_reject<'t>(
+    task: &'t Task,
+    step: &Step,
+    failure: &ExecFailure,
+    opts: &ExecOptions,
+    done: &[RetryRecord],
+) -> Option<&'t Retry> {
+    let rejected = matches!(
+        failure,
+        ExecFailure::Rejected { .. } | ExecFailure::Estimation { .. }
+    );
+    let retry = task.retry.as_ref()?;
+    let may = step.on_reject == OnReject::Retry
+        && rejected
+        && opts.estimation
+        && opts.strategy == Strategy::Recovering
+        && done.len() + 1 < retry.max_attempts as usize;
+    may.then_some(retry)
+}
+
 /// An estimate rejected at a step with `on_reject = "continue"`: the run went on from the
 /// estimate of B it had before the step.
 #[derive(Debug, Clone, PartialEq)]
@@ -94,11 +117,12 @@ pub(super) fn set_aside(step: &Step, failure: &ExecFailure) -> bool {
         )
 }
 
-/// A retry that ran (`[retry]`): why the attempt before it believed A was not seated, and the
-/// updates it set aside (those made from the retry's `resume` step on).
+/// A retry that ran (`[retry]`): why the attempt before it was given up (the belief doubted
+/// the seat, or a step with `on_reject = "retry"` had its estimate rejected), and the updates
+/// it set aside (those made from the retry's `resume` step on).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RetryRecord {
-    /// The belief's doubt at the end of the attempt before.
+    /// The belief's doubt at the end of the attempt before, or the rejection that ended it.
     pub doubt: String,
     /// The updates of that attempt from `resume` on, no longer in force.
     pub superseded: Vec<UpdateRecord>,

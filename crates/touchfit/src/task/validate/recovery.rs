@@ -28,13 +28,16 @@ pub(super) fn recoveries(
                 "a recovery needs a name (reports name it)".into(),
             ));
         }
-        if r.name == OnReject::CONTINUE {
+        if OnReject::is_reserved(&r.name) {
             return Err(bad(
                 at("name"),
                 format!(
-                    "`{}` is on_reject's reserved value (go on with the estimate from \
-                     before the step); name the recovery otherwise",
-                    OnReject::CONTINUE
+                    "`{}` is one of on_reject's reserved values (`{}`: go on with the \
+                     estimate from before the step; `{}`: run the task's retry); name the \
+                     recovery otherwise",
+                    r.name,
+                    OnReject::CONTINUE,
+                    OnReject::RETRY
                 ),
             ));
         }
@@ -64,6 +67,14 @@ pub(super) fn recoveries(
                 return Err(bad(
                     at(&format!("steps[{i}].on_reject")),
                     "a recovery's steps cannot start another recovery".into(),
+                ));
+            }
+            if s.on_reject == OnReject::Retry {
+                return Err(bad(
+                    at(&format!("steps[{i}].on_reject")),
+                    "a recovery's steps cannot start a retry (only main steps from the \
+                     retry's `resume` on can)"
+                        .into(),
                 ));
             }
         }
@@ -154,7 +165,20 @@ pub(super) fn retry(
             "at least 1 (the first attempt counts; 1 never retries)".into(),
         ));
     }
-    main_step(main, &spec.resume, "retry.resume", bad)?;
+    let resume = main_step(main, &spec.resume, "retry.resume", bad)?;
+    if let Some(i) = main[..resume]
+        .iter()
+        .position(|s| s.on_reject == OnReject::Retry)
+    {
+        return Err(bad(
+            format!("steps[{i}].on_reject"),
+            format!(
+                "step `{}` comes before the retry's `resume` (`{}`), so a retry would not \
+                 run it again",
+                main[i].name, spec.resume
+            ),
+        ));
+    }
     let inner = |field: String, message: String| bad(format!("retry.{field}"), message);
     let steps = steps(&spec.steps, held, fixed, motion, &inner)?;
     let mut names: BTreeSet<&str> = main
@@ -180,6 +204,12 @@ pub(super) fn retry(
                 "a retry's steps cannot start a recovery".into(),
             ));
         }
+        if s.on_reject == OnReject::Retry {
+            return Err(bad(
+                format!("retry.steps[{i}].on_reject"),
+                "a retry's steps cannot start another retry".into(),
+            ));
+        }
     }
     Ok(Retry {
         max_attempts: spec.max_attempts,
@@ -202,4 +232,19 @@ fn main_step(main: &[Step], name: &str, at: &str, bad: Bad<'_>) -> Result<usize,
             ),
         )
     })
+}
+
+/// Without a `[retry]`, no main step may say `on_reject = "retry"`.
+pub(super) fn retry_named_without_retry(main: &[Step], bad: Bad<'_>) -> Result<(), TaskError> {
+    match main.iter().position(|s| s.on_reject == OnReject::Retry) {
+        Some(i) => Err(bad(
+            format!("steps[{i}].on_reject"),
+            format!(
+                "step `{}` says `{}`, but the task has no [retry] table",
+                main[i].name,
+                OnReject::RETRY
+            ),
+        )),
+        None => Ok(()),
+    }
 }

@@ -353,7 +353,8 @@ fn on_reject_continue_sets_an_estimate_aside_and_is_reserved() {
         t.step_named("put_down").unwrap().on_reject,
         OnReject::Continue
     );
-    assert_eq!(t.step_named("slide_in").unwrap().on_reject, OnReject::End);
+    assert_eq!(t.step_named("slide_in").unwrap().on_reject, OnReject::Retry);
+    assert_eq!(t.step_named("approach").unwrap().on_reject, OnReject::End);
     assert_eq!(
         t.step_named("explore_side").unwrap().on_reject,
         OnReject::Recover("far_side".into())
@@ -387,6 +388,14 @@ fn on_reject_continue_sets_an_estimate_aside_and_is_reserved() {
             "recovery[0].name",
             "reserved",
         ),
+        (
+            // Nor is `retry`.
+            CRADLE
+                .replacen("name = \"far_side\"", "name = \"retry\"", 1)
+                .replacen("on_reject = \"far_side\"", "on_reject = \"retry\"", 1),
+            "recovery[0].name",
+            "reserved",
+        ),
     ];
     for (text, field, message) in cases {
         let e = load(&text).unwrap_err().to_string();
@@ -399,9 +408,19 @@ fn a_retry_is_checked_when_the_task_is_loaded() {
     // The cradle's own retry, then the task without it and with others.
     let t = load(CRADLE).unwrap();
     let own = t.retry.as_ref().expect("the cradle retries");
-    assert_eq!((own.max_attempts, own.resume.as_str()), (2, "slide_in"));
+    assert_eq!((own.max_attempts, own.resume.as_str()), (3, "slide_in"));
     assert_eq!(own.steps[0].name, "withdraw");
-    let without = &CRADLE[..CRADLE.find("\n[retry]").expect("a [retry] table")];
+    let retry_on_reject = "on_reject = \"retry\"\n";
+    assert!(CRADLE.contains(retry_on_reject));
+    let with_retry_on_reject = &CRADLE[..CRADLE.find("\n[retry]").expect("a [retry] table")];
+    // A step that retries on a rejection needs a retry.
+    let e = load(with_retry_on_reject).unwrap_err().to_string();
+    assert!(
+        e.contains("steps[8].on_reject") && e.contains("no [retry] table"),
+        "{e}"
+    );
+    let without = with_retry_on_reject.replacen(retry_on_reject, "", 1);
+    let without = without.as_str();
     assert_eq!(load(without).unwrap().retry, None);
     let retry = |max: &str, resume: &str, name: &str, extra: &str| {
         format!(
@@ -432,6 +451,31 @@ fn a_retry_is_checked_when_the_task_is_loaded() {
             retry("2", "slide_in", "withdraw", "on_reject = \"far_side\"\n"),
             "retry.steps[0].on_reject",
             "estimates nothing",
+        ),
+
+        (
+            // A step that retries on a rejection comes after the retry's resume.
+            format!(
+                "{}\n[retry]\nmax_attempts = 2\nresume = \"slide_in\"\n",
+                without.replacen(
+                    "name = \"put_down\"\nkind = \"insert\"",
+                    "name = \"put_down\"\nkind = \"insert\"\non_reject = \"retry\"",
+                    1
+                )
+                .replacen("on_reject = \"continue\"\n", "", 1)
+            ),
+            "steps[7].on_reject",
+            "comes before the retry's `resume`",
+        ),
+        (
+            // A recovery's steps do not retry.
+            CRADLE.replacen(
+                "estimate = { estimator = \"plane-yaw\" }\n\n[[recovery.steps]]\nname = \"back_off_far\"",
+                "estimate = { estimator = \"plane-yaw\" }\non_reject = \"retry\"\n\n[[recovery.steps]]\nname = \"back_off_far\"",
+                1,
+            ),
+            "recovery[0].steps[5].on_reject",
+            "cannot start a retry",
         ),
     ];
     for (text, field, message) in cases {
