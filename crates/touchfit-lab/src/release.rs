@@ -28,11 +28,21 @@ pub struct ReleaseOptions {
     /// How far it rises along the world's z at the same time (m). Default 2 cm, so that the
     /// hand does not drag along the top of B.
     pub withdraw_up_m: f64,
-    /// A counts as at rest below this speed of its centre of mass (m/s). Default 1 mm/s.
+    /// A counts as at rest when its origin, averaged over one window of `rest_time_s`, moved
+    /// at less than this speed from the window before (m/s). Default 1 mm/s.
     pub rest_speed_m_s: f64,
-    /// ... and below this angular speed (rad/s). Default 0.01 rad/s (0.6 deg/s).
+    /// ... and its z axis, averaged the same way, turned at less than this (rad/s). Default
+    /// 0.01 rad/s (0.6 deg/s).
     pub rest_angular_speed_rad_s: f64,
-    /// ... for this long without a break (s). Default 0.1 s (50 control periods).
+    /// The window (s). Default 0.1 s (50 control periods).
+    ///
+    /// The seat test scores A's origin and z axis only, so rest is judged on those: a turn
+    /// about A's own z axis is not motion the verdict sees. And it is judged on window means,
+    /// not on one tick's velocity: a cylinder released into the cradle's groove rocks about
+    /// its axis in rapier by a tenth of a millimetre at about 13 Hz and never damps out (its
+    /// instantaneous speeds stay at 1-8 mm/s and 0.02-0.2 rad/s for the whole wait, measured
+    /// on the cradle task's own run), while the mean pose stands still; a part that rolls,
+    /// slides or tips moves its mean.
     pub rest_time_s: f64,
     /// The longest wait for rest after the withdrawal (s); A is scored where it is then.
     /// Default 2 s (the issue's).
@@ -59,7 +69,7 @@ pub struct Settled {
     pub released_at_s: f64,
     /// Seconds from the release until A was at rest (or the wait ended).
     pub settle_s: f64,
-    /// A came to rest within the wait.
+    /// A came to rest within the wait ([`ReleaseOptions::rest_time_s`]).
     pub at_rest: bool,
     /// Largest distance of the tool plate's sensed pose from the withdrawal's plan (m).
     pub withdraw_max_error_m: f64,
@@ -153,6 +163,60 @@ fn withdraw_joints(model: &ArmModel, q0: &Joints, target: &Pose) -> Joints {
     q
 }
 
+/// Rest as the seat test sees it: A's origin and z axis averaged over consecutive windows.
+struct RestWatch {
+    window: f64,
+    max_shift_m: f64,
+    max_turn_rad: f64,
+    dt: f64,
+    /// The current window: its start, the sums of the origin and the z axis, the ticks.
+    start: Option<f64>,
+    sum_p: Vector3<f64>,
+    sum_z: Vector3<f64>,
+    n: usize,
+    /// The window before's mean origin and mean z axis.
+    before: Option<(Vector3<f64>, Vector3<f64>)>,
+}
+
+impl RestWatch {
+    fn new(opts: &ReleaseOptions, dt: f64) -> RestWatch {
+        RestWatch {
+            window: opts.rest_time_s,
+            max_shift_m: opts.rest_speed_m_s * opts.rest_time_s,
+            max_turn_rad: opts.rest_angular_speed_rad_s * opts.rest_time_s,
+            dt,
+            start: None,
+            sum_p: Vector3::zeros(),
+            sum_z: Vector3::zeros(),
+            n: 0,
+            before: None,
+        }
+    }
+
+    /// A's pose at time `t`; true when the window it closes shows A at rest.
+    fn tick(&mut self, t: f64, x_wa: &Pose) -> bool {
+        let start = *self.start.get_or_insert(t);
+        self.sum_p += x_wa.translation.vector;
+        self.sum_z += x_wa.rotation * Vector3::z();
+        self.n += 1;
+        // A window of `window` seconds holds the ticks from start to start + window - dt.
+        if t - start < self.window - 1.5 * self.dt {
+            return false;
+        }
+        let p = self.sum_p / self.n as f64;
+        let z = self.sum_z / self.n as f64;
+        let still = self.before.is_some_and(|(p0, z0)| {
+            (p - p0).norm() < self.max_shift_m && z0.angle(&z) < self.max_turn_rad
+        });
+        self.before = Some((p, z));
+        self.start = None;
+        self.sum_p = Vector3::zeros();
+        self.sum_z = Vector3::zeros();
+        self.n = 0;
+        still
+    }
+}
+
 /// Releases A, withdraws the hand and waits for A to come to rest (see [`ReleaseOptions`]).
 pub fn release_and_settle(
     task: &Task,
@@ -176,7 +240,7 @@ pub fn release_and_settle(
     let mut controller = empty_hand_controller(task);
     let mut state = start;
     let mut max_error = 0.0f64;
-    let mut rest_since: Option<f64> = None;
+    let mut rest = RestWatch::new(opts, dt);
     let mut at_rest_at: Option<f64> = None;
     let mut robot_error = None;
     let end = duration + opts.max_wait_s;
@@ -204,14 +268,13 @@ pub fn release_and_settle(
         let x_now = fk(&task.arm, &state.q);
         max_error = max_error.max((x_plan.translation.vector - x_now.translation.vector).norm());
         // Rest counts only once the hand is away.
-        let (v, w) = sim.released_velocity().expect("released above");
-        let still = v.norm() < opts.rest_speed_m_s && w.norm() < opts.rest_angular_speed_rad_s;
-        if t < duration || !still {
-            rest_since = None;
+        if t < duration {
             continue;
         }
-        let since = *rest_since.get_or_insert(t);
-        if t - since >= opts.rest_time_s - 0.5 * dt {
+        let Some(x_wa) = sim.truth().x_wa else {
+            return Err(LabError::NoHeldPart);
+        };
+        if rest.tick(t, &x_wa) {
             at_rest_at = Some(t);
             break;
         }
@@ -231,4 +294,59 @@ pub fn release_and_settle(
         robot_error,
         final_speeds: (v.norm(), w.norm()),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Translation3, UnitQuaternion};
+
+    /// Ticks of a 500 Hz watch over `seconds` of A's poses `at(t)`; the first time it finds
+    /// rest.
+    fn first_rest(at: &dyn Fn(f64) -> Pose, seconds: f64) -> Option<f64> {
+        let dt = 0.002;
+        let mut w = RestWatch::new(&ReleaseOptions::default(), dt);
+        (0..(seconds / dt).round() as usize)
+            .map(|k| k as f64 * dt)
+            .find(|&t| w.tick(t, &at(t)))
+    }
+
+    /// A cylinder's pose rocking as in the groove: its origin swinging by `amp` m across at
+    /// 13 Hz, spinning about its own axis (z) by amp / r, plus a drift of `v` m/s along x and
+    /// a tilt of `tilt` rad/s about x.
+    fn rocking(amp: f64, v: f64, tilt: f64) -> impl Fn(f64) -> Pose {
+        move |t: f64| {
+            let s = (2.0 * std::f64::consts::PI * 13.0 * t).sin();
+            Translation3::new(amp * s + v * t, 0.0, 0.0)
+                * UnitQuaternion::from_euler_angles(tilt * t, 0.0, amp * s / 0.041)
+        }
+    }
+
+    #[test]
+    fn a_rocking_part_whose_mean_pose_stands_is_at_rest_after_two_windows() {
+        // 0.1 mm of rocking and 2.4 mrad of spin about its own axis (instantaneous speeds of
+        // 8 mm/s and 0.2 rad/s: the rapier groove's): at rest when the second window closes.
+        let t = first_rest(&rocking(1e-4, 0.0, 0.0), 1.0).expect("at rest");
+        assert!((t - 0.198).abs() < 1e-9, "{t}");
+    }
+
+    #[test]
+    fn a_part_that_drifts_or_tips_is_not_at_rest() {
+        // 2 mm/s along the floor, or 0.02 rad/s of tilt, each twice the default's limit.
+        assert_eq!(first_rest(&rocking(1e-4, 2e-3, 0.0), 2.0), None);
+        assert_eq!(first_rest(&rocking(1e-4, 0.0, 0.02), 2.0), None);
+        // Half the limits: at rest.
+        assert!(first_rest(&rocking(1e-4, 5e-4, 0.0), 2.0).is_some());
+        assert!(first_rest(&rocking(1e-4, 0.0, 5e-3), 2.0).is_some());
+    }
+
+    #[test]
+    fn rest_needs_a_still_window_after_a_moving_one() {
+        // Moving at 5 mm/s until 0.5 s, then still: rest two windows later at the earliest.
+        let at = |t: f64| -> Pose {
+            Translation3::new(5e-3 * t.min(0.5), 0.0, 0.0) * UnitQuaternion::identity()
+        };
+        let t = first_rest(&at, 2.0).expect("at rest");
+        assert!(t > 0.5 && t < 0.75, "{t}");
+    }
 }
