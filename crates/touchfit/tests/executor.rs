@@ -217,10 +217,11 @@ fn a_plan_no_posture_keeps_clear_fails_before_the_arm_moves() {
 }
 
 /// The wall task with the guarded touch's estimate made to fail its force check (a floor no
-/// stop reaches), `on_reject` set to `on_reject` (or left out), B as in
+/// stop reaches), `on_reject` set to `on_reject` (or left out) and `extra` appended, B as in
 /// `guarded_move_and_slide_recover_the_face`.
 fn rejected_touch(
     on_reject: Option<&str>,
+    extra: &str,
     strategy: touchfit::task::Strategy,
 ) -> touchfit::task::Execution {
     let text = std::fs::read_to_string(
@@ -232,7 +233,7 @@ fn rejected_touch(
     let text = match on_reject {
         Some(v) => text.replacen(marked, &format!("{marked}\non_reject = \"{v}\""), 1),
         None => text,
-    };
+    } + extra;
     let mut t = Task::from_toml_str(&text, "wall.toml", Path::new(".")).unwrap();
     t.validation.min_stop_force_n = 1e9;
     let (mut robot, _, _) = robot_at_the_true_wall(&t);
@@ -247,7 +248,7 @@ fn rejected_touch(
 fn a_rejected_estimate_marked_continue_is_set_aside_and_the_run_goes_on() {
     use touchfit::task::{ExecFailure, Rejection, Strategy};
     // Without `on_reject` the rejection ends the run at the touch.
-    let ended = rejected_touch(None, Strategy::Recovering);
+    let ended = rejected_touch(None, "", Strategy::Recovering);
     let f = ended.failure.as_ref().expect("the rejection ends the run");
     assert!(
         matches!(f, ExecFailure::Rejected { step, reason: Rejection::WeakForce { .. } } if step == "touch"),
@@ -258,7 +259,7 @@ fn a_rejected_estimate_marked_continue_is_set_aside_and_the_run_goes_on() {
     // With `on_reject = "continue"` the touch's estimate is recorded as set aside, no update
     // of it is in force, and the slide runs from the nominal estimate; under either strategy.
     for strategy in Strategy::ALL {
-        let ex = rejected_touch(Some("continue"), strategy);
+        let ex = rejected_touch(Some("continue"), "", strategy);
         assert_eq!(ex.set_aside.len(), 1, "{strategy:?}");
         let s = &ex.set_aside[0];
         assert_eq!(s.step, "touch");
@@ -284,17 +285,9 @@ fn a_rejected_estimate_marked_continue_is_set_aside_and_the_run_goes_on() {
     }
 }
 
-/// The wall task whose guarded touch retries when its estimate is rejected: a `[retry]` that
-/// backs the tip 2 cm off the face and touches again, three attempts in all, and the touch's
-/// force check made to fail every time (a floor no stop reaches).
-fn retried_touch(strategy: touchfit::task::Strategy) -> touchfit::task::Execution {
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/wall_task.toml"),
-    )
-    .unwrap();
-    let marked = "estimate = { estimator = \"contact-translation\" }";
-    let text = text.replacen(marked, &format!("{marked}\non_reject = \"retry\""), 1)
-        + r#"
+/// A `[retry]` for the wall task: back the tip 2 cm off the face and touch again, three
+/// attempts in all.
+const WALL_RETRY: &str = r#"
 [retry]
 max_attempts = 3
 resume = "touch"
@@ -305,20 +298,12 @@ kind = "lift"
 direction = [-1.0, 0.0, 0.0]
 length = 0.02
 "#;
-    let mut t = Task::from_toml_str(&text, "wall.toml", Path::new(".")).unwrap();
-    t.validation.min_stop_force_n = 1e9;
-    let (mut robot, _, _) = robot_at_the_true_wall(&t);
-    let opts = ExecOptions {
-        strategy,
-        ..ExecOptions::default()
-    };
-    execute(&t, &mut robot, &opts, &mut |_| {})
-}
 
 #[test]
 fn a_rejected_estimate_marked_retry_backs_off_and_tries_again_up_to_the_limit() {
     use touchfit::task::{ExecFailure, Rejection, Strategy};
-    let ex = retried_touch(Strategy::Recovering);
+    // Every touch's estimate fails its force check, so each attempt is rejected.
+    let ex = rejected_touch(Some("retry"), WALL_RETRY, Strategy::Recovering);
     let names: Vec<&str> = ex.steps.iter().map(|s| s.name.as_str()).collect();
     assert_eq!(
         names,
@@ -362,7 +347,7 @@ fn a_rejected_estimate_marked_retry_backs_off_and_tries_again_up_to_the_limit() 
         );
     }
     // The dissertation's strategy makes one attempt: the first rejection ends the run.
-    let one = retried_touch(Strategy::Dissertation);
+    let one = rejected_touch(Some("retry"), WALL_RETRY, Strategy::Dissertation);
     assert!(one.retries.is_empty());
     assert_eq!(one.steps.len(), 2);
     assert!(matches!(one.failure, Some(ExecFailure::Rejected { .. })));

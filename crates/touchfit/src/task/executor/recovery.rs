@@ -63,11 +63,7 @@ pub(super) fn recovery_for<'t>(
     opts: &ExecOptions,
     done: &[RecoveryRecord],
 ) -> Option<&'t Recovery> {
-    let rejected = matches!(
-        failure,
-        ExecFailure::Rejected { .. } | ExecFailure::Estimation { .. }
-    );
-    if opts.strategy != Strategy::Recovering || !rejected || !done.is_empty() {
+    if opts.strategy != Strategy::Recovering || !estimate_failed(failure) || !done.is_empty() {
         return None;
     }
     task.recovery(step.on_reject.recovery()?)
@@ -83,13 +79,9 @@ pub(super) fn retry_on_reject<'t>(
     opts: &ExecOptions,
     done: &[RetryRecord],
 ) -> Option<&'t Retry> {
-    let rejected = matches!(
-        failure,
-        ExecFailure::Rejected { .. } | ExecFailure::Estimation { .. }
-    );
     let retry = task.retry.as_ref()?;
     let may = step.on_reject == OnReject::Retry
-        && rejected
+        && estimate_failed(failure)
         && opts.estimation
         && opts.strategy == Strategy::Recovering
         && done.len() + 1 < retry.max_attempts as usize;
@@ -110,11 +102,16 @@ pub struct SetAside {
 /// starting a recovery: the step says `on_reject = "continue"` and its estimate alone failed
 /// (rejected or not computable), under either strategy, since the run's sequence is the same.
 pub(super) fn set_aside(step: &Step, failure: &ExecFailure) -> bool {
-    step.on_reject == OnReject::Continue
-        && matches!(
-            failure,
-            ExecFailure::Rejected { .. } | ExecFailure::Estimation { .. }
-        )
+    step.on_reject == OnReject::Continue && estimate_failed(failure)
+}
+
+/// Whether `failure` is the step's estimate alone (rejected, or not computable): what a
+/// step's `on_reject` answers.
+fn estimate_failed(failure: &ExecFailure) -> bool {
+    matches!(
+        failure,
+        ExecFailure::Rejected { .. } | ExecFailure::Estimation { .. }
+    )
 }
 
 /// A retry that ran (`[retry]`): why the attempt before it was given up (the belief doubted
