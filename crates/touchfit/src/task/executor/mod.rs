@@ -33,7 +33,7 @@ pub use preflight::{preflight, step_feature_distance};
 pub use records::{EstimatedDof, StepRecord, UpdateRecord};
 pub use recovery::{RecoveryRecord, RetryRecord, SetAside, Strategy};
 
-use recovery::{recovery_for, retry_on_reject, set_aside};
+use recovery::{recovery_for, retry_left, retry_on_reject, set_aside};
 
 use crate::control::{JointController, JointPid, PidGains, TickRecord, TrajectoryFollower};
 use crate::dynamics::{ArmDynamics, Payload};
@@ -41,7 +41,7 @@ use crate::kinematics::WamIk;
 use crate::math::Pose;
 use crate::path::PatchMode;
 use crate::robot::Robot;
-use crate::task::{EstimatorKind, Step, Task};
+use crate::task::{EstimatorKind, Retry, Step, Task};
 use nalgebra::{Point3, Vector3};
 
 /// How to execute.
@@ -254,15 +254,16 @@ pub fn execute(
                     {
                         // Stage: retry, on the step's own word (`on_reject = "retry"`): its
                         // stop was no reading of the feature; back off and go again.
-                        out.retries.push(RetryRecord {
-                            doubt: failure.to_string(),
-                            superseded: out.updates.split_off(kept.min(out.updates.len())),
-                        });
-                        x_wb = x_wb_resume;
-                        let resume = main_index(task, &retry.resume);
                         sequence.truncate(index + 1);
-                        sequence.extend(retry.steps.iter());
-                        sequence.extend(task.steps[resume..].iter());
+                        start_retry(
+                            task,
+                            retry,
+                            failure.to_string(),
+                            kept,
+                            &mut out,
+                            &mut sequence,
+                        );
+                        x_wb = x_wb_resume;
                         index += 1;
                         continue;
                     }
@@ -292,20 +293,13 @@ pub fn execute(
         }
         // Stage: retry. Every step ran and the run believes A is not seated: set aside what was
         // estimated from `resume` on, back off and run the sequence from `resume` again.
-        let Some(retry) = task.retry.as_ref() else {
+        let Some(retry) = retry_left(task, opts, &out.retries) else {
             break;
         };
         let Some((x_wb_resume, kept)) = at_resume else {
             break;
         };
-        // Only a run that estimates retries, under the recovering strategy: without
-        // estimation it has learned nothing to retry with, and the dissertation's runs made
-        // one attempt.
-        let may_retry = opts.estimation && opts.strategy == Strategy::Recovering;
-        if !may_retry
-            || out.failure.is_some()
-            || out.retries.len() + 1 >= retry.max_attempts as usize
-        {
+        if out.failure.is_some() {
             break;
         }
         let q = ctx.robot.state().q;
@@ -313,14 +307,8 @@ pub fn execute(
         let Some(doubt) = belief.doubt else {
             break;
         };
-        let resume = main_index(task, &retry.resume);
-        out.retries.push(RetryRecord {
-            doubt,
-            superseded: out.updates.split_off(kept.min(out.updates.len())),
-        });
+        start_retry(task, retry, doubt, kept, &mut out, &mut sequence);
         x_wb = x_wb_resume;
-        sequence.extend(retry.steps.iter());
-        sequence.extend(task.steps[resume..].iter());
     }
     out.x_wb_final = x_wb;
     let end = ctx.robot.state();
@@ -338,6 +326,25 @@ pub fn execute(
 
 /// The index in the main sequence of the step named `name` (a recovery's or the retry's
 /// `resume`, which the loader checks is a main step).
+/// Starts a retry for `cause`: records it with the updates from the `kept`-th on (those made
+/// from the retry's `resume` step on), which it sets aside, and appends the retry's steps and
+/// the main sequence from `resume` to `sequence`.
+fn start_retry<'t>(
+    task: &'t Task,
+    retry: &'t Retry,
+    cause: String,
+    kept: usize,
+    out: &mut Execution,
+    sequence: &mut Vec<&'t Step>,
+) {
+    out.retries.push(RetryRecord {
+        doubt: cause,
+        superseded: out.updates.split_off(kept.min(out.updates.len())),
+    });
+    sequence.extend(retry.steps.iter());
+    sequence.extend(task.steps[main_index(task, &retry.resume)..].iter());
+}
+
 fn main_index(task: &Task, name: &str) -> usize {
     task.steps
         .iter()

@@ -69,9 +69,24 @@ pub(super) fn recovery_for<'t>(
     task.recovery(step.on_reject.recovery()?)
 }
 
+/// The task's retry, when the run may make another attempt: it estimates, under the
+/// recovering strategy (without estimation it has learned nothing to retry with, and the
+/// dissertation's runs made one attempt), and an attempt is left (`done` the retries made so
+/// far).
+pub(super) fn retry_left<'t>(
+    task: &'t Task,
+    opts: &ExecOptions,
+    done: &[RetryRecord],
+) -> Option<&'t Retry> {
+    let retry = task.retry.as_ref()?;
+    let may = opts.estimation
+        && opts.strategy == Strategy::Recovering
+        && done.len() + 1 < retry.max_attempts as usize;
+    may.then_some(retry)
+}
+
 /// The task's retry, when `failure` of `step` starts one: the step says `on_reject = "retry"`,
-/// its estimate alone failed, the run estimates under the recovering strategy and an attempt
-/// is left (`done` the retries made so far).
+/// its estimate alone failed and [`retry_left`] allows another attempt.
 pub(super) fn retry_on_reject<'t>(
     task: &'t Task,
     step: &Step,
@@ -79,13 +94,10 @@ pub(super) fn retry_on_reject<'t>(
     opts: &ExecOptions,
     done: &[RetryRecord],
 ) -> Option<&'t Retry> {
-    let retry = task.retry.as_ref()?;
-    let may = step.on_reject == OnReject::Retry
-        && estimate_failed(failure)
-        && opts.estimation
-        && opts.strategy == Strategy::Recovering
-        && done.len() + 1 < retry.max_attempts as usize;
-    may.then_some(retry)
+    if step.on_reject != OnReject::Retry || !estimate_failed(failure) {
+        return None;
+    }
+    retry_left(task, opts, done)
 }
 
 /// An estimate rejected at a step with `on_reject = "continue"`: the run went on from the
