@@ -162,16 +162,17 @@ pub struct EstimateReport {
 /// One recovery in report.json.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RecoveryReport {
-    /// The step whose estimate was rejected.
+    /// The step whose estimate was rejected, or that jammed.
     pub step: String,
     /// The recovery run.
     pub recovery: String,
-    /// Why the step's estimate was not used, for people.
+    /// Why the step's estimate was not used, or the jam, for people.
     pub cause: String,
-    /// The check that rejected it (sigma, lean, ...), or `estimation` when the estimator
-    /// found nothing usable.
+    /// The check that rejected it (sigma, lean, ...), `estimation` when the estimator found
+    /// nothing usable, or `jammed-insertion`.
     pub cause_kind: &'static str,
-    /// The updates made before the rejection, set aside.
+    /// The updates made before the failure, set aside (none when the recovery shifts the
+    /// estimate in force).
     pub superseded: Vec<EstimateReport>,
 }
 

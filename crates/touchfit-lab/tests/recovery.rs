@@ -1,6 +1,8 @@
 //! Issue 13: a run whose side-face exploration is rejected because B is turned towards A's
 //! side (the side, not the rim, would touch the face's edge) recovers by exploring the far
-//! face, and seats; the dissertation's strategy, without recoveries, does not.
+//! face, and seats; a run whose put-down lands on the back wall's top recovers by taking B
+//! nearer along the groove, and seats; the dissertation's strategy, without recoveries, does
+//! neither.
 
 use nalgebra::{UnitQuaternion, Vector3};
 use std::path::Path;
@@ -53,4 +55,70 @@ fn a_rejected_side_face_estimate_is_recovered_on_the_far_face() {
     assert!(d.execution.recoveries.is_empty());
     assert!(!d.seated || d.execution.belief.seated);
     assert!(!d.execution.belief.seated || d.seated, "false claim");
+}
+
+#[test]
+fn a_put_down_jammed_on_the_back_walls_top_is_recovered_along_the_groove() {
+    use touchfit::task::Fault;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let l = LoadedTask::from_file(root.join("tasks/cradle.toml")).unwrap();
+    let (task, truth) = (l.task, l.truth.unwrap());
+    // B turned -27.1 deg and shifted 4.3 cm / 5.2 cm (trial 117 of the sweep with seed 11):
+    // the side face's estimate leaves B's place along the groove 9 cm off, and over_slot puts
+    // A's bottom 1 cm past the back wall's front face.
+    let mut x_wb = task.x_wb_nominal;
+    x_wb.rotation = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -27.1307f64.to_radians())
+        * x_wb.rotation;
+    x_wb.translation.vector += Vector3::new(0.04322, 0.05152, 0.0);
+    let go = |strategy| {
+        run(
+            &task,
+            &truth,
+            &RunOptions {
+                estimation: true,
+                seed: 6290665511729908493,
+                x_wb_true: Some(x_wb),
+                plant: PlantProfile::realistic(),
+                strategy,
+                ..RunOptions::default()
+            },
+        )
+        .unwrap()
+    };
+    let jam = |f: &ExecFailure| match f {
+        ExecFailure::Fault {
+            step,
+            fault: Fault::Jammed { short_m, .. },
+            ..
+        } if step == "put_down" => Some(*short_m),
+        _ => None,
+    };
+    // Without recoveries the put-down stops on the wall's top, about a groove radius (41 mm)
+    // short of the floor, and the run ends there believing A is not seated.
+    let d = go(Strategy::Dissertation);
+    let f = d.execution.failure.as_ref().expect("the put-down jams");
+    let short = jam(f).unwrap_or_else(|| panic!("{f}"));
+    assert!((0.035..0.05).contains(&short), "{short}");
+    assert!(!d.seated && !d.execution.belief.seated);
+    // Recovering: lifted off, B's estimate moved 3 cm along the groove, put down into the
+    // groove, slid in: seated, and the run believes it.
+    let o = go(Strategy::Recovering);
+    let e = &o.execution;
+    assert_eq!(e.recoveries.len(), 1, "{:?}", o.failure);
+    let r = &e.recoveries[0];
+    assert_eq!(
+        (r.step.as_str(), r.recovery.as_str()),
+        ("put_down", "back_along_groove")
+    );
+    assert!(jam(&r.cause).is_some(), "{}", r.cause);
+    assert!(r.superseded.is_empty(), "the side face's estimate stays");
+    assert!(e.updates.iter().any(|u| u.step == "explore_side"));
+    let names: Vec<&str> = e.steps.iter().map(|s| s.name.as_str()).collect();
+    let jammed_at = names.iter().position(|n| *n == "put_down").unwrap();
+    assert_eq!(
+        &names[jammed_at..jammed_at + 4],
+        ["put_down", "lift_off", "over_slot", "put_down"]
+    );
+    assert!(o.seated, "{:?}", o.failure);
+    assert!(e.belief.seated, "{:?}", e.belief);
 }

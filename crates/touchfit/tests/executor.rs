@@ -393,3 +393,130 @@ fn a_slide_across_the_wrist_singularity_keeps_the_arms_branch() {
         assert!(turn < 0.01, "{turn} rad off the start orientation at {q:?}");
     }
 }
+
+/// The wall task with a press into a plane 3 cm behind the side face (`inner`, which the
+/// face keeps the tip from reaching: a jam) after the slide and a step back off the face;
+/// the press names the recovery `along` for a jam, which lifts the tip off, shifts the
+/// estimate 2 cm along the face and goes back to the step back.
+const WALL_JAM: &str = r#"
+[[steps]]
+name = "back"
+kind = "lift"
+direction = [-1.0, 0.0, 0.0]
+length = 0.02
+
+[[steps]]
+name = "press"
+kind = "insert"
+direction = [1.0, 0.0, 0.0]
+feature_a = "tip"
+feature_b = "inner"
+overshoot = 0.01
+speed_scale = 0.5
+on_jam = "along"
+
+[[recovery]]
+name = "along"
+description = "the face is further along than estimated"
+shift = { translation = [0.0, 0.0, 0.02], rotation = [0.0, 0.0, 0.0] }
+resume = "back"
+
+[[recovery.steps]]
+name = "off"
+kind = "lift"
+direction = [-1.0, 0.0, 0.0]
+length = 0.01
+"#;
+
+#[test]
+fn a_jam_naming_a_recovery_shifts_the_estimate_once_and_keeps_what_was_learned() {
+    use touchfit::task::{ExecFailure, Fault, Strategy};
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/wall_task.toml"),
+    )
+    .unwrap();
+    let features = "[static.features]\n";
+    assert!(text.contains(features));
+    let text = text.replacen(
+        features,
+        &format!(
+            "{features}inner = {{ kind = \"plane\", point = [-0.035, 0.055, 0.0], normal = [-1.0, 0.0, 0.0] }}\n"
+        ),
+        1,
+    ) + WALL_JAM;
+    let t = Task::from_toml_str(&text, "wall-jam.toml", Path::new(".")).unwrap();
+    let run = |t: &Task, strategy| {
+        let (mut robot, _, _) = robot_at_the_true_wall(t);
+        let opts = ExecOptions {
+            strategy,
+            ..ExecOptions::default()
+        };
+        execute(t, &mut robot, &opts, &mut |_| {})
+    };
+    let go = |strategy| run(&t, strategy);
+    let jam_of = |f: &Option<ExecFailure>| match f {
+        Some(ExecFailure::Fault {
+            step,
+            fault: Fault::Jammed {
+                feature, short_m, ..
+            },
+            ..
+        }) if step == "press" => {
+            assert_eq!(feature, "inner");
+            *short_m
+        }
+        other => panic!("expected the press to jam: {other:?}"),
+    };
+    // The dissertation's strategy: the jam ends the run.
+    let one = go(Strategy::Dissertation);
+    let names: Vec<&str> = one.steps.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(names, ["approach", "touch", "explore", "back", "press"]);
+    let short = jam_of(&one.failure);
+    // The face stops the tip about 3 cm short of `inner` (the estimate places both).
+    assert!((0.02..0.04).contains(&short), "{short}");
+    assert!(one.recoveries.is_empty());
+    // Recovering: the jam starts `along` once; the second jam, with the recovery spent,
+    // ends the run.
+    let ex = go(Strategy::Recovering);
+    let names: Vec<&str> = ex.steps.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(
+        names,
+        ["approach", "touch", "explore", "back", "press", "off", "back", "press"],
+        "{:?}",
+        ex.failure
+    );
+    jam_of(&ex.failure);
+    assert_eq!(ex.recoveries.len(), 1);
+    let r = &ex.recoveries[0];
+    assert_eq!((r.step.as_str(), r.recovery.as_str()), ("press", "along"));
+    jam_of(&Some(r.cause.clone()));
+    // A shift keeps the updates of the touch and the slide, and the estimate at the end is
+    // the slide's moved 2 cm along B's z.
+    assert!(r.superseded.is_empty());
+    let steps: Vec<&str> = ex.updates.iter().map(|u| u.step.as_str()).collect();
+    assert_eq!(steps, ["touch", "explore"]);
+    let slid = ex.updates[1].x_wb;
+    let expected = slid * nalgebra::Translation3::new(0.0, 0.0, 0.02);
+    assert!(
+        (ex.x_wb_final.translation.vector - expected.translation.vector).norm() < 1e-12,
+        "{:?}",
+        ex.x_wb_final
+    );
+    assert!(ex.x_wb_final.rotation.angle_to(&slid.rotation) < 1e-12);
+    // The updates and the estimate in force are the same under both strategies up to the
+    // jam: the run was the same until then.
+    let estimates = |e: &touchfit::task::Execution| -> Vec<_> {
+        e.updates.iter().map(|u| (u.step.clone(), u.x_wb)).collect()
+    };
+    assert_eq!(estimates(&one), estimates(&ex));
+    assert!(!ex.belief.seated);
+    // A recovery for jams from 5 cm short on is no answer to one 3 cm short: the run ends.
+    let shift = "resume = \"back\"";
+    assert!(text.contains(shift));
+    let deeper = text.replacen(shift, &format!("{shift}\njam_min_short_m = 0.05"), 1);
+    let t = Task::from_toml_str(&deeper, "wall-jam.toml", Path::new(".")).unwrap();
+    let ended = run(&t, Strategy::Recovering);
+    assert!(ended.recoveries.is_empty());
+    assert_eq!(ended.steps.len(), 5);
+    assert!((jam_of(&ended.failure) - short).abs() < 1e-9);
+}

@@ -179,8 +179,13 @@ pub fn run(a: &RunArgs) -> Result<()> {
         println!("  failure: {f}");
     }
     for rec in &r.recoveries {
+        let what = if rec.cause_kind == "jammed-insertion" {
+            "jammed"
+        } else {
+            "had its estimate rejected"
+        };
         println!(
-            "  recovered: `{}`'s estimate was not used ({}), so the run took recovery `{}`: {}",
+            "  recovered: `{}` {what} ({}), so the run took recovery `{}`: {}",
             rec.step, rec.cause_kind, rec.recovery, rec.cause
         );
     }

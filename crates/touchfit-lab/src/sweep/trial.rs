@@ -127,7 +127,8 @@ pub struct TrialRow {
     /// Without estimation: the run believes A is seated.
     #[serde(default)]
     pub believed_nominal: bool,
-    /// With estimation: the recovery that ran after a rejected estimate (empty: none).
+    /// With estimation: the recoveries that ran (after a rejected estimate or a jam), in order,
+    /// joined with `;` (empty: none).
     #[serde(default)]
     pub recovery_estimation: String,
     // Six-DOF draws and errors (columns added after the recovery; older sweeps read them as
@@ -398,9 +399,10 @@ pub fn run_trial_on(
         recovery_estimation: e
             .execution
             .recoveries
-            .first()
-            .map(|r| r.recovery.clone())
-            .unwrap_or_default(),
+            .iter()
+            .map(|r| r.recovery.as_str())
+            .collect::<Vec<_>>()
+            .join(";"),
         dz_m: d.dz,
         tilt_x_deg: d.tilt[0].to_degrees(),
         tilt_y_deg: d.tilt[1].to_degrees(),

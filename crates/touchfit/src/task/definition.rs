@@ -242,6 +242,22 @@ pub struct Step {
     pub mesh_dofs: Vec<PoseDof>,
     /// What a rejected estimate of this step (or one its estimator could not make) leads to.
     pub on_reject: OnReject,
+    /// The recovery a jam of this step starts (`on_jam = "NAME"`, only on a step the monitor
+    /// judges for jams: an `insert`, or a `slide_to_stop` without an estimator), under the
+    /// recovering strategy; `None`, or under the dissertation's strategy, the jam ends the run.
+    pub on_jam: Option<String>,
+}
+
+impl Step {
+    /// Whether the fault monitor judges this step's stop for a jam (stopped short of its
+    /// feature of B, which the model places): an `insert`, or a `slide_to_stop` without an
+    /// estimator (one that estimates is the move that locates its feature, so its stop is no
+    /// jam).
+    #[must_use]
+    pub fn judged_for_jams(&self) -> bool {
+        self.kind == StepKind::Insert
+            || (self.kind == StepKind::SlideToStop && self.estimator.is_none())
+    }
 }
 
 /// What a step's rejected estimate leads to (`on_reject` in the task file).
@@ -318,22 +334,55 @@ pub struct Retry {
     pub steps: Vec<Step>,
 }
 
-/// `[[recovery]]`: another way to explore, run when a step that names it in `on_reject`
-/// has its estimate rejected. The recovery plans from its own prior estimate of B (what the
-/// rejection implies about where B stands), drops the updates made so far, runs its steps
-/// and then continues the main sequence at `resume`.
+/// `[[recovery]]`: another way to go on, run when a step that names it in `on_reject` has
+/// its estimate rejected, or one that names it in `on_jam` jams. The recovery plans from
+/// what the failure implies about where B stands ([`RecoveryPrior`]), runs its steps and then
+/// continues the main sequence at `resume`. Each recovery runs at most once in a run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recovery {
     /// Name, unique among the recoveries.
     pub name: String,
-    /// Why this recovery suits the rejection, for reports and readers.
+    /// Why this recovery suits the failure, for reports and readers.
     pub description: String,
     /// The estimate of x_wb the recovery's steps are planned from.
-    pub x_wb: Pose,
+    pub prior: RecoveryPrior,
+    /// A jam starts the recovery only when it stopped at least this far short of its feature
+    /// (m; `jam_min_short_m`, default 0): the stop's height tells which face A landed on, and
+    /// a recovery suits one landing and not the others.
+    pub jam_min_short_m: f64,
     /// The step of the main sequence that follows the recovery.
     pub resume: String,
     /// The recovery's steps, in order; their names are unique across the whole task.
     pub steps: Vec<Step>,
+}
+
+/// Where a recovery takes B to stand.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RecoveryPrior {
+    /// A new prior estimate of x_wb (`x_wb`): the updates made so far are set aside (a
+    /// rejected exploration says the run's picture of B was wrong from the start).
+    Replace(Pose),
+    /// A correction of the estimate in force, in B's frame (`shift`): x_wb becomes
+    /// `x_wb * shift`, and the updates made so far stay (a jam says where A landed on B, not
+    /// that what the run measured before was wrong).
+    Shift(Pose),
+}
+
+impl RecoveryPrior {
+    /// The estimate the recovery plans from, given the one in force.
+    #[must_use]
+    pub fn apply(&self, x_wb: &Pose) -> Pose {
+        match self {
+            RecoveryPrior::Replace(x) => *x,
+            RecoveryPrior::Shift(shift) => x_wb * shift,
+        }
+    }
+
+    /// Whether the updates made so far are set aside.
+    #[must_use]
+    pub fn replaces(&self) -> bool {
+        matches!(self, RecoveryPrior::Replace(_))
+    }
 }
 
 /// A validated task: everything the planner, the executor and the estimators may know.

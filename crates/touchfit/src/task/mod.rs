@@ -15,8 +15,8 @@ mod validate;
 
 pub use calibration::Calibration;
 pub use definition::{
-    AssemblyGoal, Feature, LoadedTask, Monitor, OnReject, Part, Recovery, Retry, SeatTolerances,
-    Step, Task, Validation,
+    AssemblyGoal, Feature, LoadedTask, Monitor, OnReject, Part, Recovery, RecoveryPrior, Retry,
+    SeatTolerances, Step, Task, Validation,
 };
 pub use error::TaskError;
 pub use executor::{

@@ -436,6 +436,8 @@ pub(super) struct StepSpecFile {
     pub(super) estimate: Option<EstimateSpecFile>,
     #[serde(default)]
     pub(super) on_reject: Option<String>,
+    #[serde(default)]
+    pub(super) on_jam: Option<String>,
 }
 
 /// `[[recovery]]`: see `Recovery`.
@@ -445,7 +447,12 @@ pub(super) struct RecoverySpecFile {
     pub(super) name: String,
     #[serde(default)]
     pub(super) description: String,
-    pub(super) x_wb: PoseSpec,
+    #[serde(default)]
+    pub(super) x_wb: Option<PoseSpec>,
+    #[serde(default)]
+    pub(super) shift: Option<PoseSpec>,
+    #[serde(default)]
+    pub(super) jam_min_short_m: Option<f64>,
     pub(super) resume: String,
     pub(super) steps: Vec<StepSpecFile>,
 }

@@ -95,11 +95,14 @@ pub(super) fn validate(f: TaskFile, origin: &str, dir: &Path) -> Result<LoadedTa
     let steps = steps(&f.steps, &held, &fixed, &f.motion, bad)?;
     let recoveries = recovery::recoveries(
         &f.recovery,
-        &steps,
-        &held,
-        &fixed,
-        &f.motion,
-        f.table.height,
+        &recovery::RecoveryContext {
+            main: &steps,
+            held: &held,
+            fixed: &fixed,
+            motion: &f.motion,
+            table_height: f.table.height,
+            x_wb_nominal: &x_wb_nominal,
+        },
         bad,
     )?;
     let retry = f

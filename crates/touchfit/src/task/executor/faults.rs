@@ -240,9 +240,7 @@ pub(super) fn at_end(
     // against the estimate before its own update, which it is there to refine: a cylinder
     // put down on B's top instead of into the groove is a jam whether or not the step then
     // reads the floor's height.
-    let judged = step.kind == StepKind::Insert
-        || (step.kind == StepKind::SlideToStop && step.estimator.is_none());
-    if !(judged && guard && informed) {
+    if !(step.judged_for_jams() && guard && informed) {
         return None;
     }
     let short_m = stop_distance(task, step, x_wb, &report.final_state.q)?;

@@ -83,7 +83,7 @@ pub struct Execution {
     /// Updates of x_wb in force at the end, in order (a recovery sets aside the ones before
     /// it: see [`Execution::recoveries`]).
     pub updates: Vec<UpdateRecord>,
-    /// Recoveries that ran (at most one).
+    /// Recoveries that ran, in order (each at most once).
     pub recoveries: Vec<RecoveryRecord>,
     /// Estimates rejected at steps with `on_reject = "continue"`, in order: the run went on
     /// from the estimate it had before each.
@@ -272,16 +272,22 @@ pub fn execute(
                         out.failure = Some(failure);
                         break;
                     };
-                    // Stage: recover. Plan from the recovery's prior, set aside what came before,
-                    // run its steps and then the main sequence from `resume` on.
+                    // Stage: recover. Plan from the recovery's prior (a new estimate, what came
+                    // before set aside, or the one in force shifted), run its steps and then the
+                    // main sequence from `resume` on.
                     let resume = main_index(task, &recovery.resume);
+                    let superseded = if recovery.prior.replaces() {
+                        std::mem::take(&mut out.updates)
+                    } else {
+                        Vec::new()
+                    };
                     out.recoveries.push(RecoveryRecord {
                         step: step.name.clone(),
                         recovery: recovery.name.clone(),
                         cause: failure,
-                        superseded: std::mem::take(&mut out.updates),
+                        superseded,
                     });
-                    x_wb = recovery.x_wb;
+                    x_wb = recovery.prior.apply(&x_wb);
                     // What the retry would go back to was set aside with the updates.
                     at_resume = None;
                     sequence.truncate(index + 1);

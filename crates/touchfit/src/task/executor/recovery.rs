@@ -11,7 +11,7 @@ pub enum Strategy {
     /// of the rim's lean (the dissertation's sequence slid with leans down to a few degrees).
     Dissertation,
     /// A rejected estimate (the lean checked too) starts the step's recovery, if it names
-    /// one: at most one recovery per run.
+    /// one, and so does a jam (`on_jam`): each recovery at most once in a run.
     #[default]
     Recovering,
 }
@@ -40,22 +40,25 @@ impl std::str::FromStr for Strategy {
     }
 }
 
-/// A recovery that ran: the step whose estimate was rejected, why, and the updates the
-/// recovery set aside (it plans from its own prior estimate of B).
+/// A recovery that ran: the step that failed (its estimate rejected, or jammed), why, and
+/// the updates the recovery set aside (those before it when it plans from its own prior
+/// estimate of B; none when it shifts the estimate in force).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecoveryRecord {
-    /// The rejected step.
+    /// The failed step.
     pub step: String,
     /// The recovery run.
     pub recovery: String,
-    /// Why the step's estimate was not used.
+    /// Why the step's estimate was not used, or the jam.
     pub cause: ExecFailure,
-    /// The updates made before the rejection, no longer in force.
+    /// The updates made before the failure, no longer in force.
     pub superseded: Vec<UpdateRecord>,
 }
 
 /// The recovery a failed `step` starts: under [`Strategy::Recovering`], when the failure is
-/// the step's estimate rejected or unusable, the step names a recovery and none ran yet.
+/// the step's estimate rejected or unusable and the step's `on_reject` names a recovery, or
+/// the step jammed at least the recovery's `jam_min_short_m` short and its `on_jam` names
+/// it, and that recovery has not run yet (`done`).
 pub(super) fn recovery_for<'t>(
     task: &'t Task,
     step: &Step,
@@ -63,10 +66,36 @@ pub(super) fn recovery_for<'t>(
     opts: &ExecOptions,
     done: &[RecoveryRecord],
 ) -> Option<&'t Recovery> {
-    if opts.strategy != Strategy::Recovering || !estimate_failed(failure) || !done.is_empty() {
+    if opts.strategy != Strategy::Recovering {
         return None;
     }
-    task.recovery(step.on_reject.recovery()?)
+    let (name, short_m) = if estimate_failed(failure) {
+        (step.on_reject.recovery()?, None)
+    } else if let Some(short_m) = jam_short(failure) {
+        (step.on_jam.as_deref()?, Some(short_m))
+    } else {
+        return None;
+    };
+    if done.iter().any(|d| d.recovery == name) {
+        return None;
+    }
+    let recovery = task.recovery(name)?;
+    if short_m.is_some_and(|s| s < recovery.jam_min_short_m) {
+        return None;
+    }
+    Some(recovery)
+}
+
+/// How far short of its feature the step stopped, when `failure` is a jam (what its `on_jam`
+/// answers).
+fn jam_short(failure: &ExecFailure) -> Option<f64> {
+    match failure {
+        ExecFailure::Fault {
+            fault: super::Fault::Jammed { short_m, .. },
+            ..
+        } => Some(*short_m),
+        _ => None,
+    }
 }
 
 /// The task's retry, when the run may make another attempt: it estimates, under the

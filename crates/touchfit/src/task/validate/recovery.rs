@@ -1,23 +1,67 @@
-//! `[[recovery]]` and the steps' `on_reject`: every recovery named, unique and reachable
-//! from a step that can be rejected, its steps valid, and its `resume` a later step of the
-//! main sequence.
+//! `[[recovery]]` and the steps' `on_reject` and `on_jam`: every recovery named, unique and
+//! reachable from a step that can be rejected or jam, its prior given one way, its steps
+//! valid, and its `resume` a main step (later than every step whose rejection starts it).
 
-use super::{stands_on_table, steps, Bad, TaskError};
-use crate::task::definition::{OnReject, Part, Recovery, Retry, Step};
+use super::{bounds, positive_at_most, stands_on_table, steps, Bad, TaskError};
+use crate::math::Pose;
+use crate::task::definition::{OnReject, Part, Recovery, RecoveryPrior, Retry, Step};
 use crate::task::schema::{MotionSpec, RecoverySpecFile, RetrySpecFile};
 use std::collections::BTreeSet;
 
-/// The recoveries of `specs`, checked against the main sequence `main` (whose `on_reject`
-/// names they must match).
+/// What the recoveries are checked against: the main sequence (whose `on_reject` and
+/// `on_jam` names they must match), the parts, the motion limits, the table and B's nominal
+/// pose.
+pub(super) struct RecoveryContext<'a> {
+    pub(super) main: &'a [Step],
+    pub(super) held: &'a Part,
+    pub(super) fixed: &'a Part,
+    pub(super) motion: &'a MotionSpec,
+    pub(super) table_height: f64,
+    pub(super) x_wb_nominal: &'a Pose,
+}
+
+/// The recoveries of `specs`, checked against `cx`.
 pub(super) fn recoveries(
     specs: &[RecoverySpecFile],
-    main: &[Step],
-    held: &Part,
-    fixed: &Part,
-    motion: &MotionSpec,
-    table_height: f64,
+    cx: &RecoveryContext<'_>,
     bad: Bad<'_>,
 ) -> Result<Vec<Recovery>, TaskError> {
+    let RecoveryContext {
+        main,
+        held,
+        fixed,
+        motion,
+        table_height,
+        x_wb_nominal,
+    } = *cx;
+    // Every recovery a main step names exists (named first: it is the likelier mistake than
+    // a recovery nothing names).
+    for (i, s) in main.iter().enumerate() {
+        rejectable(s, &format!("steps[{i}].on_reject"), bad)?;
+        let named = [
+            (s.on_reject.recovery(), "on_reject"),
+            (s.on_jam.as_deref(), "on_jam"),
+        ];
+        for (name, field) in named {
+            let Some(name) = name else {
+                continue;
+            };
+            if !specs.iter().any(|r| r.name == name) {
+                let known: Vec<&str> = specs.iter().map(|r| r.name.as_str()).collect();
+                return Err(bad(
+                    format!("steps[{i}].{field}"),
+                    format!(
+                        "unknown recovery `{name}` (known: {})",
+                        if known.is_empty() {
+                            "none".to_string()
+                        } else {
+                            known.join(", ")
+                        }
+                    ),
+                ));
+            }
+        }
+    }
     let mut names: BTreeSet<String> = main.iter().map(|s| s.name.clone()).collect();
     let mut out: Vec<Recovery> = Vec::with_capacity(specs.len());
     for (k, r) in specs.iter().enumerate() {
@@ -47,8 +91,38 @@ pub(super) fn recoveries(
                 format!("recovery name `{}` is used twice", r.name),
             ));
         }
-        let x_wb = r.x_wb.to_pose(&at("x_wb"), bad)?;
-        stands_on_table(fixed, &x_wb, table_height, &at("x_wb"), bad)?;
+        let prior = match (&r.x_wb, &r.shift) {
+            (Some(x), None) => {
+                let x_wb = x.to_pose(&at("x_wb"), bad)?;
+                stands_on_table(fixed, &x_wb, table_height, &at("x_wb"), bad)?;
+                RecoveryPrior::Replace(x_wb)
+            }
+            (None, Some(x)) => {
+                let shift = x.to_pose(&at("shift"), bad)?;
+                // A correction in B's frame that lifts B off the table, or sinks it, or tilts
+                // it, says B is where it cannot stand.
+                stands_on_table(
+                    fixed,
+                    &(x_wb_nominal * shift),
+                    table_height,
+                    &at("shift"),
+                    bad,
+                )?;
+                RecoveryPrior::Shift(shift)
+            }
+            (None, None) => {
+                return Err(bad(
+                    at("x_wb"),
+                    "a recovery needs a prior: `x_wb` (a new estimate of B, the updates so \
+                     far set aside) or `shift` (a correction of the estimate in force, in B's \
+                     frame)"
+                        .into(),
+                ))
+            }
+            (Some(_), Some(_)) => {
+                return Err(bad(at("shift"), "give `x_wb` or `shift`, not both".into()))
+            }
+        };
         let inner = |field: String, message: String| bad(format!("recovery[{k}].{field}"), message);
         let steps = steps(&r.steps, held, fixed, motion, &inner)?;
         for (i, s) in steps.iter().enumerate() {
@@ -77,6 +151,12 @@ pub(super) fn recoveries(
                         .into(),
                 ));
             }
+            if s.on_jam.is_some() {
+                return Err(bad(
+                    at(&format!("steps[{i}].on_jam")),
+                    "a recovery's steps cannot start another recovery".into(),
+                ));
+            }
         }
         let resume = main_step(main, &r.resume, &at("resume"), bad)?;
         let callers: Vec<usize> = main
@@ -85,15 +165,36 @@ pub(super) fn recoveries(
             .filter(|(_, s)| s.on_reject.recovery() == Some(r.name.as_str()))
             .map(|(i, _)| i)
             .collect();
-        if callers.is_empty() {
+        let jammers = main
+            .iter()
+            .filter(|s| s.on_jam.as_deref() == Some(r.name.as_str()))
+            .count();
+        if callers.is_empty() && jammers == 0 {
             return Err(bad(
                 at("name"),
                 format!(
-                    "no step names recovery `{}` in its on_reject, so it would never run",
+                    "no step names recovery `{}` in its on_reject or on_jam, so it would \
+                     never run",
                     r.name
                 ),
             ));
         }
+        let jam_min_short_m = match r.jam_min_short_m {
+            None => 0.0,
+            Some(_) if jammers == 0 => {
+                return Err(bad(
+                    at("jam_min_short_m"),
+                    format!(
+                        "no step names recovery `{}` in its on_jam, so no jam starts it",
+                        r.name
+                    ),
+                ))
+            }
+            Some(v) => positive_at_most(v, bounds::MAX_TRAVEL_M, "m", &at("jam_min_short_m"), bad)?,
+        };
+        // A rejected estimate must not be planned from again, so its step does not run again;
+        // a jam's step may (the recovery's prior moves where it puts A down), and each
+        // recovery runs once in a run, so no sequence repeats for ever.
         if let Some(&late) = callers.iter().find(|&&i| i >= resume) {
             return Err(bad(
                 at("resume"),
@@ -106,30 +207,11 @@ pub(super) fn recoveries(
         out.push(Recovery {
             name: r.name.clone(),
             description: r.description.clone(),
-            x_wb,
+            prior,
+            jam_min_short_m,
             resume: r.resume.clone(),
             steps,
         });
-    }
-    for (i, s) in main.iter().enumerate() {
-        rejectable(s, &format!("steps[{i}].on_reject"), bad)?;
-        let Some(name) = s.on_reject.recovery() else {
-            continue;
-        };
-        if !out.iter().any(|r| r.name == name) {
-            let known: Vec<&str> = out.iter().map(|r| r.name.as_str()).collect();
-            return Err(bad(
-                format!("steps[{i}].on_reject"),
-                format!(
-                    "unknown recovery `{name}` (known: {})",
-                    if known.is_empty() {
-                        "none".to_string()
-                    } else {
-                        known.join(", ")
-                    }
-                ),
-            ));
-        }
     }
     Ok(out)
 }
@@ -208,6 +290,12 @@ pub(super) fn retry(
             return Err(bad(
                 format!("retry.steps[{i}].on_reject"),
                 "a retry's steps cannot start another retry".into(),
+            ));
+        }
+        if s.on_jam.is_some() {
+            return Err(bad(
+                format!("retry.steps[{i}].on_jam"),
+                "a retry's steps cannot start a recovery".into(),
             ));
         }
     }

@@ -160,7 +160,18 @@ fn step(
         estimator: s.estimate.as_ref().map(|e| e.estimator),
         mesh_dofs: mesh_dofs(s, &at, bad)?,
         on_reject: OnReject::from_field(s.on_reject.as_deref()),
+        on_jam: s.on_jam.clone(),
     };
+    if step.on_jam.is_some() && !step.judged_for_jams() {
+        return Err(bad(
+            at("on_jam"),
+            format!(
+                "step `{}` cannot jam: the monitor judges only an `insert`, or a \
+                 `slide_to_stop` without an estimator, for stopping short of its feature",
+                step.name
+            ),
+        ));
+    }
     step_needs(&step, s, &at, bad)?;
     step_geometry(&step, fixed, &at, bad)?;
     step_estimator(&step, &at, bad)?;

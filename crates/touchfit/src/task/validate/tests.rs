@@ -292,7 +292,10 @@ fn recoveries_load_and_every_reference_to_one_is_checked() {
         Some("far_side")
     );
     // The recovery's prior stands on the table, turned about its normal.
-    assert!((r.x_wb.rotation * Vector3::y() - Vector3::z()).norm() < 1e-9);
+    let crate::task::RecoveryPrior::Replace(x_wb) = r.prior else {
+        panic!("far_side gives a new prior: {:?}", r.prior)
+    };
+    assert!((x_wb.rotation * Vector3::y() - Vector3::z()).norm() < 1e-9);
     let cases = [
         (
             CRADLE.replacen("on_reject = \"far_side\"", "on_reject = \"far_sid\"", 1),
@@ -346,6 +349,133 @@ fn recoveries_load_and_every_reference_to_one_is_checked() {
 }
 
 #[test]
+fn a_jam_recovery_loads_and_every_reference_to_one_is_checked() {
+    use crate::task::RecoveryPrior;
+    let t = load(CRADLE).unwrap();
+    let put_down = t.step_named("put_down").unwrap();
+    assert_eq!(put_down.on_jam.as_deref(), Some("back_along_groove"));
+    let r = t
+        .recovery("back_along_groove")
+        .expect("the cradle's jam recovery");
+    // It shifts the estimate in force 3 cm along the groove, towards its open end, keeps the
+    // updates so far, and puts A down again from over_slot, a step before the jam's.
+    let RecoveryPrior::Shift(shift) = r.prior else {
+        panic!("{:?}", r.prior)
+    };
+    assert!(!r.prior.replaces());
+    assert!((shift.translation.vector - Vector3::new(0.0, 0.0, -0.03)).norm() < 1e-12);
+    assert!(shift.rotation.angle() < 1e-12);
+    let x = t.x_wb_nominal;
+    let moved = r.prior.apply(&x).translation.vector - x.translation.vector;
+    assert!((moved - x.rotation * Vector3::new(0.0, 0.0, -0.03)).norm() < 1e-12);
+    assert_eq!(r.resume, "over_slot");
+    assert_eq!(r.jam_min_short_m, 0.03);
+    assert_eq!(t.recovery("far_side").unwrap().jam_min_short_m, 0.0);
+    let jam = "on_jam = \"back_along_groove\"\n";
+    assert!(CRADLE.contains(jam));
+    let shift_line = "shift = { translation = [0.0, 0.0, -0.03], rotation = [0.0, 0.0, 0.0] }";
+    assert!(CRADLE.contains(shift_line));
+    let cases = [
+        (
+            // Only a step the monitor judges for jams can name one.
+            CRADLE.replacen(
+                "name = \"over_slot\"\nkind = \"place\"",
+                "name = \"over_slot\"\nkind = \"place\"\non_jam = \"back_along_groove\"",
+                1,
+            ),
+            "steps[6].on_jam",
+            "cannot jam",
+        ),
+        (
+            CRADLE.replacen(jam, "on_jam = \"back_along\"\n", 1),
+            "steps[7].on_jam",
+            "unknown recovery `back_along`",
+        ),
+        (
+            CRADLE.replacen(jam, "", 1),
+            "recovery[1].name",
+            "would never run",
+        ),
+        (
+            CRADLE.replacen(shift_line, "", 1),
+            "recovery[1].x_wb",
+            "needs a prior",
+        ),
+        (
+            CRADLE.replacen(
+                shift_line,
+                &format!("{shift_line}\nx_wb = {{ translation = [0.4, 0.0, -0.01] }}"),
+                1,
+            ),
+            "recovery[1].shift",
+            "not both",
+        ),
+        (
+            // A shift along B's y lifts B off the table.
+            CRADLE.replacen(
+                shift_line,
+                "shift = { translation = [0.0, 0.02, 0.0], rotation = [0.0, 0.0, 0.0] }",
+                1,
+            ),
+            "recovery[1].shift",
+            "",
+        ),
+        (
+            CRADLE.replacen("jam_min_short_m = 0.03", "jam_min_short_m = -0.03", 1),
+            "recovery[1].jam_min_short_m",
+            "",
+        ),
+        (
+            // A recovery no jam starts has no use for a jam's height.
+            CRADLE.replacen(
+                "resume = \"over_slot\"",
+                "resume = \"over_slot\"\njam_min_short_m = 0.03",
+                1,
+            ),
+            "recovery[0].jam_min_short_m",
+            "no jam starts it",
+        ),
+        (
+            // A recovery's steps and the retry's start none.
+            CRADLE.replacen(
+                "name = \"lift_off\"\nkind = \"lift\"\ndirection = [0.0, 1.0, 0.0]",
+                "name = \"lift_off\"\nkind = \"insert\"\ndirection = [0.0, -1.0, 0.0]\nfeature_a = \"bottom_edge\"\n\
+                 feature_b = \"slot_floor\"\novershoot = 0.01\non_jam = \"back_along_groove\"",
+                1,
+            ),
+            "recovery[1].steps[0].on_jam",
+            "cannot start another recovery",
+        ),
+        (
+            CRADLE.replacen(
+                "name = \"withdraw\"\nkind = \"lift\"\ndirection = [0.0, 0.0, -1.0]",
+                "name = \"withdraw\"\nkind = \"insert\"\ndirection = [0.0, -1.0, 0.0]\nfeature_a = \"bottom_edge\"\n\
+                 feature_b = \"slot_floor\"\novershoot = 0.01\non_jam = \"back_along_groove\"",
+                1,
+            ),
+            "retry.steps[0].on_jam",
+            "cannot start a recovery",
+        ),
+    ];
+    for (text, field, message) in cases {
+        let e = load(&text).unwrap_err().to_string();
+        assert!(e.contains(field) && e.contains(message), "{field}: {e}");
+    }
+    // A jam's recovery may resume at the jamming step itself or after it.
+    for resume in ["put_down", "slide_in"] {
+        let at = "jam_min_short_m = 0.03\nresume = \"over_slot\"";
+        assert!(CRADLE.contains(at));
+        let text = CRADLE.replacen(
+            at,
+            &format!("jam_min_short_m = 0.03\nresume = \"{resume}\""),
+            1,
+        );
+        let t = load(&text).unwrap();
+        assert_eq!(t.recovery("back_along_groove").unwrap().resume, resume);
+    }
+}
+
+#[test]
 fn on_reject_continue_sets_an_estimate_aside_and_is_reserved() {
     use crate::task::OnReject;
     let t = load(CRADLE).unwrap();
@@ -384,7 +514,7 @@ fn on_reject_continue_sets_an_estimate_aside_and_is_reserved() {
             // `continue` is not a recovery's name.
             CRADLE
                 .replacen("name = \"far_side\"", "name = \"continue\"", 1)
-                .replacen("on_reject = \"far_side\"", "on_reject = \"continue\"", 1),
+                .replace("on_reject = \"far_side\"", "on_reject = \"continue\""),
             "recovery[0].name",
             "reserved",
         ),
@@ -392,7 +522,7 @@ fn on_reject_continue_sets_an_estimate_aside_and_is_reserved() {
             // Nor is `retry`.
             CRADLE
                 .replacen("name = \"far_side\"", "name = \"retry\"", 1)
-                .replacen("on_reject = \"far_side\"", "on_reject = \"retry\"", 1),
+                .replace("on_reject = \"far_side\"", "on_reject = \"retry\""),
             "recovery[0].name",
             "reserved",
         ),
