@@ -229,13 +229,16 @@ pub fn print_record(out: &Path, record: &SweepRecord, json: bool) -> Result<()> 
     }
     if sm.recovered_estimation > 0 {
         println!(
-            "recoveries after a rejected estimate: {} runs, {} of them seated",
+            "recoveries (after a rejected estimate or a jam): {} runs, {} of them seated",
             sm.recovered_estimation, sm.recovered_seated_estimation
         );
+        for (name, [n, seated]) in &sm.recoveries_by_name_estimation {
+            println!("  {name}: {n} runs, {seated} of them seated");
+        }
     }
     if sm.retried_estimation > 0 {
         println!(
-            "retries after a believed failure: {} runs, {} of them seated",
+            "retries (after a believed failure or a rejected estimate marked retry): {} runs, {} of them seated",
             sm.retried_estimation, sm.retried_seated_estimation
         );
     }

@@ -107,6 +107,20 @@ pub(super) fn recovered<'a>(rows: impl Iterator<Item = &'a TrialRow>) -> (usize,
         })
 }
 
+/// Runs that ran each recovery (the `recovery_estimation` column: names joined with `;`),
+/// and of them the ones that seated.
+pub(super) fn recovery_counts(rows: &[TrialRow]) -> BTreeMap<String, [usize; 2]> {
+    let mut m: BTreeMap<String, [usize; 2]> = BTreeMap::new();
+    for r in rows {
+        for k in r.recovery_estimation.split(';').filter(|k| !k.is_empty()) {
+            let c = m.entry(k.to_string()).or_default();
+            c[0] += 1;
+            c[1] += usize::from(r.seated_estimation);
+        }
+    }
+    m
+}
+
 /// `n` bins over `value(row)` in [0, hi] (unit `unit`), each trial in exactly one bin.
 #[must_use]
 pub fn bins(
@@ -173,6 +187,15 @@ mod tests {
         assert_eq!(recovered(rows.iter()), (3, 1));
         let b = bins(&rows, 1, 0.02, "m", |r| r.offset_m);
         assert_eq!((b[0].recovered_with, b[0].recovered_seated_with), (3, 1));
+        // By name: trial 3 ran a second recovery after the first.
+        rows[3].recovery_estimation = "far_side;back_along_groove".into();
+        rows[4].recovery_estimation = "back_along_groove".into();
+        let by = recovery_counts(&rows);
+        assert_eq!(by.len(), 2);
+        assert_eq!(by["far_side"], [3, 1]);
+        // Trial 4 seated, trial 3 did not.
+        assert_eq!(by["back_along_groove"], [2, 1]);
+        assert_eq!(recovered(rows.iter()), (4, 2));
     }
 
     #[test]

@@ -38,7 +38,7 @@ use touchfit::task::{Task, Truth};
 use touchfit_sim::PlantProfile;
 
 /// The version of sweep.json's layout.
-pub const SWEEP_SCHEMA_VERSION: u32 = 6;
+pub const SWEEP_SCHEMA_VERSION: u32 = 7;
 
 /// Most trials one sweep (or the whole of a sharded sweep) may ask for: its draws are made
 /// before the first trial runs, so an unbounded count would allocate without end.
@@ -273,11 +273,14 @@ pub struct SweepSummary {
     /// Bins over the signed angle in [-max, max] (deg), twice as many: the two sides of the
     /// range differ (since schema version 5).
     pub by_signed_angle: Vec<Bin>,
-    /// Estimation runs that ran a recovery after a rejected estimate (since schema
+    /// Estimation runs that ran a recovery, after a rejected estimate or a jam (since schema
     /// version 5).
     pub recovered_estimation: usize,
     /// Of those, the ones that seated.
     pub recovered_seated_estimation: usize,
+    /// Estimation runs that ran each recovery, by name, and of them the ones that seated (a
+    /// run that ran two counts under both; since schema version 7).
+    pub recoveries_by_name_estimation: BTreeMap<String, [usize; 2]>,
     /// Estimates set aside by estimation runs (`on_reject = "continue"`), counted by
     /// `step:check` (since schema version 6).
     pub set_aside_estimation: BTreeMap<String, usize>,
@@ -392,6 +395,7 @@ pub fn summarise_rows(
             recovered_estimation: recovered_runs.0,
             recovered_seated_estimation: recovered_runs.1,
             set_aside_estimation: set_aside_counts(&rows),
+            recoveries_by_name_estimation: bins::recovery_counts(&rows),
             retried_estimation: rows.iter().filter(|r| r.attempts_estimation > 1).count(),
             retried_seated_estimation: rows
                 .iter()
