@@ -7,34 +7,39 @@
 use nalgebra::{UnitQuaternion, Vector3};
 use std::path::Path;
 use touchfit::task::{ExecFailure, LoadedTask, Strategy};
-use touchfit_lab::{run, PlantProfile, RunOptions};
+use touchfit_lab::{run, PlantProfile, RunOptions, RunOutcome};
 
-#[test]
-fn a_rejected_side_face_estimate_is_recovered_on_the_far_face() {
+/// A run of the cradle task with estimation under `strategy`, on the realistic plant drawn
+/// from `seed`, with B turned `turn_deg` about the table normal from its nominal pose and
+/// shifted by `offset` (world x, y; m), as a sweep's trial places it.
+fn cradle_run(turn_deg: f64, offset: [f64; 2], seed: u64, strategy: Strategy) -> RunOutcome {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let l = LoadedTask::from_file(root.join("tasks/cradle.toml")).unwrap();
     let (task, truth) = (l.task, l.truth.unwrap());
-    // B turned 25 deg towards A and shifted 1 cm / -2 cm: the side face leaves the
-    // cylinder's body leaning 5 deg towards it at the dissertation's approach.
     let mut x_wb = task.x_wb_nominal;
     x_wb.rotation =
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 25f64.to_radians()) * x_wb.rotation;
-    x_wb.translation.vector += Vector3::new(0.01, -0.02, 0.0);
-    let go = |strategy| {
-        run(
-            &task,
-            &truth,
-            &RunOptions {
-                estimation: true,
-                seed: 3,
-                x_wb_true: Some(x_wb),
-                plant: PlantProfile::realistic(),
-                strategy,
-                ..RunOptions::default()
-            },
-        )
-        .unwrap()
-    };
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn_deg.to_radians()) * x_wb.rotation;
+    x_wb.translation.vector += Vector3::new(offset[0], offset[1], 0.0);
+    run(
+        &task,
+        &truth,
+        &RunOptions {
+            estimation: true,
+            seed,
+            x_wb_true: Some(x_wb),
+            plant: PlantProfile::realistic(),
+            strategy,
+            ..RunOptions::default()
+        },
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_rejected_side_face_estimate_is_recovered_on_the_far_face() {
+    // B turned 25 deg towards A and shifted 1 cm / -2 cm: the side face leaves the
+    // cylinder's body leaning 5 deg towards it at the dissertation's approach.
+    let go = |strategy| cradle_run(25.0, [0.01, -0.02], 3, strategy);
     let o = go(Strategy::Recovering);
     let e = &o.execution;
     assert_eq!(e.recoveries.len(), 1, "{:?}", o.failure);
@@ -60,31 +65,10 @@ fn a_rejected_side_face_estimate_is_recovered_on_the_far_face() {
 #[test]
 fn a_put_down_jammed_on_the_back_walls_top_is_recovered_along_the_groove() {
     use touchfit::task::Fault;
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let l = LoadedTask::from_file(root.join("tasks/cradle.toml")).unwrap();
-    let (task, truth) = (l.task, l.truth.unwrap());
     // B turned -27.1 deg and shifted 4.3 cm / 5.2 cm (trial 117 of the sweep with seed 11):
     // the side face's estimate leaves B's place along the groove 9 cm off, and over_slot puts
     // A's bottom 1 cm past the back wall's front face.
-    let mut x_wb = task.x_wb_nominal;
-    x_wb.rotation = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -27.1307f64.to_radians())
-        * x_wb.rotation;
-    x_wb.translation.vector += Vector3::new(0.04322, 0.05152, 0.0);
-    let go = |strategy| {
-        run(
-            &task,
-            &truth,
-            &RunOptions {
-                estimation: true,
-                seed: 6290665511729908493,
-                x_wb_true: Some(x_wb),
-                plant: PlantProfile::realistic(),
-                strategy,
-                ..RunOptions::default()
-            },
-        )
-        .unwrap()
-    };
+    let go = |strategy| cradle_run(-27.1307, [0.04322, 0.05152], 6290665511729908493, strategy);
     let jam = |f: &ExecFailure| match f {
         ExecFailure::Fault {
             step,

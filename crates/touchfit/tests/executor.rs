@@ -520,3 +520,75 @@ fn a_jam_naming_a_recovery_shifts_the_estimate_once_and_keeps_what_was_learned()
     assert_eq!(ended.steps.len(), 5);
     assert!((jam_of(&ended.failure) - short).abs() < 1e-9);
 }
+
+#[test]
+fn a_step_out_of_reach_naming_a_recovery_runs_its_steps_instead_and_goes_on() {
+    use touchfit::task::{ExecFailure, RecoveryPrior, Strategy};
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/wall_task.toml"),
+    )
+    .unwrap()
+        + r#"
+[[steps]]
+name = "far"
+kind = "place"
+# 2 m from B: beyond the WAM's reach.
+target = { translation = [-2.0, 0.055, 0.0], rotation = [0.0, -2.792526803190927, 0.0] }
+on_unreachable = "near"
+
+[[steps]]
+name = "back"
+kind = "lift"
+direction = [-1.0, 0.0, 0.0]
+length = 0.01
+
+[[recovery]]
+name = "near"
+description = "a pose within reach instead"
+resume = "back"
+
+[[recovery.steps]]
+name = "near_place"
+kind = "place"
+target = { translation = [-0.12, 0.055, 0.0], rotation = [0.0, -2.792526803190927, 0.0] }
+"#;
+    let t = Task::from_toml_str(&text, "wall-reach.toml", Path::new(".")).unwrap();
+    assert_eq!(t.recovery("near").unwrap().prior, RecoveryPrior::Keep);
+    let run = |strategy| {
+        let (mut robot, _, _) = robot_at_the_true_wall(&t);
+        let opts = ExecOptions {
+            strategy,
+            ..ExecOptions::default()
+        };
+        execute(&t, &mut robot, &opts, &mut |_| {})
+    };
+    // The dissertation's strategy: the step out of reach ends the run before it moves.
+    let one = run(Strategy::Dissertation);
+    assert!(
+        matches!(&one.failure, Some(ExecFailure::Unreachable { step, .. }) if step == "far"),
+        "{:?}",
+        one.failure
+    );
+    let names: Vec<&str> = one.steps.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(names, ["approach", "touch", "explore"]);
+    // Recovering: the recovery's pose instead, then the main sequence from `back`, with the
+    // estimate as it was.
+    let ex = run(Strategy::Recovering);
+    assert!(ex.failure.is_none(), "{:?}", ex.failure);
+    let names: Vec<&str> = ex.steps.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(
+        names,
+        ["approach", "touch", "explore", "near_place", "back"]
+    );
+    assert_eq!(ex.recoveries.len(), 1);
+    let r = &ex.recoveries[0];
+    assert_eq!((r.step.as_str(), r.recovery.as_str()), ("far", "near"));
+    assert!(
+        matches!(r.cause, ExecFailure::Unreachable { .. }),
+        "{}",
+        r.cause
+    );
+    assert!(r.superseded.is_empty());
+    assert_eq!(ex.updates.len(), 2);
+    assert_eq!(ex.x_wb_final, ex.updates[1].x_wb);
+}

@@ -179,10 +179,10 @@ pub fn run(a: &RunArgs) -> Result<()> {
         println!("  failure: {f}");
     }
     for rec in &r.recoveries {
-        let what = if rec.cause_kind == "jammed-insertion" {
-            "jammed"
-        } else {
-            "had its estimate rejected"
+        let what = match rec.cause_kind {
+            "jammed-insertion" => "jammed",
+            "unreachable" => "was out of reach",
+            _ => "had its estimate rejected",
         };
         println!(
             "  recovered: `{}` {what} ({}), so the run took recovery `{}`: {}",

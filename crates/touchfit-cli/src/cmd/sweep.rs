@@ -229,7 +229,7 @@ pub fn print_record(out: &Path, record: &SweepRecord, json: bool) -> Result<()> 
     }
     if sm.recovered_estimation > 0 {
         println!(
-            "recoveries (after a rejected estimate or a jam): {} runs, {} of them seated",
+            "recoveries (after a rejected estimate, a jam or a pose out of reach): {} runs, {} of them seated",
             sm.recovered_estimation, sm.recovered_seated_estimation
         );
         for (name, [n, seated]) in &sm.recoveries_by_name_estimation {

@@ -273,8 +273,8 @@ pub struct SweepSummary {
     /// Bins over the signed angle in [-max, max] (deg), twice as many: the two sides of the
     /// range differ (since schema version 5).
     pub by_signed_angle: Vec<Bin>,
-    /// Estimation runs that ran a recovery, after a rejected estimate or a jam (since schema
-    /// version 5).
+    /// Estimation runs that ran a recovery, after a rejected estimate, a jam or a pose out of
+    /// reach (since schema version 5).
     pub recovered_estimation: usize,
     /// Of those, the ones that seated.
     pub recovered_seated_estimation: usize,

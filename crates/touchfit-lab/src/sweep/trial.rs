@@ -127,8 +127,8 @@ pub struct TrialRow {
     /// Without estimation: the run believes A is seated.
     #[serde(default)]
     pub believed_nominal: bool,
-    /// With estimation: the recoveries that ran (after a rejected estimate or a jam), in order,
-    /// joined with `;` (empty: none).
+    /// With estimation: the recoveries that ran (after a rejected estimate, a jam or a pose out
+    /// of reach), in order, joined with `;` (empty: none).
     #[serde(default)]
     pub recovery_estimation: String,
     // Six-DOF draws and errors (columns added after the recovery; older sweeps read them as

@@ -246,6 +246,11 @@ pub struct Step {
     /// judges for jams: an `insert`, or a `slide_to_stop` without an estimator), under the
     /// recovering strategy; `None`, or under the dissertation's strategy, the jam ends the run.
     pub on_jam: Option<String>,
+    /// The recovery this step starts when a pose of its path is out of the arm's reach
+    /// (`on_unreachable = "NAME"`), under the recovering strategy; `None`, or under the
+    /// dissertation's strategy, the run ends. The step has not moved: the recovery starts from
+    /// where the step before left the arm.
+    pub on_unreachable: Option<String>,
 }
 
 impl Step {
@@ -335,7 +340,8 @@ pub struct Retry {
 }
 
 /// `[[recovery]]`: another way to go on, run when a step that names it in `on_reject` has
-/// its estimate rejected, or one that names it in `on_jam` jams. The recovery plans from
+/// its estimate rejected, one that names it in `on_jam` jams, or one that names it in
+/// `on_unreachable` is out of reach. The recovery plans from
 /// what the failure implies about where B stands ([`RecoveryPrior`]), runs its steps and then
 /// continues the main sequence at `resume`. Each recovery runs at most once in a run.
 #[derive(Debug, Clone, PartialEq)]
@@ -366,6 +372,9 @@ pub enum RecoveryPrior {
     /// `x_wb * shift`, and the updates made so far stay (a jam says where A landed on B, not
     /// that what the run measured before was wrong).
     Shift(Pose),
+    /// The estimate in force, unchanged, with its updates (neither `x_wb` nor `shift`): the
+    /// recovery only moves differently (another pose for a step out of reach).
+    Keep,
 }
 
 impl RecoveryPrior {
@@ -375,6 +384,7 @@ impl RecoveryPrior {
         match self {
             RecoveryPrior::Replace(x) => *x,
             RecoveryPrior::Shift(shift) => x_wb * shift,
+            RecoveryPrior::Keep => *x_wb,
         }
     }
 

@@ -438,6 +438,8 @@ pub(super) struct StepSpecFile {
     pub(super) on_reject: Option<String>,
     #[serde(default)]
     pub(super) on_jam: Option<String>,
+    #[serde(default)]
+    pub(super) on_unreachable: Option<String>,
 }
 
 /// `[[recovery]]`: see `Recovery`.

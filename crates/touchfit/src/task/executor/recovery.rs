@@ -56,9 +56,10 @@ pub struct RecoveryRecord {
 }
 
 /// The recovery a failed `step` starts: under [`Strategy::Recovering`], when the failure is
-/// the step's estimate rejected or unusable and the step's `on_reject` names a recovery, or
-/// the step jammed at least the recovery's `jam_min_short_m` short and its `on_jam` names
-/// it, and that recovery has not run yet (`done`).
+/// the step's estimate rejected or unusable and the step's `on_reject` names a recovery, the
+/// step jammed at least the recovery's `jam_min_short_m` short and its `on_jam` names it, or
+/// a pose of the step's path is out of reach and its `on_unreachable` names it; and that
+/// recovery has not run yet (`done`).
 pub(super) fn recovery_for<'t>(
     task: &'t Task,
     step: &Step,
@@ -73,6 +74,8 @@ pub(super) fn recovery_for<'t>(
         (step.on_reject.recovery()?, None)
     } else if let Some(short_m) = jam_short(failure) {
         (step.on_jam.as_deref()?, Some(short_m))
+    } else if matches!(failure, ExecFailure::Unreachable { .. }) {
+        (step.on_unreachable.as_deref()?, None)
     } else {
         return None;
     };

@@ -41,6 +41,7 @@ pub(super) fn recoveries(
         let named = [
             (s.on_reject.recovery(), "on_reject"),
             (s.on_jam.as_deref(), "on_jam"),
+            (s.on_unreachable.as_deref(), "on_unreachable"),
         ];
         for (name, field) in named {
             let Some(name) = name else {
@@ -110,15 +111,7 @@ pub(super) fn recoveries(
                 )?;
                 RecoveryPrior::Shift(shift)
             }
-            (None, None) => {
-                return Err(bad(
-                    at("x_wb"),
-                    "a recovery needs a prior: `x_wb` (a new estimate of B, the updates so \
-                     far set aside) or `shift` (a correction of the estimate in force, in B's \
-                     frame)"
-                        .into(),
-                ))
-            }
+            (None, None) => RecoveryPrior::Keep,
             (Some(_), Some(_)) => {
                 return Err(bad(at("shift"), "give `x_wb` or `shift`, not both".into()))
             }
@@ -151,11 +144,13 @@ pub(super) fn recoveries(
                         .into(),
                 ));
             }
-            if s.on_jam.is_some() {
-                return Err(bad(
-                    at(&format!("steps[{i}].on_jam")),
-                    "a recovery's steps cannot start another recovery".into(),
-                ));
+            for (named, field) in [(&s.on_jam, "on_jam"), (&s.on_unreachable, "on_unreachable")] {
+                if named.is_some() {
+                    return Err(bad(
+                        at(&format!("steps[{i}].{field}")),
+                        "a recovery's steps cannot start another recovery".into(),
+                    ));
+                }
             }
         }
         let resume = main_step(main, &r.resume, &at("resume"), bad)?;
@@ -169,12 +164,16 @@ pub(super) fn recoveries(
             .iter()
             .filter(|s| s.on_jam.as_deref() == Some(r.name.as_str()))
             .count();
-        if callers.is_empty() && jammers == 0 {
+        let out_of_reach = main
+            .iter()
+            .filter(|s| s.on_unreachable.as_deref() == Some(r.name.as_str()))
+            .count();
+        if callers.is_empty() && jammers == 0 && out_of_reach == 0 {
             return Err(bad(
                 at("name"),
                 format!(
-                    "no step names recovery `{}` in its on_reject or on_jam, so it would \
-                     never run",
+                    "no step names recovery `{}` in its on_reject, on_jam or on_unreachable, \
+                     so it would never run",
                     r.name
                 ),
             ));
@@ -292,11 +291,13 @@ pub(super) fn retry(
                 "a retry's steps cannot start another retry".into(),
             ));
         }
-        if s.on_jam.is_some() {
-            return Err(bad(
-                format!("retry.steps[{i}].on_jam"),
-                "a retry's steps cannot start a recovery".into(),
-            ));
+        for (named, field) in [(&s.on_jam, "on_jam"), (&s.on_unreachable, "on_unreachable")] {
+            if named.is_some() {
+                return Err(bad(
+                    format!("retry.steps[{i}].{field}"),
+                    "a retry's steps cannot start a recovery".into(),
+                ));
+            }
         }
     }
     Ok(Retry {

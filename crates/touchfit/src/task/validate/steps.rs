@@ -161,6 +161,7 @@ fn step(
         mesh_dofs: mesh_dofs(s, &at, bad)?,
         on_reject: OnReject::from_field(s.on_reject.as_deref()),
         on_jam: s.on_jam.clone(),
+        on_unreachable: s.on_unreachable.clone(),
     };
     if step.on_jam.is_some() && !step.judged_for_jams() {
         return Err(bad(

@@ -397,11 +397,6 @@ fn a_jam_recovery_loads_and_every_reference_to_one_is_checked() {
             "would never run",
         ),
         (
-            CRADLE.replacen(shift_line, "", 1),
-            "recovery[1].x_wb",
-            "needs a prior",
-        ),
-        (
             CRADLE.replacen(
                 shift_line,
                 &format!("{shift_line}\nx_wb = {{ translation = [0.4, 0.0, -0.01] }}"),
@@ -461,6 +456,11 @@ fn a_jam_recovery_loads_and_every_reference_to_one_is_checked() {
         let e = load(&text).unwrap_err().to_string();
         assert!(e.contains(field) && e.contains(message), "{field}: {e}");
     }
+    // Without `x_wb` or `shift` a recovery keeps the estimate in force.
+    let kept = load(&CRADLE.replacen(shift_line, "", 1)).unwrap();
+    let r = kept.recovery("back_along_groove").unwrap();
+    assert_eq!(r.prior, RecoveryPrior::Keep);
+    assert_eq!(r.prior.apply(&x), x);
     // A jam's recovery may resume at the jamming step itself or after it.
     for resume in ["put_down", "slide_in"] {
         let at = "jam_min_short_m = 0.03\nresume = \"over_slot\"";
@@ -472,6 +472,58 @@ fn a_jam_recovery_loads_and_every_reference_to_one_is_checked() {
         );
         let t = load(&text).unwrap();
         assert_eq!(t.recovery("back_along_groove").unwrap().resume, resume);
+    }
+}
+
+#[test]
+fn a_recovery_for_a_pose_out_of_reach_loads_and_every_reference_to_one_is_checked() {
+    use crate::task::RecoveryPrior;
+    let t = load(CRADLE).unwrap();
+    assert_eq!(
+        t.step_named("over_slot").unwrap().on_unreachable.as_deref(),
+        Some("nearer_wall")
+    );
+    let r = t
+        .recovery("nearer_wall")
+        .expect("the cradle's reach recovery");
+    assert_eq!(r.prior, RecoveryPrior::Keep);
+    assert_eq!(r.resume, "put_down");
+    assert_eq!(r.steps[0].name, "over_slot_near");
+    let named = "on_unreachable = \"nearer_wall\"\n";
+    assert!(CRADLE.contains(named));
+    let cases = [
+        (
+            CRADLE.replacen(named, "on_unreachable = \"nearer\"\n", 1),
+            "steps[6].on_unreachable",
+            "unknown recovery `nearer`",
+        ),
+        (
+            CRADLE.replacen(named, "", 1),
+            "recovery[2].name",
+            "would never run",
+        ),
+        (
+            CRADLE.replacen(
+                "name = \"over_slot_near\"\nkind = \"place\"",
+                "name = \"over_slot_near\"\nkind = \"place\"\non_unreachable = \"nearer_wall\"",
+                1,
+            ),
+            "recovery[2].steps[0].on_unreachable",
+            "cannot start another recovery",
+        ),
+        (
+            CRADLE.replacen(
+                "name = \"withdraw\"\nkind = \"lift\"",
+                "name = \"withdraw\"\nkind = \"lift\"\non_unreachable = \"nearer_wall\"",
+                1,
+            ),
+            "retry.steps[0].on_unreachable",
+            "cannot start a recovery",
+        ),
+    ];
+    for (text, field, message) in cases {
+        let e = load(&text).unwrap_err().to_string();
+        assert!(e.contains(field) && e.contains(message), "{field}: {e}");
     }
 }
 
