@@ -44,6 +44,77 @@ pub struct RunArgs {
     /// binary built with the `rerun` feature.
     #[arg(long, value_name = "FILE")]
     pub rrd: Option<PathBuf>,
+    /// Run trial `--trial` of the sweep in this folder again, with its logs: B where that
+    /// trial drew it and the simulator's seed it drew (its sweep-args.json says how; the task
+    /// file, plant and engine must be the sweep's). The run is the sweep's to the last digit.
+    #[arg(long, value_name = "DIR", requires = "trial", conflicts_with_all = ["scenario", "seed"])]
+    pub from_sweep: Option<PathBuf>,
+    /// The trial of `--from-sweep` to run (0-based, as in sweep.csv's `trial`).
+    #[arg(long, requires = "from_sweep")]
+    pub trial: Option<usize>,
+}
+
+/// B's true pose and the simulator's seed of trial `trial` of the sweep in `dir`, checked to
+/// be a sweep of `file` on `plant` and `engine`.
+fn sweep_trial(
+    dir: &Path,
+    trial: usize,
+    file: &TaskFile,
+    task: &Task,
+    plant: &touchfit_lab::PlantProfile,
+    engine: &str,
+) -> Result<(touchfit::math::Pose, u64)> {
+    let args = dir.join("sweep-args.json");
+    let text = std::fs::read_to_string(&args)
+        .with_context(|| format!("--from-sweep: reading {}", args.display()))?;
+    let meta: touchfit_lab::sweep::SweepMeta = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "--from-sweep: {} is not a sweep's arguments",
+            args.display()
+        )
+    })?;
+    if let Some(sha) = &meta.task_sha256 {
+        if *sha != file.sha256() {
+            anyhow::bail!(
+                "--from-sweep: the sweep in {} ran another task file ({}, SHA-256 {}...) than {} \
+                 ({}...)",
+                dir.display(),
+                meta.task_file.as_deref().unwrap_or("unrecorded"),
+                &sha[..sha.len().min(12)],
+                file.origin,
+                &file.sha256()[..12]
+            );
+        }
+    }
+    if let Some(p) = &meta.plant {
+        let ours = crate::cmd::sweep::plant_id(plant);
+        if *p != ours {
+            anyhow::bail!(
+                "--from-sweep: the sweep in {} ran the plant `{p}`, this run `{ours}` (give \
+                 --plant as the sweep had it)",
+                dir.display()
+            );
+        }
+    }
+    let theirs = meta.engine.as_deref().unwrap_or("rapier");
+    if theirs != engine {
+        anyhow::bail!(
+            "--from-sweep: the sweep in {} ran on {theirs}, this run on {engine} (give \
+             --engine {theirs})",
+            dir.display()
+        );
+    }
+    let d = meta.draw(trial).ok_or_else(|| {
+        anyhow::anyhow!(
+            "--trial {trial}: the sweep in {} has trials 0 to {}",
+            dir.display(),
+            meta.trials.saturating_sub(1)
+        )
+    })?;
+    Ok((
+        touchfit_lab::sweep::true_pose(&task.x_wb_nominal, &d),
+        d.sim_seed,
+    ))
 }
 
 /// Writes a run's report.json, forces.png and topview.png into `dir` (its logs are there
@@ -115,8 +186,17 @@ pub fn run(a: &RunArgs) -> Result<()> {
             task: task.name.clone(),
         })
         .with_context(|| file.origin.clone())?;
-    let seed = a.seed.unwrap_or(truth.seed);
+    let plant = touchfit_lab::PlantProfile::resolve(a.plant.as_deref(), truth.plant.as_ref())
+        .context("--plant")?;
+    let mut seed = a.seed.unwrap_or(truth.seed);
     let x_wb_true = match &a.scenario {
+        None if a.from_sweep.is_some() => {
+            let dir = a.from_sweep.as_deref().expect("checked");
+            let trial = a.trial.expect("clap requires --trial with --from-sweep");
+            let (x_wb, sim_seed) = sweep_trial(dir, trial, &file, &task, &plant, &a.engine)?;
+            seed = sim_seed;
+            Some(x_wb)
+        }
         None => None,
         Some(name) => match truth.scenarios.iter().find(|s| &s.name == name) {
             Some(s) => Some(s.x_wb),
@@ -140,8 +220,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
         seed,
         x_wb_true,
         logs: Some(a.out.clone()),
-        plant: touchfit_lab::PlantProfile::resolve(a.plant.as_deref(), truth.plant.as_ref())
-            .context("--plant")?,
+        plant,
         engine: crate::engine::engine(&a.engine)?,
         strategy: a.strategy,
     };

@@ -54,6 +54,19 @@ pub struct SweepMeta {
 }
 
 impl SweepMeta {
+    /// The draw of trial `trial` of this sweep (B's pose and the simulator's seed), as the
+    /// sweep drew it; `None` past its last trial.
+    #[must_use]
+    pub fn draw(&self, trial: usize) -> Option<super::Draw> {
+        let range = super::DrawRange {
+            max_offset_m: self.max_offset_m,
+            max_angle_rad: self.max_angle_deg.to_radians(),
+            max_height_m: self.max_height_m,
+            max_tilt_rad: self.max_tilt_deg.to_radians(),
+        };
+        (trial < self.trials).then(|| super::draw_in(self.seed, trial, &range))
+    }
+
     /// The meta data of a sweep of `task` by `spec` (the task file unrecorded; see
     /// [`SweepMeta::with_task_file`]).
     #[must_use]
