@@ -95,45 +95,29 @@ fn a_sweeps_trial_runs_again_as_the_sweep_ran_it() {
         // The logs of the run are there.
         assert!(out.join("log.csv").is_file() && out.join("truth.csv").is_file());
     }
-    let e = refused(touchfit().args([
-        "run",
-        task,
-        "--from-sweep",
-        sweep.to_str().unwrap(),
-        "--trial",
-        "2",
-        "--out",
-        base.join("past").to_str().unwrap(),
-    ]));
+    // `touchfit run TASK --from-sweep SWEEP --trial N EXTRA... --out BASE/OUT`, refused.
+    let refused_run = |task: &str, trial: &str, extra: &[&str], out: &str| {
+        let mut c = touchfit();
+        c.args([
+            "run",
+            task,
+            "--from-sweep",
+            sweep.to_str().unwrap(),
+            "--trial",
+            trial,
+        ]);
+        c.args(extra)
+            .args(["--out", base.join(out).to_str().unwrap()]);
+        refused(&mut c)
+    };
+    let e = refused_run(task, "2", &[], "past");
     assert!(
         e.contains("--trial 2") && e.contains("trials 0 to 1"),
         "{e}"
     );
-    let e = refused(touchfit().args([
-        "run",
-        task,
-        "--from-sweep",
-        sweep.to_str().unwrap(),
-        "--trial",
-        "0",
-        "--plant",
-        "ideal",
-        "--out",
-        base.join("plant").to_str().unwrap(),
-    ]));
+    let e = refused_run(task, "0", &["--plant", "ideal"], "plant");
     assert!(e.contains("plant") && e.contains("ideal"), "{e}");
-    let e = refused(touchfit().args([
-        "run",
-        task,
-        "--from-sweep",
-        sweep.to_str().unwrap(),
-        "--trial",
-        "0",
-        "--engine",
-        "mujoco",
-        "--out",
-        base.join("engine").to_str().unwrap(),
-    ]));
+    let e = refused_run(task, "0", &["--engine", "mujoco"], "engine");
     assert!(e.contains("mujoco"), "{e}");
     // Another task file (the same task with a comment added) is not the sweep's.
     let other = base.join("other.toml");
@@ -142,30 +126,12 @@ fn a_sweeps_trial_runs_again_as_the_sweep_ran_it() {
         std::fs::read_to_string(cradle()).unwrap() + "\n# edited\n",
     )
     .unwrap();
-    let e = refused(touchfit().args([
-        "run",
-        other.to_str().unwrap(),
-        "--from-sweep",
-        sweep.to_str().unwrap(),
-        "--trial",
-        "0",
-        "--out",
-        base.join("other").to_str().unwrap(),
-    ]));
+    let e = refused_run(other.to_str().unwrap(), "0", &[], "other");
     assert!(e.contains("another task file"), "{e}");
     // --trial needs --from-sweep, and --from-sweep conflicts with --scenario.
     let e = refused(touchfit().args(["run", task, "--trial", "0"]));
     assert!(e.contains("--from-sweep"), "{e}");
-    let e = refused(touchfit().args([
-        "run",
-        task,
-        "--from-sweep",
-        sweep.to_str().unwrap(),
-        "--trial",
-        "0",
-        "--scenario",
-        "small",
-    ]));
+    let e = refused_run(task, "0", &["--scenario", "small"], "scenario");
     assert!(e.contains("--scenario"), "{e}");
     let _ = std::fs::remove_dir_all(&base);
 }

@@ -162,17 +162,17 @@ pub struct EstimateReport {
 /// One recovery in report.json.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RecoveryReport {
-    /// The step whose estimate was rejected, or that jammed.
+    /// The step whose estimate was rejected, that jammed, or that was out of reach.
     pub step: String,
     /// The recovery run.
     pub recovery: String,
-    /// Why the step's estimate was not used, or the jam, for people.
+    /// Why the step's estimate was not used, the jam, or the pose out of reach, for people.
     pub cause: String,
     /// The check that rejected it (sigma, lean, ...), `estimation` when the estimator found
-    /// nothing usable, or `jammed-insertion`.
+    /// nothing usable, `jammed-insertion` or `unreachable`.
     pub cause_kind: &'static str,
-    /// The updates made before the failure, set aside (none when the recovery shifts the
-    /// estimate in force).
+    /// The updates made before the failure, set aside (none when the recovery shifts or keeps
+    /// the estimate in force).
     pub superseded: Vec<EstimateReport>,
 }
 

@@ -74,7 +74,8 @@ fn sweep_trial(
         )
     })?;
     if let Some(sha) = &meta.task_sha256 {
-        if *sha != file.sha256() {
+        let ours = file.sha256();
+        if *sha != ours {
             anyhow::bail!(
                 "--from-sweep: the sweep in {} ran another task file ({}, SHA-256 {}...) than {} \
                  ({}...)",
@@ -82,7 +83,7 @@ fn sweep_trial(
                 meta.task_file.as_deref().unwrap_or("unrecorded"),
                 &sha[..sha.len().min(12)],
                 file.origin,
-                &file.sha256()[..12]
+                &ours[..12]
             );
         }
     }

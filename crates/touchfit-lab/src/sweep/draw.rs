@@ -31,6 +31,24 @@ pub struct DrawRange {
     pub max_tilt_rad: f64,
 }
 
+impl DrawRange {
+    /// The ranges as a sweep's arguments give them, the angles in degrees.
+    #[must_use]
+    pub fn of_degrees(
+        max_offset_m: f64,
+        max_angle_deg: f64,
+        max_height_m: f64,
+        max_tilt_deg: f64,
+    ) -> DrawRange {
+        DrawRange {
+            max_offset_m,
+            max_angle_rad: max_angle_deg.to_radians(),
+            max_height_m,
+            max_tilt_rad: max_tilt_deg.to_radians(),
+        }
+    }
+}
+
 /// A trial's draw.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Draw {

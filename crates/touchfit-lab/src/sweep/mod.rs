@@ -147,12 +147,12 @@ impl SweepSpec {
     /// The ranges of the draws.
     #[must_use]
     pub fn range(&self) -> DrawRange {
-        DrawRange {
-            max_offset_m: self.max_offset_m,
-            max_angle_rad: self.max_angle_deg.to_radians(),
-            max_height_m: self.max_height_m,
-            max_tilt_rad: self.max_tilt_deg.to_radians(),
-        }
+        DrawRange::of_degrees(
+            self.max_offset_m,
+            self.max_angle_deg,
+            self.max_height_m,
+            self.max_tilt_deg,
+        )
     }
 }
 

@@ -58,12 +58,12 @@ impl SweepMeta {
     /// sweep drew it; `None` past its last trial.
     #[must_use]
     pub fn draw(&self, trial: usize) -> Option<super::Draw> {
-        let range = super::DrawRange {
-            max_offset_m: self.max_offset_m,
-            max_angle_rad: self.max_angle_deg.to_radians(),
-            max_height_m: self.max_height_m,
-            max_tilt_rad: self.max_tilt_deg.to_radians(),
-        };
+        let range = super::DrawRange::of_degrees(
+            self.max_offset_m,
+            self.max_angle_deg,
+            self.max_height_m,
+            self.max_tilt_deg,
+        );
         (trial < self.trials).then(|| super::draw_in(self.seed, trial, &range))
     }
 

@@ -263,6 +263,18 @@ impl Step {
         self.kind == StepKind::Insert
             || (self.kind == StepKind::SlideToStop && self.estimator.is_none())
     }
+
+    /// The recoveries this step names, with the field that names each: `on_reject` (a
+    /// recovery's name, not `continue` or `retry`), `on_jam`, `on_unreachable`.
+    pub fn named_recoveries(&self) -> impl Iterator<Item = (&'static str, &str)> {
+        [
+            ("on_reject", self.on_reject.recovery()),
+            ("on_jam", self.on_jam.as_deref()),
+            ("on_unreachable", self.on_unreachable.as_deref()),
+        ]
+        .into_iter()
+        .filter_map(|(field, name)| Some((field, name?)))
+    }
 }
 
 /// What a step's rejected estimate leads to (`on_reject` in the task file).

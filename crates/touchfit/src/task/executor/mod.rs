@@ -330,8 +330,6 @@ pub fn execute(
     out
 }
 
-/// The index in the main sequence of the step named `name` (a recovery's or the retry's
-/// `resume`, which the loader checks is a main step).
 /// Starts a retry for `cause`: records it with the updates from the `kept`-th on (those made
 /// from the retry's `resume` step on), which it sets aside, and appends the retry's steps and
 /// the main sequence from `resume` to `sequence`.
@@ -351,6 +349,8 @@ fn start_retry<'t>(
     sequence.extend(task.steps[main_index(task, &retry.resume)..].iter());
 }
 
+/// The index in the main sequence of the step named `name` (a recovery's or the retry's
+/// `resume`, which the loader checks is a main step).
 fn main_index(task: &Task, name: &str) -> usize {
     task.steps
         .iter()

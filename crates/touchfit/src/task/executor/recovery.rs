@@ -11,7 +11,8 @@ pub enum Strategy {
     /// of the rim's lean (the dissertation's sequence slid with leans down to a few degrees).
     Dissertation,
     /// A rejected estimate (the lean checked too) starts the step's recovery, if it names
-    /// one, and so does a jam (`on_jam`): each recovery at most once in a run.
+    /// one, and so do a jam (`on_jam`) and a pose out of reach (`on_unreachable`): each
+    /// recovery at most once in a run.
     #[default]
     Recovering,
 }
@@ -40,16 +41,16 @@ impl std::str::FromStr for Strategy {
     }
 }
 
-/// A recovery that ran: the step that failed (its estimate rejected, or jammed), why, and
-/// the updates the recovery set aside (those before it when it plans from its own prior
-/// estimate of B; none when it shifts the estimate in force).
+/// A recovery that ran: the step that failed (its estimate rejected, a jam, a pose out of
+/// reach), why, and the updates the recovery set aside (those before it when it plans from
+/// its own prior estimate of B; none when it shifts or keeps the estimate in force).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecoveryRecord {
     /// The failed step.
     pub step: String,
     /// The recovery run.
     pub recovery: String,
-    /// Why the step's estimate was not used, or the jam.
+    /// Why the step's estimate was not used, the jam, or the pose out of reach.
     pub cause: ExecFailure,
     /// The updates made before the failure, no longer in force.
     pub superseded: Vec<UpdateRecord>,

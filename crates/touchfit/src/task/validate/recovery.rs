@@ -1,6 +1,7 @@
-//! `[[recovery]]` and the steps' `on_reject` and `on_jam`: every recovery named, unique and
-//! reachable from a step that can be rejected or jam, its prior given one way, its steps
-//! valid, and its `resume` a main step (later than every step whose rejection starts it).
+//! `[[recovery]]` and the steps' `on_reject`, `on_jam` and `on_unreachable`: every recovery
+//! named, unique and reachable from a main step that names it, its prior given at most one
+//! way, its steps valid, and its `resume` a main step (later than every step whose rejection
+//! starts it).
 
 use super::{bounds, positive_at_most, stands_on_table, steps, Bad, TaskError};
 use crate::math::Pose;
@@ -8,8 +9,8 @@ use crate::task::definition::{OnReject, Part, Recovery, RecoveryPrior, Retry, St
 use crate::task::schema::{MotionSpec, RecoverySpecFile, RetrySpecFile};
 use std::collections::BTreeSet;
 
-/// What the recoveries are checked against: the main sequence (whose `on_reject` and
-/// `on_jam` names they must match), the parts, the motion limits, the table and B's nominal
+/// What the recoveries are checked against: the main sequence (whose `on_reject`, `on_jam`
+/// and `on_unreachable` names they must match), the parts, the motion limits, the table and B's nominal
 /// pose.
 pub(super) struct RecoveryContext<'a> {
     pub(super) main: &'a [Step],
@@ -38,15 +39,7 @@ pub(super) fn recoveries(
     // a recovery nothing names).
     for (i, s) in main.iter().enumerate() {
         rejectable(s, &format!("steps[{i}].on_reject"), bad)?;
-        let named = [
-            (s.on_reject.recovery(), "on_reject"),
-            (s.on_jam.as_deref(), "on_jam"),
-            (s.on_unreachable.as_deref(), "on_unreachable"),
-        ];
-        for (name, field) in named {
-            let Some(name) = name else {
-                continue;
-            };
+        for (field, name) in s.named_recoveries() {
             if !specs.iter().any(|r| r.name == name) {
                 let known: Vec<&str> = specs.iter().map(|r| r.name.as_str()).collect();
                 return Err(bad(
@@ -130,9 +123,9 @@ pub(super) fn recoveries(
                 ));
             }
             rejectable(s, &at(&format!("steps[{i}].on_reject")), bad)?;
-            if s.on_reject.recovery().is_some() {
+            if let Some((field, _)) = s.named_recoveries().next() {
                 return Err(bad(
-                    at(&format!("steps[{i}].on_reject")),
+                    at(&format!("steps[{i}].{field}")),
                     "a recovery's steps cannot start another recovery".into(),
                 ));
             }
@@ -144,14 +137,6 @@ pub(super) fn recoveries(
                         .into(),
                 ));
             }
-            for (named, field) in [(&s.on_jam, "on_jam"), (&s.on_unreachable, "on_unreachable")] {
-                if named.is_some() {
-                    return Err(bad(
-                        at(&format!("steps[{i}].{field}")),
-                        "a recovery's steps cannot start another recovery".into(),
-                    ));
-                }
-            }
         }
         let resume = main_step(main, &r.resume, &at("resume"), bad)?;
         let callers: Vec<usize> = main
@@ -160,15 +145,13 @@ pub(super) fn recoveries(
             .filter(|(_, s)| s.on_reject.recovery() == Some(r.name.as_str()))
             .map(|(i, _)| i)
             .collect();
-        let jammers = main
-            .iter()
-            .filter(|s| s.on_jam.as_deref() == Some(r.name.as_str()))
-            .count();
-        let out_of_reach = main
-            .iter()
-            .filter(|s| s.on_unreachable.as_deref() == Some(r.name.as_str()))
-            .count();
-        if callers.is_empty() && jammers == 0 && out_of_reach == 0 {
+        let named_by = |field: &str| {
+            main.iter()
+                .flat_map(Step::named_recoveries)
+                .any(|(f, name)| f == field && name == r.name)
+        };
+        let jammers = named_by("on_jam");
+        if callers.is_empty() && !jammers && !named_by("on_unreachable") {
             return Err(bad(
                 at("name"),
                 format!(
@@ -180,7 +163,7 @@ pub(super) fn recoveries(
         }
         let jam_min_short_m = match r.jam_min_short_m {
             None => 0.0,
-            Some(_) if jammers == 0 => {
+            Some(_) if !jammers => {
                 return Err(bad(
                     at("jam_min_short_m"),
                     format!(
@@ -279,9 +262,9 @@ pub(super) fn retry(
             ));
         }
         rejectable(s, &format!("retry.steps[{i}].on_reject"), bad)?;
-        if s.on_reject.recovery().is_some() {
+        if let Some((field, _)) = s.named_recoveries().next() {
             return Err(bad(
-                format!("retry.steps[{i}].on_reject"),
+                format!("retry.steps[{i}].{field}"),
                 "a retry's steps cannot start a recovery".into(),
             ));
         }
@@ -290,14 +273,6 @@ pub(super) fn retry(
                 format!("retry.steps[{i}].on_reject"),
                 "a retry's steps cannot start another retry".into(),
             ));
-        }
-        for (named, field) in [(&s.on_jam, "on_jam"), (&s.on_unreachable, "on_unreachable")] {
-            if named.is_some() {
-                return Err(bad(
-                    format!("retry.steps[{i}].{field}"),
-                    "a retry's steps cannot start a recovery".into(),
-                ));
-            }
         }
     }
     Ok(Retry {
