@@ -155,6 +155,9 @@ pub struct EstimateReport {
     pub stop_force_n: Option<[f64; 3]>,
     /// Its angle from the push into the step's feature of B as estimated (deg).
     pub force_angle_deg: Option<f64>,
+    /// How far A's touching point still moved into the assumed face over the last 0.2 s
+    /// before the stop (m, sensed); `None` for estimators that read no single stop.
+    pub stop_travel_m: Option<f64>,
     /// Wall time of the estimate (s); not part of the results' identity.
     pub wall_s: f64,
 }
@@ -290,6 +293,7 @@ impl EstimateReport {
             rms_m: u.rms_m,
             stop_force_n: u.stop_force_w.map(Into::into),
             force_angle_deg: u.force_angle_rad.map(f64::to_degrees),
+            stop_travel_m: u.stop_travel_m,
             wall_s: u.wall_s,
         }
     }

@@ -2,7 +2,7 @@
 //! side (the side, not the rim, would touch the face's edge) recovers by exploring the far
 //! face, and seats; a run whose put-down lands on the back wall's top recovers by taking B
 //! nearer along the groove, and seats; the dissertation's strategy, without recoveries, does
-//! neither.
+//! neither; a slide-in that snags on the groove's lip is rejected and pushed again.
 
 use nalgebra::{UnitQuaternion, Vector3};
 use std::path::Path;
@@ -105,4 +105,59 @@ fn a_put_down_jammed_on_the_back_walls_top_is_recovered_along_the_groove() {
     );
     assert!(o.seated, "{:?}", o.failure);
     assert!(e.belief.seated, "{:?}", e.belief);
+}
+
+#[test]
+fn a_slide_in_that_creeps_on_against_the_grooves_lip_is_rejected_and_pushed_again() {
+    // Seed 17's trial 130 (B turned +4.7 deg, 6.8 cm along the groove from where the side
+    // face's update puts it): A, put down 14 cm short of the back wall, snags on the groove's
+    // front lip during the slide-in and is pressed on sideways; the stop's force points 25 deg
+    // off the push into the back wall, which the force check accepts. Without the stop-travel
+    // check that stop was taken for the back wall and the run claimed a seat it did not have.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let l = LoadedTask::from_file(root.join("tasks/cradle.toml")).unwrap();
+    let (task, truth) = (l.task, l.truth.unwrap());
+    let d = touchfit_lab::sweep::draw(17, 130, 0.07, 30f64.to_radians());
+    let x_wb = touchfit_lab::sweep::true_pose(&task.x_wb_nominal, &d);
+    let run_with = |task: &touchfit::task::Task| {
+        run(
+            task,
+            &truth,
+            &RunOptions {
+                estimation: true,
+                seed: d.sim_seed,
+                x_wb_true: Some(x_wb),
+                plant: PlantProfile::realistic(),
+                ..RunOptions::default()
+            },
+        )
+        .unwrap()
+    };
+    let o = run_with(&task);
+    assert!(o.seated || !o.execution.belief.seated, "false claim");
+    let first = o
+        .execution
+        .retries
+        .first()
+        .expect("the first stop is rejected");
+    assert!(
+        first
+            .doubt
+            .starts_with("step `slide_in`: estimate rejected: A still moved")
+            && first.doubt.contains("into `back_wall` over the last 0.2 s"),
+        "{}",
+        first.doubt
+    );
+    // The same run without the check: the snag passes for the back wall.
+    let mut unchecked = task.clone();
+    for s in &mut unchecked.steps {
+        s.max_stop_travel = None;
+    }
+    let u = run_with(&unchecked);
+    assert!(
+        u.execution.belief.seated && !u.seated,
+        "without the check: believed {}, seated {}",
+        u.execution.belief.seated,
+        u.seated
+    );
 }

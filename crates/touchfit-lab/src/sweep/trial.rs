@@ -198,6 +198,12 @@ pub struct TrialRow {
     /// (`[retry]`; older sweeps read 1).
     #[serde(default = "one")]
     pub attempts_estimation: usize,
+    /// How far A's touching point still moved into the assumed face over the last 0.2 s
+    /// before the estimation run's last contact-translation stop (m, sensed; for the cradle
+    /// the slide-in against the back wall; NaN if none; a column added after the attempts,
+    /// older sweeps read NaN).
+    #[serde(default = "nan")]
+    pub last_stop_travel_estimation_m: f64,
 }
 
 fn one() -> usize {
@@ -427,5 +433,12 @@ pub fn run_trial_on(
             .collect::<Vec<_>>()
             .join(";"),
         attempts_estimation: e.execution.retries.len() + 1,
+        last_stop_travel_estimation_m: e
+            .execution
+            .updates
+            .iter()
+            .rev()
+            .find_map(|u| u.stop_travel_m)
+            .unwrap_or(f64::NAN),
     })
 }

@@ -240,6 +240,15 @@ pub struct Step {
     /// For [`EstimatorKind::Mesh`]: the DOFs of B's pose the fit frees (the rest stay at
     /// the current estimate); empty for the other estimators.
     pub mesh_dofs: Vec<PoseDof>,
+    /// For [`EstimatorKind::ContactTranslation`] (`estimate.max_stop_travel`): the farthest
+    /// A's touching point may still move into the assumed face over the last 0.2 s before
+    /// the stop (m, sensed). A face that stops A holds the touching point still while the
+    /// arm falls behind its plan to the stop threshold; something that only slows A (a lip
+    /// it drags over) lets it creep on. Only for stops where the push runs along A's body
+    /// (a part slid end-on into a wall): pushed sideways, the torque-limited wrist yields
+    /// and the assumed rim point moves a millimetre or two into a face that did stop it.
+    /// `None`: not checked.
+    pub max_stop_travel: Option<f64>,
     /// What a rejected estimate of this step (or one its estimator could not make) leads to.
     pub on_reject: OnReject,
     /// The recovery a jam of this step starts (`on_jam = "NAME"`, only on a step the monitor

@@ -403,6 +403,10 @@ pub(super) struct EstimateSpecFile {
     /// `mesh` only: the DOFs of B's pose to fit ("b.tx" ... "b.rz").
     #[serde(default)]
     pub(super) dofs: Option<Vec<String>>,
+    /// `contact-translation` only: the largest travel into the face over the last 0.2 s
+    /// before the stop (m).
+    #[serde(default)]
+    pub(super) max_stop_travel: Option<f64>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -16,6 +16,11 @@ use nalgebra::{Point3, Vector3};
 /// Ticks before the stop whose spread gives the reading's sigma (50 ms at 500 Hz).
 const TAIL_TICKS: usize = 25;
 
+/// The time before the stop over which A's travel into the face is read (s): the stop
+/// criteria fire well after the contact (the arm has to fall a position error behind its
+/// plan at the step's slow speed), so a face that stopped A shows it still over this time.
+const STOP_TRAVEL_WINDOW_S: f64 = 0.2;
+
 /// Moves B along the face normal so that the model touches where the move stopped.
 pub(super) fn estimate(d: &StepData<'_>) -> Result<UpdateRecord, EstimationFailure> {
     let (task, step) = (d.task, d.step);
@@ -40,6 +45,15 @@ pub(super) fn estimate(d: &StepData<'_>) -> Result<UpdateRecord, EstimationFailu
         .map(|(q, _)| n_w.dot(&contact_stop_w(q)))
         .collect();
     let stat = [(EstimatedDof::NormalOffset, std_dev(&along))];
+    // How far the touching point still moved into the face over the last 0.2 s: the face
+    // stops it; something else that only slowed A (a lip it drags over) does not.
+    let window = (STOP_TRAVEL_WINDOW_S / d.period_s).round() as usize;
+    let stop_travel_m = d
+        .sensed
+        .len()
+        .checked_sub(window + 1)
+        .or((!d.sensed.is_empty()).then_some(0))
+        .map(|from| n_w.dot(&(contact_stop_w(&d.sensed[from].0) - contact_stop_w(&q_stop))));
     // The systematic part: the declared calibration ranges through the same reading of the
     // same stop, the offset read at the contact point.
     let readings = [DofReading::Offset {
@@ -64,6 +78,7 @@ pub(super) fn estimate(d: &StepData<'_>) -> Result<UpdateRecord, EstimationFailu
         rms_m: 0.0,
         stop_force_w: None,
         force_angle_rad: None,
+        stop_travel_m,
         wall_s: 0.0,
     })
 }

@@ -187,11 +187,24 @@ pub enum Rejection {
         /// The limit (rad).
         limit_rad: f64,
     },
+    /// Over the last 0.2 s before the stop A's touching point still moved more than the
+    /// step's `estimate.max_stop_travel` into the assumed face: the face, which would have held
+    /// it, did not stop it; something else slowed A (a lip it dragged over) until the arm fell
+    /// far enough behind its plan to stop.
+    #[error("A still moved {:.2} mm into `{feature}` over the last 0.2 s before the stop (limit {:.2} mm): the face did not stop it", travel_m * 1e3, limit_m * 1e3)]
+    StopTravel {
+        /// The feature of B assumed touched.
+        feature: String,
+        /// The travel into the face (m).
+        travel_m: f64,
+        /// The limit (m).
+        limit_m: f64,
+    },
 }
 
 impl Rejection {
     /// A short machine-readable name: sigma, residual, disagreement, force-direction,
-    /// no-force, weak-force, lean.
+    /// no-force, weak-force, lean, stop-travel.
     #[must_use]
     pub fn name(&self) -> &'static str {
         match self {
@@ -202,6 +215,7 @@ impl Rejection {
             Rejection::NoForce => "no-force",
             Rejection::WeakForce { .. } => "weak-force",
             Rejection::Lean { .. } => "lean",
+            Rejection::StopTravel { .. } => "stop-travel",
         }
     }
 }

@@ -124,6 +124,7 @@ pub(super) fn estimate(
         rms_m: nominal.estimate.rms,
         stop_force_w: None,
         force_angle_rad: None,
+        stop_travel_m: None,
         wall_s: 0.0,
     })
 }

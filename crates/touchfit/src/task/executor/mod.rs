@@ -419,6 +419,7 @@ fn run_step(
         x_ba_start: &x_ba_start,
         report: &followed.report,
         sensed: &followed.sensed,
+        period_s: ctx.robot.period(),
     };
     let t_fit = std::time::Instant::now();
     let estimated = match estimator {

@@ -83,6 +83,7 @@ pub(super) fn estimate(
         rms_m: rms,
         stop_force_w: None,
         force_angle_rad: None,
+        stop_travel_m: None,
         wall_s: 0.0,
     })
 }

@@ -363,4 +363,6 @@ pub(super) struct StepData<'a> {
     pub(super) x_ba_start: &'a Pose,
     pub(super) report: &'a FollowReport,
     pub(super) sensed: &'a [(Joints, Joints)],
+    /// The control period (s): one entry of `sensed` per period.
+    pub(super) period_s: f64,
 }

@@ -115,8 +115,26 @@ pub(super) fn check(i: &CheckInput<'_>, u: &UpdateRecord) -> Result<(), Rejectio
     }
     if u.estimator == EstimatorKind::ContactTranslation {
         force_direction(i, u)?;
+        stop_travel(i, u)?;
     }
     Ok(())
+}
+
+/// The touching point stood (nearly) still on the assumed face over the last 0.2 s before
+/// the stop: it moved at most the step's `estimate.max_stop_travel` into it.
+fn stop_travel(i: &CheckInput<'_>, u: &UpdateRecord) -> Result<(), Rejection> {
+    let (Some(travel_m), Some(limit_m)) = (u.stop_travel_m, i.step.max_stop_travel) else {
+        return Ok(());
+    };
+    if at_most(travel_m, limit_m) {
+        Ok(())
+    } else {
+        Err(Rejection::StopTravel {
+            feature: i.step.feature_b.clone().unwrap_or_default(),
+            travel_m,
+            limit_m,
+        })
+    }
 }
 
 /// Every earlier update's contacts on this step's feature of B lie on that face as `x_wb`
@@ -212,6 +230,7 @@ mod tests {
             rms_m: 0.0,
             stop_force_w: None,
             force_angle_rad: None,
+            stop_travel_m: None,
             wall_s: 0.0,
         }
     }
@@ -290,6 +309,74 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_slide_in_that_crept_on_into_the_back_wall_is_rejected_where_the_step_asks() {
+        let task = cradle();
+        let slide = task.step_named("slide_in").unwrap();
+        let limit = slide
+            .max_stop_travel
+            .expect("the cradle's slide-in sets it");
+        // The back wall's outward normal is B's -z, world -z at the nominal pose: the arm
+        // pushes along world +z into it.
+        let x_wa_start = task.x_wb_nominal * task.step_named("over_slot").unwrap().target.unwrap();
+        let at = |step: &Step, travel: Option<f64>| {
+            let u = UpdateRecord {
+                step: step.name.clone(),
+                stop_force_w: Some(task.x_wb_nominal.rotation * Vector3::new(0.0, 0.0, 8.0)),
+                stop_travel_m: travel,
+                contact_points: Vec::new(),
+                ..touch_update(&task)
+            };
+            check(
+                &CheckInput {
+                    task: &task,
+                    step,
+                    earlier: &[],
+                    x_wa_start,
+                    check_lean: true,
+                },
+                &u,
+            )
+        };
+        assert_eq!(at(slide, Some(0.0)), Ok(()));
+        assert_eq!(at(slide, Some(limit - 1e-6)), Ok(()));
+        // Pulled back by the compliance as the push built up: no creep into the wall.
+        assert_eq!(at(slide, Some(-0.002)), Ok(()));
+        assert_eq!(at(slide, None), Ok(()));
+        match at(slide, Some(0.002)) {
+            Err(r @ Rejection::StopTravel { .. }) => {
+                assert_eq!(r.name(), "stop-travel");
+                assert_eq!(
+                    r,
+                    Rejection::StopTravel {
+                        feature: "back_wall".into(),
+                        travel_m: 0.002,
+                        limit_m: limit
+                    }
+                );
+                assert!(r.to_string().contains("2.00 mm"), "{r}");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(at(slide, Some(f64::NAN)).is_err());
+        // The guarded touch, pushed sideways against the rim, does not ask: its wrist yields.
+        let touch = task.step_named("touch_side").unwrap();
+        assert_eq!(touch.max_stop_travel, None);
+        let u = UpdateRecord {
+            stop_force_w: Some(Vector3::new(20.0, 0.0, 0.0)),
+            stop_travel_m: Some(0.004),
+            ..touch_update(&task)
+        };
+        let i = CheckInput {
+            task: &task,
+            step: touch,
+            earlier: &[],
+            x_wa_start: Pose::identity(),
+            check_lean: false,
+        };
+        assert_eq!(check(&i, &u), Ok(()));
     }
 
     #[test]
@@ -383,6 +470,7 @@ mod tests {
                 rms_m,
                 stop_force_w: f,
                 force_angle_rad: None,
+                stop_travel_m: None,
                 wall_s: 0.0,
             };
         // An earlier update whose contacts lie 5 cm off the top face as this estimate places

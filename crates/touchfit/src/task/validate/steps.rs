@@ -143,6 +143,26 @@ fn step(
         "stop_error",
     )?;
     let stop_force = optional_positive(s.stop_force, bounds::MAX_STOP_FORCE_N, "N", "stop_force")?;
+    let max_stop_travel = match s.estimate.as_ref() {
+        Some(e)
+            if e.max_stop_travel.is_some() && e.estimator != EstimatorKind::ContactTranslation =>
+        {
+            return Err(bad(
+                at("estimate.max_stop_travel"),
+                format!(
+                    "only the contact-translation estimator reads a single stop, not {}",
+                    e.estimator.as_str()
+                ),
+            ))
+        }
+        Some(e) => optional_positive(
+            e.max_stop_travel,
+            bounds::MAX_POSITION_ERROR_M,
+            "m",
+            "estimate.max_stop_travel",
+        )?,
+        None => None,
+    };
     let step = Step {
         name: s.name.clone(),
         kind: s.kind,
@@ -159,6 +179,7 @@ fn step(
         stop_force,
         estimator: s.estimate.as_ref().map(|e| e.estimator),
         mesh_dofs: mesh_dofs(s, &at, bad)?,
+        max_stop_travel,
         on_reject: OnReject::from_field(s.on_reject.as_deref()),
         on_jam: s.on_jam.clone(),
         on_unreachable: s.on_unreachable.clone(),

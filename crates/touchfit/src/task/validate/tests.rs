@@ -761,3 +761,35 @@ fn a_board_with_a_hole_is_a_part_of_convex_pieces() {
         assert!(e.contains(word), "{to}: {e}");
     }
 }
+
+#[test]
+fn a_stop_travel_limit_is_read_for_contact_translation_only() {
+    let t = load(CRADLE).unwrap();
+    assert_eq!(
+        t.step_named("slide_in").unwrap().max_stop_travel,
+        Some(0.0015)
+    );
+    assert_eq!(t.step_named("touch_side").unwrap().max_stop_travel, None);
+    let set = "max_stop_travel = 0.0015 }";
+    assert!(CRADLE.contains(set));
+    let e = load(&CRADLE.replacen(set, "max_stop_travel = -0.001 }", 1))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("steps[8].estimate.max_stop_travel"), "{e}");
+    let plane = r#"estimate = { estimator = "plane-yaw" }"#;
+    assert!(CRADLE.contains(plane));
+    let e = load(&CRADLE.replacen(
+        plane,
+        r#"estimate = { estimator = "plane-yaw", max_stop_travel = 0.001 }"#,
+        1,
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("steps[2].estimate.max_stop_travel")
+            && e.contains(
+                "only the contact-translation estimator reads a single stop, not plane-yaw"
+            ),
+        "{e}"
+    );
+}

@@ -6,12 +6,12 @@ use super::super::systematic::{sensitivities, DofReading};
 use super::super::EstimatedDof;
 use super::{estimate, solve};
 use crate::control::{FollowReport, StopReason};
-use crate::kinematics::fk;
+use crate::kinematics::{fk, jacobian_world_at};
 use crate::math::{Joints, Pose};
 use crate::robot::RobotState;
 use crate::task::calibration::CalibrationParameter;
 use crate::task::executor::contact::face_of;
-use crate::task::{Calibration, Task};
+use crate::task::{Calibration, Step, Task};
 use nalgebra::Vector3;
 use std::path::Path;
 
@@ -21,6 +21,26 @@ fn cradle(calibration: Calibration) -> Task {
             .unwrap();
     t.calibration = calibration;
     t
+}
+
+/// The data of `step`'s stop with B at its nominal pose.
+fn nominal_data<'a>(
+    task: &'a Task,
+    step: &'a Step,
+    x_ba: &'a Pose,
+    report: &'a FollowReport,
+    sensed: &'a [(Joints, Joints)],
+    period_s: f64,
+) -> StepData<'a> {
+    StepData {
+        task,
+        step,
+        x_wb: &task.x_wb_nominal,
+        x_ba_start: x_ba,
+        report,
+        sensed,
+        period_s,
+    }
 }
 
 /// A stop at the start joints, the last 30 samples scattered by a few encoder steps.
@@ -56,15 +76,7 @@ fn stop_data(task: &Task) -> (Pose, Joints, FollowReport, Vec<(Joints, Joints)>)
 fn run(task: &Task) -> super::UpdateRecord {
     let step = task.steps.iter().find(|s| s.name == "touch_side").unwrap();
     let (x_ba, _, report, sensed) = stop_data(task);
-    let d = StepData {
-        task,
-        step,
-        x_wb: &task.x_wb_nominal,
-        x_ba_start: &x_ba,
-        report: &report,
-        sensed: &sensed,
-    };
-    estimate(&d).unwrap()
+    estimate(&nominal_data(task, step, &x_ba, &report, &sensed, 0.002)).unwrap()
 }
 
 #[test]
@@ -97,14 +109,7 @@ fn joint_one_turns_the_contact_about_the_shoulder() {
     });
     let step = task.steps.iter().find(|s| s.name == "touch_side").unwrap();
     let (x_ba, q, report, sensed) = stop_data(&task);
-    let d = StepData {
-        task: &task,
-        step,
-        x_wb: &task.x_wb_nominal,
-        x_ba_start: &x_ba,
-        report: &report,
-        sensed: &sensed,
-    };
+    let d = nominal_data(&task, step, &x_ba, &report, &sensed, 0.002);
     let (plane_b, face) = face_of(&task, step).unwrap();
     let n_w = task.x_wb_nominal.rotation * plane_b.normal.into_inner();
     let p_a = super::contact_point_a(&task, step, &x_ba).unwrap();
@@ -150,4 +155,56 @@ fn zero_declared_uncertainty_leaves_the_statistical_sigma_bit_for_bit() {
     assert_eq!(declared.x_wb, u.x_wb);
     assert_eq!(declared.sigma_statistical, u.sigma_statistical);
     assert!(declared.sigma_systematic[0].1 > 0.0);
+}
+
+#[test]
+fn the_stop_travel_is_the_touching_points_motion_into_the_face_over_the_last_fifth_of_a_second() {
+    let task = cradle(Calibration::default());
+    let step = task.steps.iter().find(|s| s.name == "touch_side").unwrap();
+    let (x_ba, q, report, _) = stop_data(&task);
+    // 400 ticks at 500 Hz: the first 299 swing joint 1 by a whole degree (before the
+    // window, not counted), the last 101 (0.2 s: 100 periods) turn joint 2 by 1e-6 rad a
+    // tick and end at the stop's joints.
+    let dq = 1e-6;
+    let ramp = |k: usize| {
+        let mut s = q;
+        s[1] -= dq * (400 - 1 - k) as f64;
+        s
+    };
+    let sensed: Vec<(Joints, Joints)> = (0..400)
+        .map(|k| {
+            let mut s = ramp(k.max(299));
+            if k < 299 {
+                s[0] += 1f64.to_radians() * (299 - k) as f64 / 299.0;
+            }
+            (s, q)
+        })
+        .collect();
+    let read = |period_s: f64| {
+        let d = nominal_data(&task, step, &x_ba, &report, &sensed, period_s);
+        estimate(&d).unwrap().stop_travel_m.unwrap()
+    };
+    // Independent truth: the touching point's Jacobian (column 2) times the last 0.2 s of
+    // joint 2's motion, projected on the push into the face (against its outward normal).
+    let (plane_b, _) = face_of(&task, step).unwrap();
+    let n_w = task.x_wb_nominal.rotation * plane_b.normal.into_inner();
+    let p_a = super::contact_point_a(&task, step, &x_ba).unwrap();
+    let p_w = (fk(&task.arm, &q) * task.x_ea).transform_point(&p_a).coords;
+    let v = jacobian_world_at(&task.arm, &q, &p_w)
+        .fixed_view::<3, 1>(0, 1)
+        .into_owned();
+    let want = -n_w.dot(&(v * (100.0 * dq)));
+    assert!(want.abs() > 1e-6, "a case where the motion shows: {want}");
+    let got = read(0.002);
+    assert!(
+        (got - want).abs() < 1e-3 * want.abs(),
+        "{got} against {want}"
+    );
+    // At 250 Hz the same 0.2 s reaches back 50 ticks: half the travel.
+    let half = read(0.004);
+    assert!((half - want / 2.0).abs() < 1e-3 * want.abs(), "{half}");
+    // A stop held still over the window travelled nothing.
+    let still: Vec<(Joints, Joints)> = vec![(q, q); 150];
+    let d = nominal_data(&task, step, &x_ba, &report, &still, 0.002);
+    assert_eq!(estimate(&d).unwrap().stop_travel_m, Some(0.0));
 }

@@ -116,6 +116,7 @@ fn with_slide<T>(
         x_ba_start: &x_ba_start,
         report: &r,
         sensed: &sensed,
+        period_s: 0.002,
     })
 }
 
