@@ -246,7 +246,7 @@ pub struct Step {
     /// arm falls behind its plan to the stop threshold; something that only slows A (a lip
     /// it drags over) lets it creep on. Only for stops where the push runs along A's body
     /// (a part slid end-on into a wall): pushed sideways, the torque-limited wrist yields
-    /// and the assumed rim point moves a millimetre or two into a face that did stop it.
+    /// and the assumed rim point moves up to 2-3 mm into a face that did stop it.
     /// `None`: not checked.
     pub max_stop_travel: Option<f64>,
     /// What a rejected estimate of this step (or one its estimator could not make) leads to.
