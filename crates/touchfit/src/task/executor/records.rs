@@ -81,11 +81,10 @@ pub struct UpdateRecord {
     /// Angle between that force and the push into the step's feature of B as this update
     /// places it (rad), `None` without a force or a plane.
     pub force_angle_rad: Option<f64>,
-    /// How far A's touching point still moved into the assumed face over the last
-    /// 0.2 s before a contact stop (sensed,
-    /// along the face's inward normal, m): about zero when that face stopped A, millimetres
-    /// when A dragged on against something else while the arm fell behind its plan.
-    /// `None` for estimators that read no single stop.
+    /// How far A's touching point still moved into the assumed face over the last 0.2 s
+    /// before a contact stop (sensed, along the face's inward normal, m): about zero when
+    /// that face stopped A end-on, millimetres when A dragged on against something else
+    /// while the arm fell behind its plan. `None` for estimators that read no single stop.
     pub stop_travel_m: Option<f64>,
     /// Wall time of the estimate (s: the fit, its sigmas and the systematic refits, after
     /// the step; never in the control loop). Not part of the results' identity.
