@@ -12,7 +12,7 @@ use touchfit::task::{
 use touchfit_sim::{JointStopHit, PlantDraw};
 
 /// The version of report.json's layout; raised whenever a field changes meaning or goes.
-pub const REPORT_SCHEMA_VERSION: u32 = 6;
+pub const REPORT_SCHEMA_VERSION: u32 = 7;
 
 /// report.json.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -156,7 +156,8 @@ pub struct EstimateReport {
     /// Its angle from the push into the step's feature of B as estimated (deg).
     pub force_angle_deg: Option<f64>,
     /// How far A's touching point still moved into the assumed face over the last 0.2 s
-    /// before the stop (m, sensed); `None` for estimators that read no single stop.
+    /// before the stop (m, sensed); `None` for estimators that read no single stop (since
+    /// schema version 7).
     pub stop_travel_m: Option<f64>,
     /// Wall time of the estimate (s); not part of the results' identity.
     pub wall_s: f64,
