@@ -19,7 +19,7 @@ const TAIL_TICKS: usize = 25;
 /// The time before the stop over which A's travel into the face is read (s): the stop
 /// criteria fire well after the contact (the arm has to fall a position error behind its
 /// plan at the step's slow speed), so a face that stopped A shows it still over this time.
-const STOP_TRAVEL_WINDOW_S: f64 = 0.2;
+pub(super) const STOP_TRAVEL_WINDOW_S: f64 = 0.2;
 
 /// Moves B along the face normal so that the model touches where the move stopped.
 pub(super) fn estimate(d: &StepData<'_>) -> Result<UpdateRecord, EstimationFailure> {
@@ -50,10 +50,8 @@ pub(super) fn estimate(d: &StepData<'_>) -> Result<UpdateRecord, EstimationFailu
     let window = (STOP_TRAVEL_WINDOW_S / d.period_s).round() as usize;
     let stop_travel_m = d
         .sensed
-        .len()
-        .checked_sub(window + 1)
-        .or((!d.sensed.is_empty()).then_some(0))
-        .map(|from| n_w.dot(&(contact_stop_w(&d.sensed[from].0) - contact_stop_w(&q_stop))));
+        .get(d.sensed.len().saturating_sub(window + 1))
+        .map(|(q, _)| n_w.dot(&(contact_stop_w(q) - contact_stop_w(&q_stop))));
     // The systematic part: the declared calibration ranges through the same reading of the
     // same stop, the offset read at the contact point.
     let readings = [DofReading::Offset {

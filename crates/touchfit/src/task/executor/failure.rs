@@ -191,7 +191,7 @@ pub enum Rejection {
     /// step's `estimate.max_stop_travel` into the assumed face: the face, which would have held
     /// it, did not stop it; something else slowed A (a lip it dragged over) until the arm fell
     /// far enough behind its plan to stop.
-    #[error("A still moved {:.2} mm into `{feature}` over the last 0.2 s before the stop (limit {:.2} mm): the face did not stop it", travel_m * 1e3, limit_m * 1e3)]
+    #[error("A still moved {:.2} mm into `{feature}` over the last {window_s} s before the stop (limit {:.2} mm): the face did not stop it", travel_m * 1e3, limit_m * 1e3, window_s = super::contact_translation::STOP_TRAVEL_WINDOW_S)]
     StopTravel {
         /// The feature of B assumed touched.
         feature: String,

@@ -235,6 +235,22 @@ mod tests {
         }
     }
 
+    /// A check of the step's first update (no earlier ones), A starting at `x_wa_start`.
+    fn first<'a>(
+        task: &'a Task,
+        step: &'a Step,
+        x_wa_start: Pose,
+        check_lean: bool,
+    ) -> CheckInput<'a> {
+        CheckInput {
+            task,
+            step,
+            earlier: &[],
+            x_wa_start,
+            check_lean,
+        }
+    }
+
     #[test]
     fn a_stop_pushed_back_from_the_side_is_another_feature() {
         let task = cradle();
@@ -242,13 +258,7 @@ mod tests {
         // The side face's outward normal is B's -x, world -x at the nominal pose: the arm
         // pushes along world +x into it.
         let run = |f: Option<Vector3<f64>>| {
-            let i = CheckInput {
-                task: &task,
-                step,
-                earlier: &[],
-                x_wa_start: Pose::identity(),
-                check_lean: false,
-            };
+            let i = first(&task, step, Pose::identity(), false);
             let u = UpdateRecord {
                 stop_force_w: f,
                 ..touch_update(&task)
@@ -288,13 +298,7 @@ mod tests {
     fn a_sigma_over_its_gate_or_not_a_number_is_rejected() {
         let task = cradle();
         let step = task.steps.iter().find(|s| s.name == "touch_side").unwrap();
-        let i = CheckInput {
-            task: &task,
-            step,
-            earlier: &[],
-            x_wa_start: Pose::identity(),
-            check_lean: false,
-        };
+        let i = first(&task, step, Pose::identity(), false);
         for (sigma, ok) in [(0.0039, true), (0.0041, false), (f64::NAN, false)] {
             let u = UpdateRecord {
                 sigma: vec![(EstimatedDof::NormalOffset, sigma)],
@@ -329,16 +333,7 @@ mod tests {
                 contact_points: Vec::new(),
                 ..touch_update(&task)
             };
-            check(
-                &CheckInput {
-                    task: &task,
-                    step,
-                    earlier: &[],
-                    x_wa_start,
-                    check_lean: true,
-                },
-                &u,
-            )
+            check(&first(&task, step, x_wa_start, true), &u)
         };
         assert_eq!(at(slide, Some(0.0)), Ok(()));
         assert_eq!(at(slide, Some(limit - 1e-6)), Ok(()));
@@ -369,13 +364,7 @@ mod tests {
             stop_travel_m: Some(0.004),
             ..touch_update(&task)
         };
-        let i = CheckInput {
-            task: &task,
-            step: touch,
-            earlier: &[],
-            x_wa_start: Pose::identity(),
-            check_lean: false,
-        };
+        let i = first(&task, touch, Pose::identity(), false);
         assert_eq!(check(&i, &u), Ok(()));
     }
 
@@ -423,18 +412,7 @@ mod tests {
         u.sigma = vec![(EstimatedDof::TableYaw, 0.001)];
         u.x_wb.rotation = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 25f64.to_radians())
             * u.x_wb.rotation;
-        let at = |check_lean| {
-            check(
-                &CheckInput {
-                    task: &task,
-                    step,
-                    earlier: &[],
-                    x_wa_start,
-                    check_lean,
-                },
-                &u,
-            )
-        };
+        let at = |check_lean| check(&first(&task, step, x_wa_start, check_lean), &u);
         assert_eq!(at(false), Ok(()));
         match at(true) {
             Err(r @ Rejection::Lean { lean_rad, .. }) => {
