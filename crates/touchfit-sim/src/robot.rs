@@ -61,7 +61,12 @@ struct PlantRuntime {
     dof_ids: [usize; DOF],
     /// The stops' recorder, when enabled.
     stops: Option<StopRecorder>,
+    /// Whether the multibody's joints carry their limits (see `set_joint_friction`).
+    stops_in_physics: bool,
 }
+
+/// How near a stop (rad) a joint's limit constraint is kept in the physics.
+const STOP_MARGIN_RAD: f64 = 0.05;
 
 impl std::fmt::Debug for SimRobot {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -113,6 +118,7 @@ impl SimRobot {
                 stops: d
                     .joint_stops
                     .then(|| StopRecorder::new(scene.arm.joint_min, scene.arm.joint_max)),
+                stops_in_physics: d.joint_stops,
             });
             sim.record_stops();
         }
@@ -182,6 +188,20 @@ impl SimRobot {
         let frictions = mb.frictions_mut();
         for i in 0..DOF {
             frictions[ids[i]] = bounds[i];
+        }
+        if p.stops_in_physics {
+            // rapier builds a limit constraint (a 7x7 solve against the multibody) for every
+            // limited joint on every step, and it acts only once the joint is past its limit:
+            // elsewhere its impulse is bounded to zero. The limit is therefore kept only on
+            // the joints within STOP_MARGIN_RAD of a stop, which a joint cannot cross in one
+            // step (2.5 rad/s at 2 ms is 0.005 rad); the motion is the same, bit for bit.
+            for i in 0..DOF {
+                let joint = &mut mb.link_mut(i + 1).expect("seven links").joint;
+                let q = joint.coords()[3];
+                let stop = joint.data.limits[JointAxis::AngX as usize];
+                let near = q < stop.min + STOP_MARGIN_RAD || q > stop.max - STOP_MARGIN_RAD;
+                joint.data.limit_axes.set(JointAxesMask::ANG_X, near);
+            }
         }
     }
 
