@@ -347,7 +347,7 @@ fn set_up_multibody(world: &mut PhysicsWorld, bodies: &[RigidBodyHandle; DOF + 1
     if let Some(d) = &scene.plant {
         // Viscous joint friction is rapier's joint damping on top of the model's; dry friction
         // starts at its static value (the arm is at rest) and follows the Stribeck curve
-        // from the robot's step (see `SimRobot::set_joint_friction`).
+        // from the robot's step (see `SimRobot::set_joint_constraints`).
         let damping = mb.damping_mut();
         for (i, id) in ids.iter().enumerate() {
             damping[*id] += d.friction.viscous_nms[i];

@@ -61,7 +61,7 @@ struct PlantRuntime {
     dof_ids: [usize; DOF],
     /// The stops' recorder, when enabled.
     stops: Option<StopRecorder>,
-    /// Whether the multibody's joints carry their limits (see `set_joint_friction`).
+    /// Whether the multibody's joints carry their limits (see `set_joint_constraints`).
     stops_in_physics: bool,
 }
 
@@ -167,8 +167,9 @@ impl SimRobot {
     /// curve at its true velocity. rapier enforces the bound implicitly (a velocity
     /// constraint whose impulse is limited to bound * dt), so a joint under a torque below
     /// its static friction stays still; an explicit friction torque at 2 ms steps could not
-    /// (on the wrist's inertia it would chatter or drift).
-    fn set_joint_friction(&mut self) {
+    /// (on the wrist's inertia it would chatter or drift). With stops, keeps each joint's
+    /// limit only where the joint is near it (below).
+    fn set_joint_constraints(&mut self) {
         let Some(p) = self.plant.as_ref() else {
             return;
         };
@@ -398,7 +399,7 @@ impl Robot for SimRobot {
         check_torques(tau)?;
         self.move_parts();
         for _ in 0..self.substeps {
-            self.set_joint_friction();
+            self.set_joint_constraints();
             // Re-aim the torques at the joints' current axes every physics step.
             self.apply_joint_torques(tau);
             self.world.step();
