@@ -53,6 +53,8 @@ pub(crate) struct ReleaseInfo {
     pub(crate) link7_bare: MassProperties,
     pub(crate) mass: f64,
     pub(crate) com_a: Vector3<f64>,
+    /// The free body's soft-CCD reach (the scene's `physics.soft_ccd_prediction`).
+    pub(crate) soft_ccd_prediction: f64,
 }
 
 /// Builds the world of `scene`: the arm at `scene.q0` at rest, the held part, the static
@@ -85,6 +87,7 @@ pub(crate) fn build(scene: &Scene) -> Result<Built, SimError> {
             .plant
             .as_ref()
             .map_or_else(Vector3::zeros, |d| Vector3::from(d.held_com_offset_m)),
+        soft_ccd_prediction: scene.physics.soft_ccd_prediction,
     });
     Ok(Built {
         world,
@@ -138,6 +141,7 @@ fn arm_multibody(
         let body = RigidBodyBuilder::dynamic()
             .additional_mass_properties(mprops)
             .can_sleep(false)
+            .soft_ccd_prediction(scene.physics.soft_ccd_prediction)
             .build();
         let h = world.insert_body(body);
         bodies[i + 1] = h;

@@ -164,17 +164,31 @@ pub struct PhysicsSettings {
     /// Gravity along -z (m/s^2).
     pub gravity: f64,
     /// rapier's contact prediction distance (m): every pair of shapes closer than this gets
-    /// contact constraints, touching or not. Default 2 mm, a tenth of rapier's own 2 cm:
-    /// A at the tasks' tool speed limit (0.03 m/s) moves 0.06 mm in one 2 ms step, and a
-    /// part released 2 cm above a face falls 1.3 mm in its last step (sqrt(2 g h) dt), while
-    /// at 2 cm every slab of the cradle's groove within 2 cm of the peg was a constraint of
-    /// its own, and the groove ran 3.4x slower (docs/sim.md, "Speed").
+    /// contact constraints, touching or not. Default 0.25 mm. A groove 1 mm wider than the
+    /// cylinder in it has every one of its 36 slabs within 1 mm of the cylinder, and each
+    /// slab within the prediction distance is a constraint of its own (a 7x7 solve against the
+    /// arm per direction while A is held): at 2 mm the cradle's slide-in and seat test ran
+    /// with some 160 contact points, at 2 cm (rapier's own default) the groove was 3.4x
+    /// slower again (docs/sim.md, "Speed"). What the distance is for, catching a contact
+    /// before a step would carry a body through it, is `soft_ccd_prediction`'s job: the
+    /// distance grows with each body's speed.
     #[serde(default = "default_prediction_distance")]
     pub prediction_distance: f64,
+    /// The moving bodies' soft-CCD reach (m; rapier's `soft_ccd_prediction`): a pair's
+    /// prediction distance is the larger of `prediction_distance` and the relative distance
+    /// its bodies travel in one step, capped at this. Default 2 cm: a part released 2 cm
+    /// above a face falls 1.3 mm in its last step (sqrt(2 g h) dt), A at the tasks' tool
+    /// speed limit (0.03 m/s) 0.06 mm. 0 turns soft CCD off.
+    #[serde(default = "default_soft_ccd_prediction")]
+    pub soft_ccd_prediction: f64,
 }
 
 fn default_prediction_distance() -> f64 {
-    0.002
+    0.00025
+}
+
+fn default_soft_ccd_prediction() -> f64 {
+    0.02
 }
 
 impl Default for PhysicsSettings {
@@ -185,6 +199,7 @@ impl Default for PhysicsSettings {
             contact_natural_frequency: 120.0,
             gravity: 9.81,
             prediction_distance: default_prediction_distance(),
+            soft_ccd_prediction: default_soft_ccd_prediction(),
         }
     }
 }

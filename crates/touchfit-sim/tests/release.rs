@@ -1,6 +1,7 @@
 //! Releasing the held part: it becomes a free body that falls under gravity (checked against
-//! the free fall of the integrator), link 7 stops carrying it, and a release is refused
-//! without a part, twice, or for a massless part.
+//! the free fall of the integrator), link 7 stops carrying it, a part dropped onto a face is
+//! caught at the face (soft CCD), and a release is refused without a part, twice, or for a
+//! massless part.
 
 mod common;
 
@@ -133,4 +134,66 @@ fn the_released_body_has_the_shapes_analytic_inertia() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("held.mass"), "{e}");
+}
+
+/// How far the released peg dropped `drop` onto a block face goes into it at most (m), with
+/// the scene's physics settings changed by `physics`.
+fn landing_penetration(drop: f64, physics: impl Fn(&mut touchfit_sim::PhysicsSettings)) -> f64 {
+    let mut scene = scene_with_peg(0.3);
+    physics(&mut scene.physics);
+    // The peg's lower end is PEG_LENGTH below the tool plate (z = 0.1), the face `drop` lower.
+    let face_z = 0.1 - common::PEG_LENGTH - drop;
+    scene.parts.push(touchfit_sim::FixedPart {
+        name: "block".into(),
+        shape: touchfit_sim::PartShape::Cuboid {
+            half_extents: [0.1, 0.1, 0.05],
+        },
+        x_wb: touchfit::math::Pose::translation(0.5, 0.0, face_z - 0.05),
+    });
+    let mut sim = SimRobot::new(&scene).unwrap();
+    let mut controller = JointController::experiments(sim.model());
+    let q0 = sim.state().q;
+    run(&mut sim, &mut controller, &[q0, q0], 1.0, 20, None);
+    sim.release_held().unwrap();
+    let mut deepest: f64 = 0.0;
+    for tick in run(&mut sim, &mut controller, &[q0, q0], 1.0, 200, None) {
+        // The peg's lowest point: the end centre below, then the rim towards -z.
+        let x_wa = tick.truth.x_wa.unwrap();
+        let axis = x_wa.rotation * Vector3::z();
+        let down = -Vector3::z();
+        let end =
+            x_wa.translation.vector + axis * axis.dot(&down).signum() * common::PEG_LENGTH / 2.0;
+        let radial = down - axis * axis.dot(&down);
+        let low = if radial.norm() > 1e-12 {
+            end + radial.normalize() * common::PEG_RADIUS
+        } else {
+            end
+        };
+        deepest = deepest.max(face_z - low.z);
+    }
+    deepest
+}
+
+#[test]
+fn a_part_dropped_onto_a_face_is_caught_at_the_face_whatever_the_contact_prediction() {
+    // From 2 cm the peg lands at 0.63 m/s, 1.3 mm a step; from 20 cm at 2 m/s, 4 mm a step:
+    // five and sixteen times the scene's 0.25 mm contact prediction. Soft CCD stretches each
+    // pair's prediction by the distance its bodies close in a step, so the contact is there
+    // before the peg would be through the face (measured: 0.28 and 0.39 mm of penetration,
+    // the soft contact's give at the impact; 0.12 and 1.7 mm with the former 2 mm prediction
+    // and no soft CCD).
+    for drop in [0.02, 0.2] {
+        let deepest = landing_penetration(drop, |_| {});
+        println!("dropped {drop} m: {deepest:.2e} m into the face");
+        assert!(
+            deepest < 5e-4,
+            "dropped {drop} m, the peg went {deepest} m into the face"
+        );
+    }
+    // Without soft CCD the face is found only once the peg is in it (0.9 and 1.7 mm).
+    for (drop, least) in [(0.02, 6e-4), (0.2, 1e-3)] {
+        let without = landing_penetration(drop, |p| p.soft_ccd_prediction = 0.0);
+        println!("dropped {drop} m without soft CCD: {without:.2e} m into the face");
+        assert!(without > least, "dropped {drop} m: {without}");
+    }
 }

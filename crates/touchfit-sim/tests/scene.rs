@@ -84,6 +84,12 @@ fn bad_input_is_named() {
         let e = SimRobot::new(&scene).unwrap_err().to_string();
         assert!(e.contains("physics.prediction_distance"), "{e}");
     }
+    for bad in [-1e-3, f64::NAN, f64::INFINITY] {
+        let mut scene = Scene::wam_free(Joints::zeros());
+        scene.physics.soft_ccd_prediction = bad;
+        let e = SimRobot::new(&scene).unwrap_err().to_string();
+        assert!(e.contains("physics.soft_ccd_prediction"), "{e}");
+    }
 }
 
 /// Presses a held part straight down at (0.4, 0) with the tool down, planned `overlap`

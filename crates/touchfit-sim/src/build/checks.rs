@@ -53,6 +53,12 @@ pub(super) fn check_settings(scene: &Scene) -> Result<(), SimError> {
         "must be positive",
     )?;
     setting(
+        "physics.soft_ccd_prediction",
+        ph.soft_ccd_prediction,
+        ph.soft_ccd_prediction >= 0.0,
+        "must be >= 0 (0 turns soft CCD off)",
+    )?;
+    setting(
         "friction",
         scene.friction,
         scene.friction >= 0.0,

@@ -67,6 +67,7 @@ impl SimRobot {
             .angvel(w7)
             .additional_mass_properties(props)
             .can_sleep(false)
+            .soft_ccd_prediction(info.soft_ccd_prediction)
             .build();
         let bh = self.world.bodies.insert(body);
         self.world
