@@ -175,8 +175,9 @@ pub struct PhysicsSettings {
     #[serde(default = "default_prediction_distance")]
     pub prediction_distance: f64,
     /// The moving bodies' soft-CCD reach (m; rapier's `soft_ccd_prediction`): a pair's
-    /// prediction distance is the larger of `prediction_distance` and the relative distance
-    /// its bodies travel in one step, capped at this. Default 2 cm: a part released 2 cm
+    /// prediction distance is the larger of `prediction_distance` and the distance the
+    /// relative linear velocity of its bodies' centres of mass covers in one step, each
+    /// body's velocity capped at this reach per step. Default 2 cm: a part released 2 cm
     /// above a face falls 1.3 mm in its last step (sqrt(2 g h) dt), A at the tasks' tool
     /// speed limit (0.03 m/s) 0.06 mm. 0 turns soft CCD off.
     #[serde(default = "default_soft_ccd_prediction")]
