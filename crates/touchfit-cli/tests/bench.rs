@@ -62,3 +62,39 @@ fn an_unknown_section_is_refused_by_name() {
         "{err}"
     );
 }
+
+#[test]
+fn the_assembly_section_measures_the_ideal_and_the_realistic_plant() {
+    let out = touchfit(&["bench", "--quick", "--json", "--section", "assembly"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("valid JSON");
+    let rows = v["rows"].as_array().expect("rows");
+    // The ideal plant's rows keep their first names; the realistic plant's (the sweeps'
+    // default) say so.
+    for name in [
+        "cradle assembly wall time, with estimation",
+        "cradle assembly wall time, without estimation",
+        "sweep throughput (cradle, 7 cm / 30 deg)",
+        "cradle assembly wall time, with estimation, realistic plant",
+        "cradle assembly wall time, without estimation, realistic plant",
+        "sweep throughput (cradle, 7 cm / 30 deg), realistic plant",
+    ] {
+        let row = rows
+            .iter()
+            .find(|r| r["name"] == name)
+            .unwrap_or_else(|| panic!("no row {name:?} in {v}"));
+        let value = row["value"].as_f64().expect("a number");
+        assert!(value.is_finite() && value > 0.0, "{row}");
+        let note = row["note"].as_str().expect("a note");
+        let plant = if name.contains("realistic") {
+            "realistic plant"
+        } else {
+            "ideal plant"
+        };
+        assert!(note.contains(plant), "{row}");
+    }
+}

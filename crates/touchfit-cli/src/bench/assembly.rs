@@ -1,12 +1,15 @@
 //! Wall time per simulated assembly: the cradle task end to end (planning, path conversion,
-//! the 500 Hz controller on the simulator, estimation, scoring), with and without estimation.
+//! the 500 Hz controller on the simulator, estimation, scoring), with and without estimation,
+//! and sweep throughput, on the ideal plant and on the realistic one (`touchfit sweep`'s
+//! default), with rapier and, in a binary built with MuJoCo, with MuJoCo. The ideal plant's
+//! rapier rows keep their first names; the others say their plant and engine.
 
 use super::BenchRow;
 use std::path::Path;
 use std::time::Instant;
 use touchfit::task::{LoadedTask, Task, Truth};
-use touchfit_lab::sweep::{draw, run_trial};
-use touchfit_lab::RunOptions;
+use touchfit_lab::sweep::{draw, run_trial_on};
+use touchfit_lab::{EngineRef, PlantProfile, RunOptions};
 
 /// The cradle task file: `tasks/cradle.toml` under the working directory, else the one of
 /// the source tree the binary was built from.
@@ -20,12 +23,56 @@ fn cradle() -> Option<(Task, Truth)> {
         .and_then(|l| Some((l.task, l.truth?)))
 }
 
+/// A plant and an engine to measure, and what their rows' names add.
+struct World {
+    plant: PlantProfile,
+    engine: EngineRef,
+    /// Appended to the row names: "" for the ideal plant on rapier (the rows' first names).
+    suffix: String,
+}
+
+/// The ideal and the realistic plant on each engine the binary has.
+fn worlds() -> Vec<World> {
+    let mut engines = vec![("", crate::engine::engine("rapier"))];
+    if let Ok(m) = crate::engine::engine("mujoco") {
+        engines.push((" (mujoco)", Ok(m)));
+    }
+    let mut out = Vec::new();
+    for (tag, engine) in engines {
+        let Ok(engine) = engine else { continue };
+        for (plant, name) in [
+            (PlantProfile::Ideal, ""),
+            (PlantProfile::realistic(), ", realistic plant"),
+        ] {
+            out.push(World {
+                plant,
+                engine: engine.clone(),
+                suffix: format!("{name}{tag}"),
+            });
+        }
+    }
+    out
+}
+
 /// Measures the rows (median of repeated runs; one with `quick`).
 pub fn run(quick: bool) -> Vec<BenchRow> {
     let Some((task, truth)) = cradle() else {
         return Vec::new();
     };
+    let mut rows = Vec::new();
+    for w in worlds() {
+        rows.extend(world_rows(&task, &truth, &w, quick));
+    }
+    rows
+}
+
+/// The assembly wall times and the sweep throughput in world `w`.
+fn world_rows(task: &Task, truth: &Truth, w: &World, quick: bool) -> Vec<BenchRow> {
     let reps = if quick { 1 } else { 5 };
+    let plant_note = match w.plant {
+        PlantProfile::Ideal => "ideal plant".to_string(),
+        _ => "realistic plant drawn from seed 1".to_string(),
+    };
     let mut rows = Vec::new();
     for estimation in [true, false] {
         let mut walls = Vec::new();
@@ -37,11 +84,11 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
                 seed: 1,
                 x_wb_true: None,
                 logs: None,
-                plant: Default::default(),
-                engine: Default::default(),
+                plant: w.plant.clone(),
+                engine: w.engine.clone(),
                 strategy: Default::default(),
             };
-            let Ok(o) = touchfit_lab::run(&task, &truth, &opts) else {
+            let Ok(o) = touchfit_lab::run(task, truth, &opts) else {
                 return rows;
             };
             walls.push(t0.elapsed().as_secs_f64());
@@ -56,11 +103,12 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
         };
         rows.push(BenchRow::new(
             "assembly",
-            &format!("cradle assembly wall time, {label}"),
+            &format!("cradle assembly wall time, {label}{}", w.suffix),
             wall,
             "s",
             format!(
-                "tasks/cradle.toml, B at Eq. 71, median of {reps}; {sim_s:.1} s simulated ({:.0}x real time)",
+                "tasks/cradle.toml, B at Eq. 71, {plant_note}, {}, median of {reps}; {sim_s:.1} s simulated ({:.0}x real time)",
+                w.engine.name(),
                 sim_s / wall
             ),
         ));
@@ -75,7 +123,7 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
             .into_par_iter()
             .map(|i| {
                 let d = draw(1, i, 0.07, 30f64.to_radians());
-                run_trial(&task, &truth, &d).is_ok()
+                run_trial_on(task, truth, &d, &w.plant, &w.engine).is_ok()
             })
             .filter(|&ok| ok)
             .count()
@@ -84,11 +132,12 @@ pub fn run(quick: bool) -> Vec<BenchRow> {
     if ok == trials {
         rows.push(BenchRow::new(
             "assembly",
-            "sweep throughput (cradle, 7 cm / 30 deg)",
+            &format!("sweep throughput (cradle, 7 cm / 30 deg){}", w.suffix),
             trials as f64 / wall * 60.0,
             "trials/min",
             format!(
-                "{trials} trials of `touchfit sweep` (each run with and without estimation) on {} threads",
+                "{trials} trials of `touchfit sweep` (each run with and without estimation), {plant_note} per trial, {}, on {} threads",
+                w.engine.name(),
                 rayon::current_num_threads()
             ),
         ));
