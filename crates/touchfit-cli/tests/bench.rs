@@ -10,10 +10,20 @@ fn touchfit(args: &[&str]) -> Output {
         .expect("the touchfit binary runs")
 }
 
+/// `touchfit bench ARGS` that must succeed, its JSON parsed.
+fn bench_json(args: &[&str]) -> serde_json::Value {
+    let out = touchfit(&[&["bench"], args].concat());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("valid JSON")
+}
+
 #[test]
 fn only_the_sections_asked_for_run() {
-    let out = touchfit(&[
-        "bench",
+    let v = bench_json(&[
         "--quick",
         "--json",
         "--section",
@@ -21,12 +31,6 @@ fn only_the_sections_asked_for_run() {
         "--section",
         "geometry",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("valid JSON");
     let rows = v["rows"].as_array().expect("rows");
     let sections: std::collections::BTreeSet<&str> = rows
         .iter()
@@ -65,13 +69,7 @@ fn an_unknown_section_is_refused_by_name() {
 
 #[test]
 fn the_assembly_section_measures_the_ideal_and_the_realistic_plant() {
-    let out = touchfit(&["bench", "--quick", "--json", "--section", "assembly"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("valid JSON");
+    let v = bench_json(&["--quick", "--json", "--section", "assembly"]);
     let rows = v["rows"].as_array().expect("rows");
     // The ideal plant's rows keep their first names; the realistic plant's (the sweeps'
     // default) say so.

@@ -9,7 +9,7 @@ use std::path::Path;
 use std::time::Instant;
 use touchfit::task::{LoadedTask, Task, Truth};
 use touchfit_lab::sweep::{draw, run_trial_on};
-use touchfit_lab::{EngineRef, PlantProfile, RunOptions};
+use touchfit_lab::{EngineRef, PlantProfile, Rapier, RunOptions};
 
 /// The cradle task file: `tasks/cradle.toml` under the working directory, else the one of
 /// the source tree the binary was built from.
@@ -33,13 +33,12 @@ struct World {
 
 /// The ideal and the realistic plant on each engine the binary has.
 fn worlds() -> Vec<World> {
-    let mut engines = vec![("", crate::engine::engine("rapier"))];
+    let mut engines = vec![("", EngineRef::new(Rapier))];
     if let Ok(m) = crate::engine::engine("mujoco") {
-        engines.push((" (mujoco)", Ok(m)));
+        engines.push((" (mujoco)", m));
     }
     let mut out = Vec::new();
     for (tag, engine) in engines {
-        let Ok(engine) = engine else { continue };
         for (plant, name) in [
             (PlantProfile::Ideal, ""),
             (PlantProfile::realistic(), ", realistic plant"),
