@@ -14,7 +14,8 @@
 //! - Collision shapes as in the rapier backend: a capsule from the origin of frame i-1 to frame
 //!   i per link (a ball where they coincide; link 7 a cylinder ending flush with the tool
 //!   plate), the held part's shape on link 7 at `x_ea`, B's convex pieces as meshes (MuJoCo
-//!   collides a mesh as its convex hull) at their true pose, the 10 cm table slab.
+//!   collides a mesh as its convex hull) at their true pose, the 10 cm table slab. A part's
+//!   cylinder is a prism of [`CYLINDER_SIDES`] sides (see [`prism`]).
 //! - Contacts only between the arm's side (links, A) and the obstacles' side (B, table), by
 //!   contype/conaffinity bits, as the rapier backend turns self-contacts off.
 //!
@@ -55,6 +56,42 @@ pub enum GeomOwner {
     /// The held part after its release: the arm's side against the obstacles, an obstacle
     /// ([`Obstacle::Held`]) against the links.
     Released,
+}
+
+/// The solver's options. Friction on the elliptic cone with `impratio` 10 (friction 10 times
+/// harder than the normal direction), MuJoCo's advice against slip: its friction is a soft
+/// constraint, and on the default pyramidal cone at impratio 1 a part well inside its friction
+/// cone creeps (a cube on a 15 deg slope at friction 0.3: 2.3 mm/s; here 0.006 mm/s; rapier's
+/// friction, a hard Coulomb bound: none; test
+/// `a_part_on_a_slope_stays_or_slides_as_coulombs_law_says_in_both_engines`).
+const SOLVER: &str = r#"integrator="Euler" cone="elliptic" impratio="10""#;
+
+/// Sides of the prism a part's cylinder is written as. MuJoCo collides a cylinder with a mesh
+/// by its general convex routine, a mesh with a mesh by its polytope one: the cradle task's
+/// cylinder let go on the groove's top edge, its bottom 0.5 mm from the back wall, was kicked
+/// 7-11 mm along the groove as a MuJoCo cylinder (rapier's moves 0.1 mm), at most 0.4 mm as
+/// the prism (test `a_cylinder_let_go_on_the_groove_edge_falls_in_without_leaving_the_back_wall`).
+/// At 96 sides the prism is within 0.011 mm of a 41 mm cylinder (see [`prism`]).
+pub const CYLINDER_SIDES: usize = 96;
+
+/// The vertices of a prism of [`CYLINDER_SIDES`] sides standing in for a cylinder of `radius`
+/// and `half_height` along z: its vertices `radius * 2 / (1 + cos(pi / n))` from the axis, so
+/// that the vertices lie outside the cylinder and the middles of the flats inside by the same
+/// `radius (1 - cos(pi / n)) / (1 + cos(pi / n))`.
+#[must_use]
+pub fn prism(radius: f64, half_height: f64) -> Vec<Point3<f64>> {
+    let n = CYLINDER_SIDES;
+    let c = (std::f64::consts::PI / n as f64).cos();
+    let r = radius * 2.0 / (1.0 + c);
+    [-half_height, half_height]
+        .iter()
+        .flat_map(|&z| {
+            (0..n).map(move |i| {
+                let t = std::f64::consts::TAU * i as f64 / n as f64;
+                Point3::new(r * t.cos(), r * t.sin(), z)
+            })
+        })
+        .collect()
 }
 
 /// Contact softness of every geom: MuJoCo's time constant may not be below two physics steps
@@ -111,7 +148,7 @@ fn document(scene: &Scene, held: HeldAs<'_>) -> Result<Mjcf, MujocoError> {
     );
     let _ = writeln!(
         w.xml,
-        r#"  <option timestep="{}" gravity="0 0 {}" integrator="Euler" cone="pyramidal"/>"#,
+        r#"  <option timestep="{}" gravity="0 0 {}" {SOLVER}/>"#,
         num(dt),
         num(-scene.physics.gravity)
     );
@@ -214,13 +251,9 @@ impl Writer {
                 half_height,
             } => {
                 positive(&[*radius, *half_height], &bad)?;
-                let a = format!(
-                    r#"type="cylinder" size="{} {}" {}"#,
-                    num(*radius),
-                    num(*half_height),
-                    pose_attrs(x)
-                );
-                self.geom(out, indent, name, owner, &a);
+                let pts: Vec<Point3<f64>> =
+                    prism(*radius, *half_height).iter().map(|p| x * p).collect();
+                self.mesh(out, indent, name, owner, &pts);
             }
             PartShape::Ball { radius } => {
                 positive(&[*radius], &bad)?;

@@ -1,11 +1,14 @@
 //! The MJCF generation against independent truths, without the engine: the bodies' frames and
 //! joint axes reproduce the DH forward kinematics, the combined link-7 inertia is the parallel
-//! axis sum, every geom is named once, and bad shapes are refused by name.
+//! axis sum, every geom is named once, a cylinder's prism keeps to the cylinder, and bad
+//! shapes are refused by name.
 
 use nalgebra::{Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use touchfit::kinematics::fk_all;
 use touchfit::math::{Joints, Pose, DOF};
-use touchfit_mujoco::mjcf::{body_of_link, link_inertial, scene_mjcf, GeomOwner};
+use touchfit_mujoco::mjcf::{
+    body_of_link, link_inertial, prism, scene_mjcf, GeomOwner, CYLINDER_SIDES,
+};
 use touchfit_mujoco::MujocoError;
 use touchfit_sim::{ArmBody, FixedPart, HeldPart, Obstacle, PartShape, Scene};
 
@@ -114,6 +117,60 @@ fn block(x_wb: Pose) -> FixedPart {
         },
         x_wb,
     }
+}
+
+#[test]
+fn a_cylinder_is_a_prism_within_a_hundredth_of_a_millimetre_of_it() {
+    // The cradle task's cylinder.
+    let (r, h) = (0.041275, 0.15);
+    let pts = prism(r, h);
+    let n = CYLINDER_SIDES;
+    assert_eq!(pts.len(), 2 * n);
+    // Analytic: the vertices at r_v = 2 r / (1 + cos(pi / n)), the flats' middles at
+    // r_v cos(pi / n); both r (1 - cos) / (1 + cos) from the cylinder, on either side.
+    let dev = r * (1.0 - (std::f64::consts::PI / n as f64).cos())
+        / (1.0 + (std::f64::consts::PI / n as f64).cos());
+    assert!(dev < 1.2e-5, "{dev}");
+    for (k, p) in pts.iter().enumerate() {
+        let q = pts[if k % n == n - 1 { k + 1 - n } else { k + 1 }];
+        let rho = p.coords.xy().norm();
+        let mid = ((p.coords + q.coords) / 2.0).xy().norm();
+        assert!((rho - (r + dev)).abs() < 1e-15, "vertex {k} at {rho}");
+        assert!((mid - (r - dev)).abs() < 1e-15, "flat {k} at {mid}");
+        assert_eq!(p.z, if k < n { -h } else { h });
+        assert_eq!(q.z, p.z);
+    }
+    // A held cylinder is written as that prism, on link 7 at x_ea.
+    let mut scene = Scene::wam_free(Joints::zeros());
+    let x_ea = Pose::translation(0.0, 0.0, 0.2);
+    scene.held = Some(HeldPart {
+        name: "cylinder".into(),
+        shape: PartShape::Cylinder {
+            radius: r,
+            half_height: h,
+        },
+        x_ea,
+        mass: 0.4,
+    });
+    let m = scene_mjcf(&scene).unwrap();
+    let v = m.xml.split("<mesh name=\"held\" vertex=\"").nth(1).unwrap();
+    let nums: Vec<f64> = v
+        .split('"')
+        .next()
+        .unwrap()
+        .split(' ')
+        .map(|t| t.parse().unwrap())
+        .collect();
+    assert_eq!(nums.len(), 6 * n);
+    for (p, want) in nums.chunks(3).zip(&pts) {
+        assert!((Point3::new(p[0], p[1], p[2]) - x_ea * want).norm() < 1e-15);
+    }
+    assert!(
+        m.xml
+            .contains(r#"<geom name="held" type="mesh" mesh="held""#),
+        "{}",
+        m.xml
+    );
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! MuJoCo's release of the held part, against independent truths: a released ball falls as
 //! the integrator's free fall says; a released cube dropped on a block comes to rest on its
-//! top in both engines alike; the same errors as the rapier
+//! top in both engines alike; on a slope it stays or slides as Coulomb's law says; the same
+//! errors as the rapier
 //! backend for a release that cannot be; a diverging world is reported, not reset. Needs
 //! `--features engine` (and scripts/setup-mujoco.sh).
 #![cfg(feature = "engine")]
@@ -159,4 +160,173 @@ fn a_diverging_world_is_an_error_not_a_reset() {
     }
     let e = failed.expect("an error within 50 periods");
     assert!(e.contains("diverged"), "{e}");
+}
+
+/// The WAM at Q0 holding a 4 cm cube (0.2 kg) 15 cm below the plate, turned `slope` about
+/// world x, 1 mm above a mesh block (as the cradle's pieces are) whose top is turned alike.
+fn cube_over_slope(slope: f64) -> Scene {
+    let mut scene = Scene::wam_free(Joints::from(Q0));
+    let x_we = fk(&scene.arm, &Joints::from(Q0));
+    let tilt = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), slope);
+    let c = x_we.translation.vector - Vector3::z() * 0.15;
+    scene.held = Some(HeldPart {
+        name: "cube".into(),
+        shape: PartShape::Cuboid {
+            half_extents: [0.02; 3],
+        },
+        x_ea: x_we.inverse() * Pose::from_parts(c.into(), tilt),
+        mass: 0.2,
+    });
+    let h = 0.02;
+    let corners = (0..8)
+        .map(|k| {
+            let s = |b: usize| if k & b == 0 { -1.0 } else { 1.0 };
+            [0.12 * s(1), 0.2 * s(2), h * s(4)]
+        })
+        .collect();
+    scene.parts.push(FixedPart {
+        name: "slope".into(),
+        shape: PartShape::ConvexHull { points: corners },
+        x_wb: Pose::from_parts((c - tilt * Vector3::z() * (0.02 + 0.001 + h)).into(), tilt),
+    });
+    scene
+}
+
+/// How far the released cube moves from `from` s to `to` s after its release.
+fn slide(w: &mut dyn SimWorld, scene: &Scene, from: f64, to: f64) -> f64 {
+    let dt = w.period();
+    let ticks = |t: f64| (t / dt).round() as usize;
+    w.release_held().unwrap();
+    hold(w, scene, ticks(from));
+    let x0 = w.truth().x_wa.unwrap();
+    hold(w, scene, ticks(to) - ticks(from));
+    let x1 = w.truth().x_wa.unwrap();
+    (x1.translation.vector - x0.translation.vector).norm()
+}
+
+#[test]
+fn a_part_on_a_slope_stays_or_slides_as_coulombs_law_says_in_both_engines() {
+    // The scene's friction is 0.3: its cone's half angle is atan(0.3) = 16.7 deg. MuJoCo's
+    // pyramidal cone at impratio 1 let the cube creep down 15 deg at 2.3 mm/s; the elliptic
+    // cone at impratio 10 at 0.006 mm/s (rapier: 0.000).
+    let mu: f64 = 0.3;
+    let inside = cube_over_slope(15f64.to_radians());
+    let mut mj = MujocoRobot::new(&inside).unwrap();
+    let mut rp = SimRobot::new(&inside).unwrap();
+    let worlds: [&mut dyn SimWorld; 2] = [&mut mj, &mut rp];
+    for w in worlds {
+        let crept = slide(w, &inside, 0.5, 1.5);
+        assert!(crept < 5e-5, "{}: crept {crept} m in 1 s", w.engine());
+    }
+    // Outside the cone it slides from its landing with a = g (sin a - mu cos a): from 0.2 s
+    // to 0.4 s after the release, a (0.4^2 - 0.2^2) / 2 (measured: within 4 %).
+    for deg in [25.0f64, 35.0] {
+        let scene = cube_over_slope(deg.to_radians());
+        let a = 9.81 * (deg.to_radians().sin() - mu * deg.to_radians().cos());
+        let want = 0.5 * a * (0.4f64.powi(2) - 0.2f64.powi(2));
+        let mut mj = MujocoRobot::new(&scene).unwrap();
+        let mut rp = SimRobot::new(&scene).unwrap();
+        let worlds: [&mut dyn SimWorld; 2] = [&mut mj, &mut rp];
+        for w in worlds {
+            let slid = slide(w, &scene, 0.2, 0.4);
+            assert!(
+                (slid - want).abs() < 0.06 * want,
+                "{} at {deg} deg: slid {slid} m, Coulomb {want} m",
+                w.engine()
+            );
+        }
+    }
+}
+
+/// The WAM at Q0 holding the cradle task's cylinder (radius 41.275 mm, 30 cm, 0.4 kg) level
+/// over the task's cradle (tasks/cradle.toml), `lateral` off the groove's axis and resting on
+/// its top edge (1 mm above it), its bottom 0.5 mm from the back wall: where a put-down on a
+/// wrong estimate leaves it.
+fn cylinder_on_the_groove_edge(lateral: f64) -> (Scene, Pose) {
+    use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
+    use touchfit::geometry::{cradle_pieces, CradleSpec};
+    let spec = CradleSpec {
+        width: 0.13,
+        height: 0.25,
+        length: 0.26,
+        slot_radius: 0.042275,
+        back_wall: 0.02,
+        slabs: 18,
+    };
+    let mut scene = Scene::wam_free(Joints::from(Q0));
+    let x_we = fk(&scene.arm, &Joints::from(Q0));
+    let r = 0.041275;
+    // A's bottom centre in B's frame: on the edge at x = slot_radius.
+    let h = (r * r - (spec.slot_radius - lateral).powi(2)).sqrt() + 0.001;
+    let wall = spec.length / 2.0 - spec.back_wall;
+    let p_ba = Vector3::new(lateral, h, wall - 0.0005);
+    // B as in Eq. 65: its x world x, its y world z, its z world -y. A's z (bottom to top)
+    // points out of the groove, along B's -z.
+    let r_wb = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&Matrix3::new(
+        1.0, 0.0, 0.0, //
+        0.0, 0.0, -1.0, //
+        0.0, 1.0, 0.0,
+    )));
+    let r_ba = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), std::f64::consts::PI);
+    // A's middle 15 cm below the plate.
+    let c = x_we.translation.vector - Vector3::z() * 0.15;
+    let x_wa = Pose::from_parts((c - r_wb * r_ba * Vector3::z() * 0.15).into(), r_wb * r_ba);
+    let x_wb = x_wa * Pose::from_parts(p_ba.into(), r_ba).inverse();
+    scene.held = Some(HeldPart {
+        name: "cylinder".into(),
+        shape: PartShape::Cylinder {
+            radius: r,
+            half_height: 0.15,
+        },
+        x_ea: x_we.inverse() * x_wa * Pose::translation(0.0, 0.0, 0.15),
+        mass: 0.4,
+    });
+    scene.parts.push(FixedPart {
+        name: "cradle".into(),
+        shape: PartShape::from_pieces(&cradle_pieces(&spec, "cradle").unwrap()),
+        x_wb,
+    });
+    (scene, x_wb)
+}
+
+#[test]
+fn a_cylinder_let_go_on_the_groove_edge_falls_in_without_leaving_the_back_wall() {
+    // Nothing pushes the cylinder along the groove but friction and the back wall it starts
+    // 0.5 mm from: it rolls and slides down into the groove and comes to rest on the floor
+    // (its axis 1 mm below B's top: the groove's radius minus its own) at the back wall.
+    // Measured after 3 s, bottom along the groove from 109.5 mm: rapier 109.4-109.6 mm;
+    // MuJoCo with the cylinder as a prism 109.4-109.9 mm, as a MuJoCo cylinder 98.6 mm at 2 cm
+    // off the axis (kicked off the back wall's edge).
+    for lateral in [0.01, 0.02, 0.03] {
+        let (scene, x_wb) = cylinder_on_the_groove_edge(lateral);
+        let mut mj = MujocoRobot::new(&scene).unwrap();
+        let mut rp = SimRobot::new(&scene).unwrap();
+        let worlds: [&mut dyn SimWorld; 2] = [&mut mj, &mut rp];
+        for w in worlds {
+            let bottom = |w: &dyn SimWorld| {
+                (x_wb.inverse() * w.truth().x_wa.unwrap() * Pose::translation(0.0, 0.0, -0.15))
+                    .translation
+                    .vector
+            };
+            let b0 = bottom(w);
+            w.release_held().unwrap();
+            hold(w, &scene, 1500);
+            let b = bottom(w);
+            let (engine, along) = (w.engine(), b.z - b0.z);
+            assert!(
+                along.abs() < 1e-3,
+                "{engine}, {lateral} m off: moved {along} m along the groove"
+            );
+            assert!(
+                b.x.abs() < 5e-4,
+                "{engine}, {lateral} m off: {} m off the axis",
+                b.x
+            );
+            assert!(
+                (b.y + 1e-3).abs() < 1e-4,
+                "{engine}, {lateral} m off: {} m high",
+                b.y
+            );
+        }
+    }
 }
