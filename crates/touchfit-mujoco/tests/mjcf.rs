@@ -27,6 +27,20 @@ fn configurations(n: usize) -> Vec<Joints> {
         .collect()
 }
 
+/// The vertex numbers of the mesh asset `name` in `xml`.
+fn mesh_vertices(xml: &str, name: &str) -> Vec<f64> {
+    let v = xml
+        .split(&format!("<mesh name=\"{name}\" vertex=\""))
+        .nth(1)
+        .unwrap_or_else(|| panic!("no mesh {name}"));
+    v.split('"')
+        .next()
+        .unwrap()
+        .split(' ')
+        .map(|t| t.parse().unwrap())
+        .collect()
+}
+
 /// A hinge's motion: a rotation by `q` about `axis` through `anchor`.
 fn hinge(axis: &Vector3<f64>, anchor: &Vector3<f64>, q: f64) -> Pose {
     let r = UnitQuaternion::from_axis_angle(&Unit::new_normalize(*axis), q);
@@ -153,14 +167,7 @@ fn a_cylinder_is_a_prism_within_a_hundredth_of_a_millimetre_of_it() {
         mass: 0.4,
     });
     let m = scene_mjcf(&scene).unwrap();
-    let v = m.xml.split("<mesh name=\"held\" vertex=\"").nth(1).unwrap();
-    let nums: Vec<f64> = v
-        .split('"')
-        .next()
-        .unwrap()
-        .split(' ')
-        .map(|t| t.parse().unwrap())
-        .collect();
+    let nums = mesh_vertices(&m.xml, "held");
     assert_eq!(nums.len(), 6 * n);
     for (p, want) in nums.chunks(3).zip(&pts) {
         assert!((Point3::new(p[0], p[1], p[2]) - x_ea * want).norm() < 1e-15);
@@ -203,18 +210,7 @@ fn every_geom_is_named_once_with_its_owner_and_meshes_are_in_the_world() {
     }
     // The second piece's vertices are written in the world: its top corner is there.
     let corner = x_wb * Point3::new(0.05, 0.04, 0.09);
-    let v = m
-        .xml
-        .split("<mesh name=\"part0_1\" vertex=\"")
-        .nth(1)
-        .unwrap();
-    let nums: Vec<f64> = v
-        .split('"')
-        .next()
-        .unwrap()
-        .split(' ')
-        .map(|t| t.parse().unwrap())
-        .collect();
+    let nums = mesh_vertices(&m.xml, "part0_1");
     let found = nums
         .chunks(3)
         .any(|p| (Point3::new(p[0], p[1], p[2]) - corner).norm() < 1e-15);
