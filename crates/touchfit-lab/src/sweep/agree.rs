@@ -216,8 +216,9 @@ pub fn divergence(
 
 /// The first step at which two runs of the same trial differ: one ran a step the other did
 /// not reach, the step stopped for another reason, ended more than
-/// [`STEP_TIME_TOLERANCE_S`] apart, or the update after it differs by more than
-/// [`ESTIMATE_TOLERANCE_M`] or [`ESTIMATE_TOLERANCE_DEG`]. When every step ended alike, the
+/// [`STEP_TIME_TOLERANCE_S`] apart, its estimate updated the model in one run only, or the
+/// update after it differs by more than [`ESTIMATE_TOLERANCE_M`] or
+/// [`ESTIMATE_TOLERANCE_DEG`]. When every step ended alike, the
 /// difference is in the release and the seat test.
 #[must_use]
 pub fn first_difference(names: [&str; 2], a: &RunOutcome, b: &RunOutcome) -> Divergence {
@@ -273,15 +274,39 @@ pub fn first_difference(names: [&str; 2], a: &RunOutcome, b: &RunOutcome) -> Div
                 .find(|u| u.step == x.name)
                 .map(|u| u.x_wb)
         };
-        if let (Some(ua), Some(ub)) = (update(a), update(b)) {
-            let (dm, ddeg) = pose_error(&ua, &ub);
-            if dm > ESTIMATE_TOLERANCE_M || ddeg > ESTIMATE_TOLERANCE_DEG {
+        match (update(a), update(b)) {
+            (Some(ua), Some(ub)) => {
+                let (dm, ddeg) = pose_error(&ua, &ub);
+                if dm > ESTIMATE_TOLERANCE_M || ddeg > ESTIMATE_TOLERANCE_DEG {
+                    return Divergence {
+                        step,
+                        what: format!(
+                            "the estimates after it differ by {:.1} mm / {:.2} deg",
+                            dm * 1e3,
+                            ddeg
+                        ),
+                    };
+                }
+            }
+            (None, None) => {}
+            // One run's estimate updated the model and the other's did not (rejected, or set
+            // aside): the runs part there even when every step ended alike.
+            (ua, _) => {
+                let (kept, other, o) = if ua.is_some() {
+                    (names[0], names[1], b)
+                } else {
+                    (names[1], names[0], a)
+                };
+                let why = o
+                    .execution
+                    .set_aside
+                    .iter()
+                    .find(|s| s.step == x.name)
+                    .map_or_else(|| ended(o), |s| format!("set aside: {}", s.cause));
                 return Divergence {
                     step,
                     what: format!(
-                        "the estimates after it differ by {:.1} mm / {:.2} deg",
-                        dm * 1e3,
-                        ddeg
+                        "its estimate updated the model on {kept} only; on {other}: {why}"
                     ),
                 };
             }
@@ -386,6 +411,37 @@ mod tests {
         let mut short = b.clone();
         short.rows.truncate(2);
         assert_eq!(compare_verdicts(&a, &short).unwrap().trials, 2);
+    }
+
+    #[test]
+    fn an_estimate_that_updated_the_model_in_one_run_only_is_where_the_runs_part() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tasks");
+        let text = std::fs::read_to_string(root.join("cradle.toml")).unwrap();
+        let loaded =
+            touchfit::task::LoadedTask::from_toml_str(&text, "cradle.toml", &root).unwrap();
+        let (task, truth) = (loaded.task, loaded.truth.unwrap());
+        let opts = RunOptions {
+            estimation: true,
+            ..RunOptions::default()
+        };
+        let a = run(&task, &truth, &opts).unwrap();
+        let mut b = run(&task, &truth, &opts).unwrap();
+        // The same run twice: nothing parts them.
+        let same = first_difference(["a", "b"], &a, &b);
+        assert_eq!(same.step, None, "{}", same.what);
+        // b as a run whose last estimate was rejected after the same motion leaves it (the
+        // slide-in's stop-travel check on one engine only, seed 1's trial 84 on MuJoCo).
+        let last = b.execution.updates.pop().unwrap();
+        let d = first_difference(["a", "b"], &a, &b);
+        assert_eq!(d.step.as_deref(), Some(last.step.as_str()));
+        assert!(
+            d.what
+                .starts_with("its estimate updated the model on a only; on b: "),
+            "{}",
+            d.what
+        );
+        let d = first_difference(["b", "a"], &b, &a);
+        assert!(d.what.contains("on a only; on b: "), "{}", d.what);
     }
 
     #[test]
