@@ -1,9 +1,9 @@
 //! MuJoCo's release of the held part, against independent truths: a released ball falls as
 //! the integrator's free fall says; a released cube dropped on a block comes to rest on its
-//! top in both engines alike; on a slope it stays or slides as Coulomb's law says; the same
-//! errors as the rapier
-//! backend for a release that cannot be; a diverging world is reported, not reset. Needs
-//! `--features engine` (and scripts/setup-mujoco.sh).
+//! top in both engines alike; on a slope it stays or slides as Coulomb's law says; the cradle's
+//! cylinder let go on the groove's edge falls in without leaving the back wall; the same
+//! errors as the rapier backend for a release that cannot be; a diverging world is reported,
+//! not reset. Needs `--features engine` (and scripts/setup-mujoco.sh).
 #![cfg(feature = "engine")]
 
 use nalgebra::Vector3;
