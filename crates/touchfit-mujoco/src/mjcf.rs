@@ -61,7 +61,7 @@ pub enum GeomOwner {
 /// The solver's options. Friction on the elliptic cone with `impratio` 10 (friction 10 times
 /// harder than the normal direction), MuJoCo's advice against slip: its friction is a soft
 /// constraint, and on the default pyramidal cone at impratio 1 a part well inside its friction
-/// cone creeps (a cube on a 15 deg slope at friction 0.3: 2.3 mm/s; here 0.006 mm/s; rapier's
+/// cone creeps (a cube on a 15 deg slope at friction 0.3: 2.3 mm/s; here 0.008 mm/s; rapier's
 /// friction, a hard Coulomb bound: none; test
 /// `a_part_on_a_slope_stays_or_slides_as_coulombs_law_says_in_both_engines`).
 const SOLVER: &str = r#"integrator="Euler" cone="elliptic" impratio="10""#;

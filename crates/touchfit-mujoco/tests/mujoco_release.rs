@@ -178,15 +178,10 @@ fn cube_over_slope(slope: f64) -> Scene {
         mass: 0.2,
     });
     let h = 0.02;
-    let corners = (0..8)
-        .map(|k| {
-            let s = |b: usize| if k & b == 0 { -1.0 } else { 1.0 };
-            [0.12 * s(1), 0.2 * s(2), h * s(4)]
-        })
-        .collect();
+    let block = touchfit::geometry::cuboid("slope", &[0.12, 0.2, h], &[0.0; 3]).unwrap();
     scene.parts.push(FixedPart {
         name: "slope".into(),
-        shape: PartShape::ConvexHull { points: corners },
+        shape: PartShape::hull_of(&block),
         x_wb: Pose::from_parts((c - tilt * Vector3::z() * (0.02 + 0.001 + h)).into(), tilt),
     });
     scene
@@ -208,7 +203,7 @@ fn slide(w: &mut dyn SimWorld, scene: &Scene, from: f64, to: f64) -> f64 {
 fn a_part_on_a_slope_stays_or_slides_as_coulombs_law_says_in_both_engines() {
     // The scene's friction is 0.3: its cone's half angle is atan(0.3) = 16.7 deg. MuJoCo's
     // pyramidal cone at impratio 1 let the cube creep down 15 deg at 2.3 mm/s; the elliptic
-    // cone at impratio 10 at 0.006 mm/s (rapier: 0.000).
+    // cone at impratio 10 at 0.008 mm/s (rapier: 0.000).
     let mu: f64 = 0.3;
     let inside = cube_over_slope(15f64.to_radians());
     let mut mj = MujocoRobot::new(&inside).unwrap();

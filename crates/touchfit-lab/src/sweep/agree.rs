@@ -218,8 +218,8 @@ pub fn divergence(
 /// not reach, the step stopped for another reason, ended more than
 /// [`STEP_TIME_TOLERANCE_S`] apart, its estimate updated the model in one run only, or the
 /// update after it differs by more than [`ESTIMATE_TOLERANCE_M`] or
-/// [`ESTIMATE_TOLERANCE_DEG`]. When every step ended alike, the
-/// difference is in the release and the seat test.
+/// [`ESTIMATE_TOLERANCE_DEG`]. When every step ended alike, the difference is in the release
+/// and the seat test.
 #[must_use]
 pub fn first_difference(names: [&str; 2], a: &RunOutcome, b: &RunOutcome) -> Divergence {
     let (sa, sb) = (&a.execution.steps, &b.execution.steps);
@@ -429,8 +429,9 @@ mod tests {
         // The same run twice: nothing parts them.
         let same = first_difference(["a", "b"], &a, &b);
         assert_eq!(same.step, None, "{}", same.what);
-        // b as a run whose last estimate was rejected after the same motion leaves it (the
-        // slide-in's stop-travel check on one engine only, seed 1's trial 84 on MuJoCo).
+        // b as a run whose last estimate was rejected or set aside after the same motion
+        // leaves it (as seed 1's trial 84, whose put-down estimate rapier set aside and
+        // MuJoCo kept).
         let last = b.execution.updates.pop().unwrap();
         let d = first_difference(["a", "b"], &a, &b);
         assert_eq!(d.step.as_deref(), Some(last.step.as_str()));
