@@ -270,6 +270,7 @@ impl Robot for MujocoRobot {
 }
 
 /// Ids and addresses in a compiled model.
+#[derive(Clone)]
 struct Ids {
     /// Body ids of links 1..7.
     links: [usize; DOF],
@@ -397,6 +398,32 @@ impl MujocoRobot {
     }
 }
 
+impl MujocoRobot {
+    /// An independent copy of the world as it stands (MuJoCo's `mj_copyData`, which copies
+    /// the whole state with the solver's warm start, and a copy of the model): stepped with
+    /// the same torques, the copy goes on bit for bit as the original would.
+    #[must_use]
+    pub fn fork(&self) -> MujocoRobot {
+        MujocoRobot {
+            data: self.data.clone(),
+            spare: self.spare.clone(),
+            ids: self.ids.clone(),
+            scene: self.scene.clone(),
+            held_x_ea: self.held_x_ea,
+            released: self.released,
+            bad_qacc: self.bad_qacc,
+            parts: self.parts.clone(),
+            period: self.period,
+            substeps: self.substeps,
+            ticks: self.ticks,
+            encoders: self.encoders.clone(),
+            sensed: self.sensed,
+            plant: self.plant.clone(),
+            stops: self.stops.clone(),
+        }
+    }
+}
+
 impl SimWorld for MujocoRobot {
     fn engine(&self) -> &'static str {
         "mujoco"
@@ -415,5 +442,8 @@ impl SimWorld for MujocoRobot {
     }
     fn released_velocity(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
         MujocoRobot::released_velocity(self)
+    }
+    fn fork(&self) -> Box<dyn SimWorld> {
+        Box::new(self.fork())
     }
 }

@@ -33,6 +33,11 @@ fn guarded_move_stops_on_contact() {
 }
 
 #[test]
+fn a_forked_world_goes_on_exactly_as_the_original() {
+    acceptance::a_forked_world_goes_on_exactly_as_the_original(mujoco);
+}
+
+#[test]
 fn pressing_force_is_bounded_and_estimated() {
     acceptance::pressing_force_is_bounded_and_estimated(mujoco);
 }

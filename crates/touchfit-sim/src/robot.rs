@@ -55,6 +55,7 @@ pub struct SimRobot {
 }
 
 /// What a realistic plant keeps from tick to tick.
+#[derive(Clone)]
 struct PlantRuntime {
     draw: PlantDraw,
     /// rapier's DOF index of each joint.
@@ -124,6 +125,49 @@ impl SimRobot {
         }
         sim.sensed = sim.sense();
         Ok(sim)
+    }
+
+    /// An independent copy of the world as it stands: stepped with the same torques, the
+    /// copy and the original go on bit for bit alike (test `a_forked_world_goes_on_exactly_as_the_original`).
+    /// Everything that carries over from one step to the next is copied: bodies, colliders,
+    /// the multibody, the broad and narrow phases (with the contacts' warm-start impulses),
+    /// the islands, the encoders' noise generator and the plant's running parts. rapier's
+    /// pipelines hold only per-step workspaces and are made new.
+    #[must_use]
+    pub fn fork(&self) -> SimRobot {
+        let w = &self.world;
+        let world = PhysicsWorld {
+            gravity: w.gravity,
+            integration_parameters: w.integration_parameters,
+            physics_pipeline: PhysicsPipeline::new(),
+            collision_pipeline: CollisionPipeline::new(),
+            islands: w.islands.clone(),
+            broad_phase: w.broad_phase.clone(),
+            narrow_phase: w.narrow_phase.clone(),
+            bodies: w.bodies.clone(),
+            colliders: w.colliders.clone(),
+            impulse_joints: w.impulse_joints.clone(),
+            multibody_joints: w.multibody_joints.clone(),
+            soft_bodies: w.soft_bodies.clone(),
+            ccd_solver: w.ccd_solver.clone(),
+        };
+        SimRobot {
+            model: self.model.clone(),
+            world,
+            bodies: self.bodies,
+            owners: self.owners.clone(),
+            held: self.held,
+            parts: self.parts.clone(),
+            period: self.period,
+            substeps: self.substeps,
+            encoders: self.encoders.clone(),
+            ticks: self.ticks,
+            sensed: self.sensed,
+            plant: self.plant.clone(),
+            release: self.release,
+            released: self.released,
+            moves: self.moves.clone(),
+        }
     }
 
     /// The arm model the simulation was built from.

@@ -32,6 +32,11 @@ pub trait SimWorld: Robot {
     /// The released part's linear velocity at its centre of mass (m/s) and its angular
     /// velocity (rad/s), in the world; `None` before a release.
     fn released_velocity(&self) -> Option<(Vector3<f64>, Vector3<f64>)>;
+    /// An independent copy of the world as it stands, which stepped with the same torques
+    /// goes on bit for bit as this one would. A sweep's trial uses it to run its second run
+    /// (without estimation) on from the point where it parts from the first, instead of
+    /// simulating their common beginning twice (`touchfit_lab::run_pair`).
+    fn fork(&self) -> Box<dyn SimWorld>;
 }
 
 impl SimWorld for SimRobot {
@@ -52,6 +57,9 @@ impl SimWorld for SimRobot {
     }
     fn released_velocity(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
         SimRobot::released_velocity(self)
+    }
+    fn fork(&self) -> Box<dyn SimWorld> {
+        Box::new(SimRobot::fork(self))
     }
 }
 

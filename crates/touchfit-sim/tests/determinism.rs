@@ -1,4 +1,5 @@
-//! Same seed, same log, bit for bit (issue 8); a different seed changes the noisy readings.
+//! Same seed, same log, bit for bit (issue 8); a different seed changes the noisy readings;
+//! a forked world goes on as the original.
 
 mod common;
 
@@ -52,4 +53,11 @@ fn same_seed_same_log_bit_for_bit() {
     assert_eq!(a, b);
     let c = log_bits(8);
     assert_ne!(a, c, "the seed does not reach the sensor noise");
+}
+
+#[test]
+fn a_forked_world_goes_on_exactly_as_the_original() {
+    acceptance::a_forked_world_goes_on_exactly_as_the_original(|s| {
+        Box::new(SimRobot::new(s).unwrap())
+    });
 }

@@ -311,3 +311,100 @@ pub fn slides_along_a_face_keeping_contact(make: Make) {
     assert!(log.iter().all(|t| !t.truth.links_in_contact()));
     assert!((mu - scene.friction).abs() < 0.03, "{mu}");
 }
+
+/// A world forked in the middle of a slide on a face (the realistic plant of seed 3: joint
+/// friction, stops, motor encoders with noise) goes on bit for bit as the original: the
+/// same torques give the same sensed joints, the same true joints, pose and contact forces
+/// on every tick, and an unforked world run through the same ticks agrees with both (the
+/// fork copies the state, it does not share it).
+pub fn a_forked_world_goes_on_exactly_as_the_original(make: Make) {
+    let model = touchfit::model::ArmModel::wam();
+    let a = Vector3::new(0.4, -0.03, FACE_Z + 0.001 + PEG_LENGTH);
+    let b = Vector3::new(0.4, 0.03, FACE_Z - 0.01 + PEG_LENGTH);
+    let q0 = ik(&model, &tool_down(a), &reference_posture());
+    let knots = line_knots(&model, a, b, 0.001, &q0);
+    let mut scene = Scene::wam_free(q0);
+    scene.held = Some(peg());
+    scene.plant = touchfit_sim::PlantProfile::realistic().draw(3);
+    scene.parts.push(FixedPart {
+        name: "block".into(),
+        shape: PartShape::Cuboid {
+            half_extents: [0.1, 0.15, 0.05],
+        },
+        x_wb: Pose::translation(0.4, 0.0, FACE_Z - 0.05),
+    });
+    let (fork_at, ticks) = (250, 500);
+    let mut original = make(&scene);
+    let mut unforked = make(&scene);
+    let mut forked: Option<Box<dyn SimWorld>> = None;
+    let mut ctl = JointController::experiments(&model);
+    let dt = original.period();
+    let mut state = original.state();
+    let bits = |w: &dyn SimWorld| -> Vec<u64> {
+        let s = w.state();
+        let t = w.truth();
+        s.q.iter()
+            .chain(s.qd.iter())
+            .chain(t.q.iter())
+            .chain(t.x_we.translation.vector.iter())
+            .chain(t.x_we.rotation.coords.iter())
+            .copied()
+            .chain(t.contacts.iter().flat_map(|c| {
+                c.force_on_arm
+                    .iter()
+                    .chain(c.point_w.iter())
+                    .copied()
+                    .collect::<Vec<_>>()
+            }))
+            .chain(std::iter::once(s.time))
+            .map(f64::to_bits)
+            .collect()
+    };
+    let mut in_contact_after_fork = 0;
+    for k in 0..ticks {
+        if k == fork_at {
+            let f = original.fork();
+            assert_eq!(
+                bits(f.as_ref()),
+                bits(original.as_ref()),
+                "the fork is not a copy"
+            );
+            assert!(
+                original.truth().held_contacts_with(0).next().is_some(),
+                "the fork is meant to be taken in contact"
+            );
+            forked = Some(f);
+        }
+        let (q_d, qd_d) = sample(&knots, 0.8, state.time);
+        let cmd = ctl.update(dt, &q_d, &qd_d, &state.q, &state.qd);
+        state = original.apply_torques(&cmd.total).unwrap();
+        unforked.apply_torques(&cmd.total).unwrap();
+        assert_eq!(
+            bits(unforked.as_ref()),
+            bits(original.as_ref()),
+            "tick {k}: not deterministic"
+        );
+        if let Some(f) = forked.as_mut() {
+            f.apply_torques(&cmd.total).unwrap();
+            assert_eq!(
+                bits(f.as_ref()),
+                bits(original.as_ref()),
+                "tick {k}: the fork parted"
+            );
+            if original.truth().held_contacts_with(0).next().is_some() {
+                in_contact_after_fork += 1;
+            }
+        }
+    }
+    assert!(
+        in_contact_after_fork > 100,
+        "only {in_contact_after_fork} ticks in contact after the fork"
+    );
+    // Stepping the fork on its own leaves the original where it was.
+    let f = forked.as_mut().unwrap();
+    let before = bits(original.as_ref());
+    f.apply_torques(&Joints::from([0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0]))
+        .unwrap();
+    assert_eq!(bits(original.as_ref()), before);
+    assert_ne!(bits(f.as_ref()), before);
+}
