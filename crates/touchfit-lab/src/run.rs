@@ -6,6 +6,7 @@
 
 use crate::engine::EngineRef;
 use crate::logs::{LogWriter, TruthWriter};
+use crate::pair::{Boundary, Prefix, Replaying, Tape, Taping};
 use crate::release::{release_and_settle, ReleaseOptions, Settled};
 use crate::report::{
     row_major, BeliefReport, EstimateReport, RecoveryReport, RetryReport, RunReport,
@@ -182,10 +183,42 @@ pub fn require_goal(task: &Task) -> Result<(), LabError> {
 /// Runs `task` once in the simulator with B at the truth's pose (or `opts.x_wb_true`) and
 /// scores it from the truth.
 pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, LabError> {
+    run_with(task, truth, opts, Prefix::Plain).map(|r| r.outcome)
+}
+
+/// A run and what it did with the beginning it shares with its pair (see [`crate::pair`]).
+pub(crate) struct Ran {
+    pub(crate) outcome: RunOutcome,
+    /// The recorded beginning (with [`Prefix::Record`], when the run got past it).
+    pub(crate) tape: Option<Tape>,
+    /// With [`Prefix::Replay`]: the executor asked for torques the tape does not have, and
+    /// the outcome is not to be used.
+    pub(crate) parted: bool,
+}
+
+/// [`run()`], recording or replaying the beginning a pair of runs shares.
+pub(crate) fn run_with(
+    task: &Task,
+    truth: &Truth,
+    opts: &RunOptions,
+    prefix: Prefix,
+) -> Result<Ran, LabError> {
     preflight(task).map_err(|failure| LabError::preflight(&task.name, failure))?;
     let x_wb_true = opts.x_wb_true.unwrap_or(truth.x_wb);
     let (scene, x_aac) = scene_for(task, truth, &x_wb_true, opts.seed, &opts.plant);
-    let sim = opts.engine.world(&scene)?;
+    let record = matches!(prefix, Prefix::Record);
+    let (sim, replay) = match prefix {
+        Prefix::Replay(tape) => {
+            let Tape {
+                initial,
+                ticks,
+                world,
+                so_far,
+            } = *tape;
+            (world, Some((initial, ticks, so_far)))
+        }
+        Prefix::Plain | Prefix::Record => (opts.engine.world(&scene)?, None),
+    };
     let (mut truth_w, log) = open_logs(opts.logs.as_ref(), &task.name)?;
     let mut robot = Scored::new(sim, truth_w.as_mut().map(|w| (w, x_aac, x_wb_true)));
     let mut rec = Recorder {
@@ -199,7 +232,30 @@ pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, 
         strategy: opts.strategy,
         ..ExecOptions::default()
     };
-    let execution = execute(task, &mut robot, &exec_opts, &mut |e| rec.event(e));
+    let boundary = Boundary::default();
+    let mut sink = |e: ExecEvent<'_>| {
+        boundary.see(&e);
+        rec.event(e);
+    };
+    let (execution, tape, parted) = match replay {
+        Some((initial, ticks, so_far)) => {
+            robot.carry_on(so_far);
+            let mut r = Replaying::new(&mut robot, initial, ticks);
+            let execution = execute(task, &mut r, &exec_opts, &mut sink);
+            let parted = r.parted();
+            (execution, None, parted)
+        }
+        None if record => {
+            let mut r = Taping::new(&mut robot, &boundary);
+            let execution = execute(task, &mut r, &exec_opts, &mut sink);
+            (execution, r.finish(), false)
+        }
+        None => (
+            execute(task, &mut robot, &exec_opts, &mut sink),
+            None,
+            false,
+        ),
+    };
     let measured = Measured {
         wall_s: wall.elapsed().as_secs_f64(),
         peak_force: robot.peak_force,
@@ -272,16 +328,20 @@ pub fn run(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunOutcome, 
         task, opts, &execution, &failure, seats, &x_wb_true, &measured,
     );
     spans.retain(|s| s.t0.is_finite() && s.t1 > s.t0);
-    Ok(RunOutcome {
-        report,
-        execution,
-        seated,
-        failure,
-        seat,
-        seat_before_release,
-        x_wb_true,
-        forces,
-        spans,
+    Ok(Ran {
+        outcome: RunOutcome {
+            report,
+            execution,
+            seated,
+            failure,
+            seat,
+            seat_before_release,
+            x_wb_true,
+            forces,
+            spans,
+        },
+        tape,
+        parted,
     })
 }
 

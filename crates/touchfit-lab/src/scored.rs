@@ -55,6 +55,13 @@ pub struct FirstContacts {
     pub arm_link_with_table: Option<f64>,
 }
 
+/// What a [`Scored`] world has recorded up to a tick.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct SoFar {
+    peak_force: f64,
+    first: [Option<f64>; 5],
+}
+
 /// Periods between rows of truth.csv (50 Hz at the 500 Hz control rate).
 pub const TRUTH_EVERY: usize = 10;
 
@@ -104,6 +111,21 @@ impl<'w> Scored<'w> {
                 ticks: 0,
             }),
         }
+    }
+
+    /// What the wrapper has recorded so far (peak force, first contacts), for a fork of the
+    /// world to carry on from.
+    pub(crate) fn so_far(&self) -> SoFar {
+        SoFar {
+            peak_force: self.peak_force,
+            first: self.first,
+        }
+    }
+
+    /// Carries on from what an earlier wrapper of this world's past recorded.
+    pub(crate) fn carry_on(&mut self, so_far: SoFar) {
+        self.peak_force = so_far.peak_force;
+        self.first = so_far.first;
     }
 
     /// The first contact of each kind.

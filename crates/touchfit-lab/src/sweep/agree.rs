@@ -4,9 +4,9 @@
 
 use super::draw::{true_pose, Draw};
 use super::merge::ShardDir;
-use super::trial::TrialRow;
+use super::trial::{trial_options, TrialRow};
 use crate::engine::EngineRef;
-use crate::run::{run, RunOptions, RunOutcome};
+use crate::run::{run, RunOutcome};
 use crate::seat::pose_error;
 use crate::LabError;
 use serde::Serialize;
@@ -195,15 +195,7 @@ pub fn divergence(
         run(
             task,
             truth,
-            &RunOptions {
-                estimation,
-                seed: d.sim_seed,
-                x_wb_true: Some(x_wb),
-                logs: None,
-                plant: plant.clone(),
-                engine: engine.clone(),
-                strategy: Default::default(),
-            },
+            &trial_options(d, x_wb, plant, engine, estimation),
         )
     };
     let (a, b) = (one(worlds[0])?, one(worlds[1])?);
@@ -340,6 +332,7 @@ pub fn first_difference(names: [&str; 2], a: &RunOutcome, b: &RunOutcome) -> Div
 mod tests {
     use super::*;
     use crate::sweep::{SweepMeta, SweepSpec};
+    use crate::RunOptions;
 
     fn side(dir: &str, engine: &str, verdicts: &[(bool, bool)]) -> ShardDir {
         let spec = SweepSpec {

@@ -3,7 +3,8 @@
 use super::draw::{true_pose, Draw};
 use crate::breakdown::classify;
 use crate::engine::EngineRef;
-use crate::run::{run, RunOptions, RunOutcome};
+use crate::pair::{run_pair, RunPair};
+use crate::run::{RunOptions, RunOutcome};
 use crate::seat::seated_at_depth;
 use crate::LabError;
 use serde::{Deserialize, Serialize};
@@ -317,8 +318,29 @@ pub fn run_trial(task: &Task, truth: &Truth, d: &Draw) -> Result<TrialRow, LabEr
     run_trial_on(task, truth, d, &PlantProfile::Ideal, &EngineRef::default())
 }
 
+/// The options of a trial's run with B at `x_wb` (the draw's true pose): the draw's seed, no
+/// logs, the task's recovery.
+pub(crate) fn trial_options(
+    d: &Draw,
+    x_wb: Pose,
+    plant: &PlantProfile,
+    engine: &EngineRef,
+    estimation: bool,
+) -> RunOptions {
+    RunOptions {
+        estimation,
+        seed: d.sim_seed,
+        x_wb_true: Some(x_wb),
+        logs: None,
+        plant: plant.clone(),
+        engine: engine.clone(),
+        strategy: Default::default(),
+    }
+}
+
 /// [`run_trial`] on the plant `plant`, drawn from the trial's simulator seed (both runs of
-/// the trial share one plant), simulated by `engine`.
+/// the trial share one plant), simulated by `engine`; the run without estimation replays the
+/// beginning it shares with the run with it ([`run_pair`]).
 pub fn run_trial_on(
     task: &Task,
     truth: &Truth,
@@ -328,27 +350,17 @@ pub fn run_trial_on(
 ) -> Result<TrialRow, LabError> {
     let t0 = Instant::now();
     let x_wb = true_pose(&task.x_wb_nominal, d);
-    let one = |estimation: bool| {
-        run(
-            task,
-            truth,
-            &RunOptions {
-                estimation,
-                seed: d.sim_seed,
-                x_wb_true: Some(x_wb),
-                logs: None,
-                plant: plant.clone(),
-                engine: engine.clone(),
-                strategy: Default::default(),
-            },
-        )
-        .map_err(|e| LabError::Trial {
+    // Both runs, the second replaying the beginning they share (crate::pair).
+    let RunPair {
+        with_estimation: e,
+        without_estimation: n,
+        ..
+    } = run_pair(task, truth, &trial_options(d, x_wb, plant, engine, true)).map_err(|e| {
+        LabError::Trial {
             trial: d.trial,
             source: Box::new(e),
-        })
-    };
-    let e = one(true)?;
-    let n = one(false)?;
+        }
+    })?;
     let final_error = (e.report.final_error_m, e.report.final_error_deg);
     let breakdown = classify(e.seated, e.failure.as_ref(), &e.execution, final_error);
     let se = seat_columns(task, &e);
