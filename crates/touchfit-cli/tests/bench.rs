@@ -80,6 +80,8 @@ fn the_assembly_section_measures_the_ideal_and_the_realistic_plant() {
         "cradle assembly wall time, with estimation, realistic plant",
         "cradle assembly wall time, without estimation, realistic plant",
         "sweep throughput (cradle, 7 cm / 30 deg), realistic plant",
+        "cradle run pair wall time (with and without estimation)",
+        "cradle run pair wall time (with and without estimation), realistic plant",
     ] {
         let row = rows
             .iter()
@@ -94,5 +96,15 @@ fn the_assembly_section_measures_the_ideal_and_the_realistic_plant() {
             "ideal plant"
         };
         assert!(note.contains(plant), "{row}");
+        if name.contains("pair") {
+            // The second run replays a shared beginning of thousands of ticks.
+            let shared: usize = note
+                .split("the first one's ")
+                .nth(1)
+                .and_then(|t| t.split(' ').next())
+                .and_then(|n| n.parse().ok())
+                .unwrap_or_else(|| panic!("no shared ticks in {note:?}"));
+            assert!(shared > 5_000, "{row}");
+        }
     }
 }

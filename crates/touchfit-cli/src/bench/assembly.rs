@@ -1,8 +1,10 @@
 //! Wall time per simulated assembly: the cradle task end to end (planning, path conversion,
 //! the 500 Hz controller on the simulator, estimation, scoring), with and without estimation,
-//! and sweep throughput, on the ideal plant and on the realistic one (`touchfit sweep`'s
-//! default), with rapier and, in a binary built with MuJoCo, with MuJoCo. The ideal plant's
-//! rapier rows keep their first names; the others say their plant and engine.
+//! the pair of the two a sweep's trial makes (the second replaying the beginning it shares
+//! with the first, next to the two runs made one after the other), and sweep throughput, on
+//! the ideal plant and on the realistic one (`touchfit sweep`'s default), with rapier and,
+//! in a binary built with MuJoCo, with MuJoCo. The ideal plant's rapier rows keep their
+//! first names; the others say their plant and engine.
 
 use super::BenchRow;
 use std::path::Path;
@@ -73,28 +75,30 @@ fn world_rows(task: &Task, truth: &Truth, w: &World, quick: bool) -> Vec<BenchRo
         _ => "realistic plant drawn from seed 1".to_string(),
     };
     let mut rows = Vec::new();
+    let opts = |estimation| RunOptions {
+        estimation,
+        seed: 1,
+        x_wb_true: None,
+        logs: None,
+        plant: w.plant.clone(),
+        engine: w.engine.clone(),
+        strategy: Default::default(),
+    };
+    // The two single runs' medians, for the pair's row.
+    let mut singles = 0.0;
     for estimation in [true, false] {
         let mut walls = Vec::new();
         let mut sim_s = 0.0;
         for _ in 0..reps {
             let t0 = Instant::now();
-            let opts = RunOptions {
-                estimation,
-                seed: 1,
-                x_wb_true: None,
-                logs: None,
-                plant: w.plant.clone(),
-                engine: w.engine.clone(),
-                strategy: Default::default(),
-            };
-            let Ok(o) = touchfit_lab::run(task, truth, &opts) else {
+            let Ok(o) = touchfit_lab::run(task, truth, &opts(estimation)) else {
                 return rows;
             };
             walls.push(t0.elapsed().as_secs_f64());
             sim_s = o.execution.end_time;
         }
-        walls.sort_by(f64::total_cmp);
-        let wall = walls[walls.len() / 2];
+        let wall = median(&mut walls);
+        singles += wall;
         let label = if estimation {
             "with estimation"
         } else {
@@ -112,6 +116,30 @@ fn world_rows(task: &Task, truth: &Truth, w: &World, quick: bool) -> Vec<BenchRo
             ),
         ));
     }
+    // The pair a sweep trial makes: the run without estimation replays the beginning it
+    // shares with the run with estimation (touchfit_lab::run_pair).
+    let mut walls = Vec::new();
+    let mut shared = 0;
+    for _ in 0..reps {
+        let t0 = Instant::now();
+        let Ok(p) = touchfit_lab::run_pair(task, truth, &opts(true)) else {
+            return rows;
+        };
+        walls.push(t0.elapsed().as_secs_f64());
+        shared = p.shared_ticks;
+    }
+    let pair = median(&mut walls);
+    rows.push(BenchRow::new(
+        "assembly",
+        &format!("cradle run pair wall time (with and without estimation){}", w.suffix),
+        pair,
+        "s",
+        format!(
+            "tasks/cradle.toml, B at Eq. 71, {plant_note}, {}, median of {reps}; the second run replays the first one's {shared} shared ticks; {:.2} of the two runs made one after the other ({singles:.3} s, the rows above)",
+            w.engine.name(),
+            pair / singles
+        ),
+    ));
     // Sweep throughput: trials (each with and without estimation) drawn as `touchfit sweep`
     // draws them, run on every core.
     let trials = if quick { 2 } else { 8 };
@@ -135,11 +163,17 @@ fn world_rows(task: &Task, truth: &Truth, w: &World, quick: bool) -> Vec<BenchRo
             trials as f64 / wall * 60.0,
             "trials/min",
             format!(
-                "{trials} trials of `touchfit sweep` (each run with and without estimation), {plant_note} per trial, {}, on {} threads",
+                "{trials} trials of `touchfit sweep` (each run with and without estimation, the second replaying the beginning they share), {plant_note} per trial, {}, on {} threads",
                 w.engine.name(),
                 rayon::current_num_threads()
             ),
         ));
     }
     rows
+}
+
+/// The median of `v` (sorted in place): the upper middle one of an even count.
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
 }
