@@ -43,11 +43,11 @@ fn pressing_force_is_bounded_and_estimated() {
 }
 
 // Fails on MuJoCo (measured): the sensed contact point stays within 0.03 mm of the face, but
-// the cylinder's rim contact with the face is reported in only part of the ticks (the
-// longest unbroken stretch covers 1.4 mm of the 8 cm slide; rapier keeps it over all of it),
-// and the friction ratio over the ticks that slide is 0.21 with MuJoCo's pyramidal cone
-// (0.26 with the elliptic one) against the scene's 0.3. See docs/engines.md. Run it with
-// `--ignored`.
+// the peg's rim hops along the face, its contact reported in only part of the ticks (the
+// longest unbroken stretch covers 1.2 mm of the 8 cm slide; rapier keeps it over all of it),
+// and the friction ratio over the ticks that slide is 0.26 against the scene's 0.3 (0.21 on
+// MuJoCo's pyramidal cone). The hop goes with friction (none without it) and survives 0.2 ms
+// physics steps and a PID without derivative gains: docs/engines.md. Run it with `--ignored`.
 #[test]
 #[ignore = "MuJoCo's rim contact in the slide is intermittent (docs/engines.md)"]
 fn slides_along_a_face_keeping_contact() {
