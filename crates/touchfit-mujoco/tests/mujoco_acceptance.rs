@@ -1,9 +1,11 @@
 //! The rapier backend's acceptance checks, the same code, on MuJoCo: free-space tracking
 //! within 1 mm, the sag without gravity compensation, the guarded stop by Eq. 32, the pressing
-//! force bounded by the saturated torques and estimated by Eq. 22 within 20 %, and the 8 cm
-//! compliant slide with the sensed contact point within 0.5 mm of the true face and the
-//! scene's friction ratio (which MuJoCo does not pass: see the test). The checks are touchfit-sim's (tests/common/acceptance.rs), given
-//! MuJoCo's world instead of rapier's. Needs `--features engine` (and scripts/setup-mujoco.sh).
+//! force bounded by the saturated torques and estimated by Eq. 22 within 20 %, the 8 cm
+//! compliant slide with the sensed contact point (and the peg) within 0.5 mm of the true face,
+//! and a forked world going on as the original. rapier's stricter slide (a contact on every
+//! tick, the scene's friction ratio) MuJoCo does not pass: see the test. The checks are
+//! touchfit-sim's (tests/common/acceptance.rs), given MuJoCo's world instead of rapier's.
+//! Needs `--features engine` (and scripts/setup-mujoco.sh).
 #![cfg(feature = "engine")]
 
 #[path = "../../touchfit-sim/tests/common/mod.rs"]
@@ -42,7 +44,12 @@ fn pressing_force_is_bounded_and_estimated() {
     acceptance::pressing_force_is_bounded_and_estimated(mujoco);
 }
 
-// Fails on MuJoCo (measured): the sensed contact point stays within 0.03 mm of the face, but
+#[test]
+fn slides_along_a_face_with_the_sensed_contact_point_on_it() {
+    acceptance::slides_along_a_face_with_the_sensed_contact_point_on_it(mujoco);
+}
+
+// The stricter slide fails on MuJoCo (measured): the sensed contact point stays within 0.03 mm of the face, but
 // the peg's rim hops along the face, its contact reported in only part of the ticks (the
 // longest unbroken stretch covers 1.2 mm of the 8 cm slide; rapier keeps it over all of it),
 // and the friction ratio over the ticks that slide is 0.26 against the scene's 0.3 (0.21 on

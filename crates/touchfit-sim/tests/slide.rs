@@ -12,6 +12,11 @@ fn rapier(scene: &Scene) -> Box<dyn SimWorld> {
 }
 
 #[test]
+fn slides_along_a_face_with_the_sensed_contact_point_on_it() {
+    acceptance::slides_along_a_face_with_the_sensed_contact_point_on_it(rapier);
+}
+
+#[test]
 fn slides_along_a_face_keeping_contact() {
     acceptance::slides_along_a_face_keeping_contact(rapier);
 }

@@ -212,12 +212,10 @@ pub fn pressing_force_is_bounded_and_estimated(make: Make) {
     );
 }
 
-/// A move planned to penetrate a face by 1 cm slides along it, keeping contact over 8 cm;
-/// the contact point computed from the *sensed* joints lies on the true face within 0.5 mm
-/// throughout, and the friction ratio while sliding is the scene's.
-pub fn slides_along_a_face_keeping_contact(make: Make) {
+/// The compliant slide's run: the tip 1 mm above the face at y = -6 cm, planned down to 1 cm
+/// below the face, then 12 cm along y, in 2 s, then held (2.1 s in all).
+fn slide_run(make: Make) -> (Scene, Vec<Tick>) {
     let model = touchfit::model::ArmModel::wam();
-    // Tip 1 mm above the face at y = -6 cm; down to 1 cm below the face; then 12 cm along y.
     let a = Vector3::new(0.4, -0.06, FACE_Z + 0.001 + PEG_LENGTH);
     let b = Vector3::new(0.4, -0.06, FACE_Z - 0.01 + PEG_LENGTH);
     let c = Vector3::new(0.4, 0.06, FACE_Z - 0.01 + PEG_LENGTH);
@@ -237,6 +235,77 @@ pub fn slides_along_a_face_keeping_contact(make: Make) {
     let mut sim = make(&scene);
     let mut ctl = JointController::experiments(&model);
     let log = run_world(sim.as_mut(), &model, &mut ctl, &knots, 2.0, 1050, None);
+    (scene, log)
+}
+
+/// The issue's check of the compliant slide, on every tick from the peg's first contact with
+/// the face to the end of the planned motion, a stretch of more than 8 cm along the face: the
+/// contact point computed from the sensed joints and the nominal geometry lies within 0.5 mm of
+/// the true face, and so does the peg's true lowest point (it stays on the face); the
+/// simulator's own contact points lie on the face with upward normals, and no link touches.
+/// Unlike [`slides_along_a_face_keeping_contact`] it does not ask the engine for a contact on
+/// every tick nor for the Coulomb ratio (MuJoCo's peg hops 0.06 mm along the face: see
+/// docs/engines.md).
+pub fn slides_along_a_face_with_the_sensed_contact_point_on_it(make: Make) {
+    let (_, log) = slide_run(make);
+    let model = touchfit::model::ArmModel::wam();
+    let first = log
+        .iter()
+        .position(|t| t.truth.held_contacts_with(0).next().is_some())
+        .expect("the peg never touched the face");
+    let end = log
+        .iter()
+        .rposition(|t| t.time <= 2.0)
+        .expect("the motion's ticks");
+    let span = &log[first..=end];
+    let travel = span[span.len() - 1].truth.x_we.translation.y - span[0].truth.x_we.translation.y;
+    let (mut sensed_worst, mut true_worst, mut touching): (f64, f64, usize) = (0.0, 0.0, 0);
+    for t in span {
+        let sensed = peg_support(&fk(&model, &t.q), &-Vector3::z());
+        sensed_worst = sensed_worst.max((sensed.z - FACE_Z).abs());
+        let lowest = peg_support(&t.truth.x_we, &-Vector3::z());
+        true_worst = true_worst.max((lowest.z - FACE_Z).abs());
+        for c in t.truth.held_contacts_with(0) {
+            assert!(
+                (c.point_w.z - FACE_Z).abs() < 1e-4,
+                "truth point {:?}",
+                c.point_w
+            );
+            assert!(c.normal_w.z > 0.99, "truth normal {:?}", c.normal_w);
+        }
+        touching += usize::from(t.truth.held_contacts_with(0).next().is_some());
+        assert!(
+            !t.truth.links_in_contact(),
+            "a link touched at {} s",
+            t.time
+        );
+    }
+    println!(
+        "slide: {:.1} mm from the first contact to the end of the motion ({} ticks, {touching} \
+         with contact); worst sensed contact point off the face {:.3} mm, worst true lowest \
+         point {:.3} mm",
+        travel * 1e3,
+        span.len(),
+        sensed_worst * 1e3,
+        true_worst * 1e3
+    );
+    assert!(travel > 0.08, "the slide covered only {travel} m");
+    assert!(
+        sensed_worst < 5e-4,
+        "sensed contact point {sensed_worst} m off the face"
+    );
+    assert!(
+        true_worst < 5e-4,
+        "the peg's lowest point {true_worst} m off the face"
+    );
+}
+
+/// A move planned to penetrate a face by 1 cm slides along it, keeping contact over 8 cm;
+/// the contact point computed from the *sensed* joints lies on the true face within 0.5 mm
+/// throughout, and the friction ratio while sliding is the scene's.
+pub fn slides_along_a_face_keeping_contact(make: Make) {
+    let (scene, log) = slide_run(make);
+    let model = touchfit::model::ArmModel::wam();
 
     // The longest stretch of consecutive ticks in contact, and the slide length within it.
     let mut best = (0usize, 0usize);
