@@ -212,6 +212,19 @@ pub fn pressing_force_is_bounded_and_estimated(make: Make) {
     );
 }
 
+/// The simulator's own contact points of the peg with the block lie on its face (within
+/// 0.1 mm), with upward normals.
+fn assert_contacts_on_the_face(t: &Tick) {
+    for c in t.truth.held_contacts_with(0) {
+        assert!(
+            (c.point_w.z - FACE_Z).abs() < 1e-4,
+            "truth point {:?}",
+            c.point_w
+        );
+        assert!(c.normal_w.z > 0.99, "truth normal {:?}", c.normal_w);
+    }
+}
+
 /// The compliant slide's run: the tip 1 mm above the face at y = -6 cm, planned down to 1 cm
 /// below the face, then 12 cm along y, in 2 s, then held (2.1 s in all).
 fn slide_run(make: Make) -> (Scene, Vec<Tick>) {
@@ -265,14 +278,7 @@ pub fn slides_along_a_face_with_the_sensed_contact_point_on_it(make: Make) {
         sensed_worst = sensed_worst.max((sensed.z - FACE_Z).abs());
         let lowest = peg_support(&t.truth.x_we, &-Vector3::z());
         true_worst = true_worst.max((lowest.z - FACE_Z).abs());
-        for c in t.truth.held_contacts_with(0) {
-            assert!(
-                (c.point_w.z - FACE_Z).abs() < 1e-4,
-                "truth point {:?}",
-                c.point_w
-            );
-            assert!(c.normal_w.z > 0.99, "truth normal {:?}", c.normal_w);
-        }
+        assert_contacts_on_the_face(t);
         touching += usize::from(t.truth.held_contacts_with(0).next().is_some());
         assert!(
             !t.truth.links_in_contact(),
@@ -336,15 +342,7 @@ pub fn slides_along_a_face_keeping_contact(make: Make) {
         let x_we = fk(&model, &t.q);
         let p = peg_support(&x_we, &-Vector3::z());
         worst = worst.max((p.z - FACE_Z).abs());
-        // The simulator's own contact points lie on the face too, with upward normals.
-        for c in t.truth.held_contacts_with(0) {
-            assert!(
-                (c.point_w.z - FACE_Z).abs() < 1e-4,
-                "truth point {:?}",
-                c.point_w
-            );
-            assert!(c.normal_w.z > 0.99, "truth normal {:?}", c.normal_w);
-        }
+        assert_contacts_on_the_face(t);
     }
     // Coulomb friction while sliding: the block's force on the peg opposes the motion (+y)
     // and is mu = 0.3 times the normal force.
