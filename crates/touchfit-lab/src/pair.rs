@@ -4,7 +4,7 @@
 //! The two runs are the same run until the executor first has an estimate it could act on:
 //! estimation changes nothing before the first step with an estimator has ended (its samples
 //! are collected on the side, the motion is the plan's). In the cradle task that is the
-//! approach and the touch of B's side, some 40 % of the simulated ticks. [`run_pair`] runs
+//! approach and the touch of B's side, 30-40 % of the simulated ticks. [`run_pair`] runs
 //! the estimation run with a recorder beside it: every tick's torques and sensed state, until
 //! the first step after a step with an estimator starts; there it forks the world
 //! ([`SimWorld::fork`]). The run without estimation then runs its executor from the start
@@ -39,15 +39,19 @@ pub struct RunPair {
 }
 
 /// Runs `task` with and without estimation (`opts.estimation` is ignored), the second run
-/// replaying the first one's beginning (see the module notes). With `opts.logs` the two runs
-/// are made one after the other: truth.csv needs every tick's truth.
+/// replaying the first one's beginning (see the module notes). With `opts.logs` = `DIR` the
+/// two runs write their logs to `DIR/estimation` and `DIR/nominal` and are made one after the
+/// other: truth.csv needs every tick's truth.
 pub fn run_pair(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunPair, LabError> {
+    let sub = |name: &str| opts.logs.as_ref().map(|d| d.join(name));
     let with = RunOptions {
         estimation: true,
+        logs: sub("estimation"),
         ..opts.clone()
     };
     let without = RunOptions {
         estimation: false,
+        logs: sub("nominal"),
         ..opts.clone()
     };
     if opts.logs.is_some() {
@@ -66,12 +70,13 @@ pub fn run_pair(task: &Task, truth: &Truth, opts: &RunOptions) -> Result<RunPair
         });
     };
     let shared = tape.ticks.len();
-    let replayed = run_with(task, truth, &without, Prefix::Replay(Box::new(tape)))?;
-    let (without_estimation, shared_ticks) = if replayed.parted {
-        (run(task, truth, &without)?, 0)
-    } else {
-        (replayed.outcome, shared)
-    };
+    // A replay that parted (or failed in any way) is not the run: make it from the start,
+    // which gives its own error if the run has one.
+    let (without_estimation, shared_ticks) =
+        match run_with(task, truth, &without, Prefix::Replay(Box::new(tape))) {
+            Ok(r) if !r.parted => (r.outcome, shared),
+            _ => (run(task, truth, &without)?, 0),
+        };
     Ok(RunPair {
         with_estimation: outcome,
         without_estimation,

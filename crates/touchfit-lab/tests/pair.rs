@@ -121,3 +121,34 @@ fn a_pair_is_the_two_runs_made_one_after_the_other() {
     check(0, PlantProfile::realistic());
     check(3, PlantProfile::Ideal);
 }
+
+#[test]
+fn a_pair_with_logs_writes_each_run_to_its_own_folder() {
+    let (task, truth) = cradle();
+    let dir = std::env::temp_dir().join(format!("touchfit-pair-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let opts = RunOptions {
+        seed: 3,
+        logs: Some(dir.clone()),
+        ..RunOptions::default()
+    };
+    let pair = run_pair(&task, &truth, &opts).unwrap();
+    // Logs need every tick's truth: nothing is replayed.
+    assert_eq!(pair.shared_ticks, 0);
+    assert!(pair.with_estimation.report.estimation);
+    assert!(!pair.without_estimation.report.estimation);
+    for (sub, run) in [
+        ("estimation", &pair.with_estimation),
+        ("nominal", &pair.without_estimation),
+    ] {
+        let log = std::fs::read_to_string(dir.join(sub).join("log.csv")).unwrap();
+        let ticks: usize = run.report.steps.iter().map(|s| s.samples).sum();
+        assert_eq!(
+            log.lines().count(),
+            ticks + 1,
+            "{sub}: a row per sample and the header"
+        );
+        assert!(dir.join(sub).join("truth.csv").exists(), "{sub}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
