@@ -116,13 +116,15 @@ fn solve(i: &SolveInput<'_>, arm: &ArmModel, x_ea: &Pose) -> Result<Solved, Esti
     // that sample's sensed orientation (Eqs. 58-61): the part tilts and yaws a little under
     // the torque-limited wrist as it slides, and a point fixed in A's frame would drift
     // along the rim. The face's direction comes from the estimate, so the fit runs twice:
-    // on the prior's normal, then on the fitted one.
+    // on the prior's normal, then on the fitted one (A's poses, the same for both, are
+    // computed once).
+    let x_was: Vec<Pose> = i.in_contact.iter().map(|q| fk(arm, q) * x_ea).collect();
     let points_for = |x_wb_n: &Pose| -> Vec<Vector3<f64>> {
-        i.in_contact
+        let x_bw = x_wb_n.inverse();
+        x_was
             .iter()
-            .map(|q| {
-                let x_wa = fk(arm, q) * x_ea;
-                let p = contact_point_a(task, step, &(x_wb_n.inverse() * x_wa)).unwrap_or(*i.p_a);
+            .map(|x_wa| {
+                let p = contact_point_a(task, step, &(x_bw * x_wa)).unwrap_or(*i.p_a);
                 x_wa.transform_point(&p).coords
             })
             .collect()
@@ -163,16 +165,19 @@ pub(super) fn samples_in_contact<'a>(
     n_w: &Vector3<f64>,
 ) -> Vec<&'a Joints> {
     let task = d.task;
-    let contact_w = |q: &Joints| (fk(&task.arm, q) * task.x_ea).transform_point(p_a).coords;
+    let contact_w = |x_we: &Pose| (x_we * task.x_ea).transform_point(p_a).coords;
     let start_b = d.x_ba_start.translation.vector;
     let held_back = opts.contact_fraction * d.step.penetration;
+    let x_bw = d.x_wb.inverse();
     d.sensed
         .iter()
         .filter(|(q, q_plan)| {
-            let x_ba_plan = d.x_wb.inverse() * fk(&task.arm, q_plan) * task.x_ea;
+            // The plan's forward kinematics once, for the progress and the contact point.
+            let x_we_plan = fk(&task.arm, q_plan);
+            let x_ba_plan = x_bw * x_we_plan * task.x_ea;
             let progress = (x_ba_plan.translation.vector - start_b).dot(d_b);
             progress > opts.slide_settle_m
-                && (contact_w(q) - contact_w(q_plan)).dot(n_w) > held_back
+                && (contact_w(&fk(&task.arm, q)) - contact_w(&x_we_plan)).dot(n_w) > held_back
         })
         .map(|(q, _)| q)
         .collect()
