@@ -10,6 +10,7 @@ use super::BenchRow;
 use std::path::Path;
 use std::time::Instant;
 use touchfit::task::{LoadedTask, Task, Truth};
+use touchfit_lab::stats::median;
 use touchfit_lab::sweep::{draw, run_trial_on};
 use touchfit_lab::{EngineRef, PlantProfile, Rapier, RunOptions};
 
@@ -97,7 +98,7 @@ fn world_rows(task: &Task, truth: &Truth, w: &World, quick: bool) -> Vec<BenchRo
             walls.push(t0.elapsed().as_secs_f64());
             sim_s = o.execution.end_time;
         }
-        let wall = median(&mut walls);
+        let wall = median(walls);
         singles += wall;
         let label = if estimation {
             "with estimation"
@@ -128,7 +129,7 @@ fn world_rows(task: &Task, truth: &Truth, w: &World, quick: bool) -> Vec<BenchRo
         walls.push(t0.elapsed().as_secs_f64());
         shared = p.shared_ticks;
     }
-    let pair = median(&mut walls);
+    let pair = median(walls);
     rows.push(BenchRow::new(
         "assembly",
         &format!("cradle run pair wall time (with and without estimation){}", w.suffix),
@@ -170,10 +171,4 @@ fn world_rows(task: &Task, truth: &Truth, w: &World, quick: bool) -> Vec<BenchRo
         ));
     }
     rows
-}
-
-/// The median of `v` (sorted in place): the upper middle one of an even count.
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }
