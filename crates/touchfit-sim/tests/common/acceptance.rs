@@ -467,11 +467,12 @@ pub fn a_forked_world_goes_on_exactly_as_the_original(make: Make) {
         in_contact_after_fork > 100,
         "only {in_contact_after_fork} ticks in contact after the fork"
     );
-    // Stepping the fork on its own leaves the original where it was.
+    // Stepping the fork on its own leaves the original where it was; the fork's joints move.
     let f = forked.as_mut().unwrap();
     let before = bits(original.as_ref());
+    let qd_before = original.truth().qd;
     f.apply_torques(&Joints::from([0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0]))
         .unwrap();
     assert_eq!(bits(original.as_ref()), before);
-    assert_ne!(bits(f.as_ref()), before);
+    assert_ne!(f.truth().qd, qd_before, "the fork's step did not move it");
 }
