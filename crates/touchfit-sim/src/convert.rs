@@ -52,6 +52,15 @@ pub(crate) fn mat_to_g(m: &Matrix3<f64>) -> DMat3 {
     )
 }
 
+/// glam 3x3 matrix -> nalgebra.
+pub(crate) fn mat_from_g(m: &DMat3) -> Matrix3<f64> {
+    Matrix3::from_columns(&[
+        vec_from_g(m.x_axis),
+        vec_from_g(m.y_axis),
+        vec_from_g(m.z_axis),
+    ])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -41,8 +41,8 @@ pub use error::SimError;
 pub use plant::{JointStopHit, PlantDraw, PlantError, PlantProfile, PlantRanges};
 pub use robot::SimRobot;
 pub use scene::{
-    default_armature, FixedPart, HeldPart, LinkShapes, PartShape, PhysicsSettings, Scene,
-    SceneFault, SensorModel, Table,
+    default_armature, FixedPart, FreeSpaceDynamics, HeldPart, LinkShapes, PartShape,
+    PhysicsSettings, Scene, SceneFault, SensorModel, Table, FREE_SPACE_MARGIN,
 };
 pub use truth::{ArmBody, ContactTruth, Obstacle, SimTruth};
 pub use world::{ReleasedBody, SimWorld, WorldError};

@@ -7,17 +7,20 @@
 //! 0.1 N m s/rad joint damping replaced by the model's, and the fixed root's links placed
 //! one joint at a time (`Multibody::apply_displacements` panics on a fixed root).
 
+mod chain;
+mod free;
 mod release;
 
 use crate::build::{build, Owner, ReleaseInfo};
-use crate::convert::{pose_from_g, vec_from_g, vec_to_g};
+use crate::convert::{pose_from_g, pose_to_g, vec_from_g, vec_to_g};
 use crate::encoders::Encoders;
 use crate::error::SimError;
 use crate::plant::{JointStopHit, PlantDraw};
-use crate::scene::{Scene, SceneFault};
+use crate::scene::{FreeSpaceDynamics, Scene, SceneFault, FREE_SPACE_MARGIN};
 use crate::stops::StopRecorder;
 use crate::truth::{ArmBody, ContactTruth, Obstacle, SimTruth};
 use ::nalgebra::Vector3;
+use free::FreeMotion;
 use rapier3d_f64::glamx::DVec3;
 use rapier3d_f64::prelude::*;
 use touchfit::{
@@ -52,6 +55,8 @@ pub struct SimRobot {
     /// Injected moves of fixed parts still to come: time (s), part index, displacement (m,
     /// world), earliest first.
     moves: Vec<(f64, usize, Vector3<f64>)>,
+    /// Free-space steps by the arm's own chain dynamics (`None`: rapier steps every tick).
+    free: Option<FreeMotion>,
 }
 
 /// What a realistic plant keeps from tick to tick.
@@ -108,7 +113,13 @@ impl SimRobot {
             release: built.release,
             released: None,
             moves: part_moves(scene),
+            free: None,
         };
+        if scene.physics.free_space == FreeSpaceDynamics::Chain {
+            let ph = &scene.physics;
+            let margin = ph.prediction_distance + FREE_SPACE_MARGIN;
+            sim.free = FreeMotion::new(&sim.world, &sim.bodies, &sim.owners, margin);
+        }
         if let Some(d) = &scene.plant {
             let mb = sim.multibody();
             let dof_ids =
@@ -167,6 +178,7 @@ impl SimRobot {
             release: self.release,
             released: self.released,
             moves: self.moves.clone(),
+            free: self.free.clone(),
         }
     }
 
@@ -220,16 +232,7 @@ impl SimRobot {
         let (_, qd) = self.true_joints();
         let bounds: [f64; DOF] = std::array::from_fn(|i| p.draw.friction.dry_bound(i, qd[i]));
         let ids = p.dof_ids;
-        let link = *self
-            .world
-            .multibody_joints
-            .rigid_body_link(self.bodies[1])
-            .expect("link 1 is in the multibody");
-        let mb = self
-            .world
-            .multibody_joints
-            .get_multibody_mut(link.multibody)
-            .expect("the arm's multibody exists");
+        let mb = multibody_mut(&mut self.world, self.bodies[1]);
         let frictions = mb.frictions_mut();
         for i in 0..DOF {
             frictions[ids[i]] = bounds[i];
@@ -248,6 +251,98 @@ impl SimRobot {
                 joint.data.limit_axes.set(JointAxesMask::ANG_X, near);
             }
         }
+    }
+
+    /// One physics step by the arm's own chain dynamics, when the arm is in free space: no
+    /// released part, no joint within `STOP_MARGIN_RAD` of a stop, no arm shape near an
+    /// obstacle. Returns whether it stepped; if not, rapier steps.
+    fn chain_step(&mut self, tau: &Joints) -> bool {
+        if self.released.is_some() {
+            return false;
+        }
+        if self.free.as_mut().is_none_or(FreeMotion::resting) {
+            return false;
+        }
+        let (q, qd) = self.true_joints();
+        if let Some(p) = self.plant.as_ref() {
+            if p.stops_in_physics {
+                let mb = self.multibody();
+                for i in 0..DOF {
+                    let stop = mb.link(i + 1).expect("seven links").joint.data.limits
+                        [JointAxis::AngX as usize];
+                    if q[i] < stop.min + STOP_MARGIN_RAD || q[i] > stop.max - STOP_MARGIN_RAD {
+                        return false;
+                    }
+                }
+            }
+        }
+        let dt = self.world.integration_parameters.dt;
+        let free = self.free.as_mut().expect("checked above");
+        if free.chain(&self.world, &self.bodies).is_none() {
+            return false;
+        }
+        let pose = free.pose_at(&q);
+        if !free.clear(&self.world, &pose, &qd, dt) {
+            return false;
+        }
+        let chain = free.chain.as_ref().expect("read above");
+        let friction: [f64; DOF] = match self.plant.as_ref() {
+            Some(p) => std::array::from_fn(|i| p.draw.friction.dry_bound(i, qd[i])),
+            None => [0.0; DOF],
+        };
+        let Some(v) = chain.step(&pose, &qd, tau, &friction, dt) else {
+            return false;
+        };
+        let ids: [usize; DOF] = {
+            let mb = self.multibody();
+            std::array::from_fn(|i| mb.link(i + 1).expect("seven links").assembly_id())
+        };
+        let mb = multibody_mut(&mut self.world, self.bodies[1]);
+        {
+            let mut vel = mb.generalized_velocity_mut();
+            for i in 0..DOF {
+                vel[ids[i]] = v[i];
+            }
+        }
+        let mut q_next = Joints::zeros();
+        for i in 0..DOF {
+            // rapier's own coordinate update: q += v dt.
+            let joint = &mut mb.link_mut(i + 1).expect("seven links").joint;
+            joint.apply_displacement(&[v[i] * dt]);
+            q_next[i] = joint.coords()[3];
+        }
+        // The bodies' poses from the chain (rapier's own forward kinematics, which also
+        // builds its Jacobians, runs at the start of its next step); setting them marks the
+        // bodies moved, so rapier moves their colliders then.
+        let f = self.free.as_mut().expect("checked above");
+        let next = f.pose_at(&q_next);
+        for i in 0..DOF {
+            if let Some(rb) = self.world.bodies.get_mut(self.bodies[i + 1]) {
+                rb.set_position(pose_to_g(&next.bodies[i]), false);
+            }
+        }
+        f.parked = true;
+        f.chain_steps += 1;
+        true
+    }
+
+    /// After steps by the chain, brings rapier's arm colliders and body velocities up to the
+    /// bodies' poses and the joints' velocities (before rapier steps or reads them).
+    fn unpark(&mut self) {
+        if self.free.as_ref().is_some_and(|f| f.parked) {
+            let (q, qd) = self.true_joints();
+            let f = self.free.as_mut().expect("checked above");
+            f.unpark(&mut self.world, &self.bodies, &q, &qd);
+        }
+    }
+
+    /// Physics steps taken so far by the arm's own chain dynamics and by rapier
+    /// ([`crate::FreeSpaceDynamics`]); `(0, 0)` when rapier steps every tick.
+    #[must_use]
+    pub fn steps_by_chain_and_rapier(&self) -> (u64, u64) {
+        self.free
+            .as_ref()
+            .map_or((0, 0), |f| (f.chain_steps, f.rapier_steps))
     }
 
     /// Records joints arriving at their stops.
@@ -280,6 +375,9 @@ impl SimRobot {
             }
             if let Some((_, x_wb)) = self.parts.get_mut(k) {
                 x_wb.translation.vector += d;
+            }
+            if let Some(f) = self.free.as_mut() {
+                f.refresh_obstacles(&self.world.colliders, &self.owners);
             }
         }
     }
@@ -412,6 +510,19 @@ impl SimRobot {
     }
 }
 
+/// The arm's multibody in `world`, found by its link 1 (borrowing only the world, so the
+/// robot's other fields stay free).
+fn multibody_mut(world: &mut PhysicsWorld, link1: RigidBodyHandle) -> &mut Multibody {
+    let link = *world
+        .multibody_joints
+        .rigid_body_link(link1)
+        .expect("link 1 is in the multibody");
+    world
+        .multibody_joints
+        .get_multibody_mut(link.multibody)
+        .expect("the arm's multibody exists")
+}
+
 /// A scene's injected part moves, earliest first.
 fn part_moves(scene: &Scene) -> Vec<(f64, usize, Vector3<f64>)> {
     let mut m: Vec<_> = scene
@@ -443,6 +554,14 @@ impl Robot for SimRobot {
         check_torques(tau)?;
         self.move_parts();
         for _ in 0..self.substeps {
+            if self.chain_step(tau) {
+                continue;
+            }
+            self.unpark();
+            if let Some(f) = self.free.as_mut() {
+                f.rapier_steps += 1;
+                f.forget_room();
+            }
             self.set_joint_constraints();
             // Re-aim the torques at the joints' current axes every physics step.
             self.apply_joint_torques(tau);

@@ -182,7 +182,37 @@ pub struct PhysicsSettings {
     /// speed limit (0.03 m/s) 0.06 mm. 0 turns soft CCD off.
     #[serde(default = "default_soft_ccd_prediction")]
     pub soft_ccd_prediction: f64,
+    /// Who steps the arm while none of its shapes (links and held part) is near an
+    /// obstacle: rapier's multibody (default) or the arm's own chain dynamics. Near means
+    /// within `prediction_distance` plus [`FREE_SPACE_MARGIN`] plus twice what the shape's
+    /// fastest point covers in a step, box against box. Contact is always rapier's.
+    #[serde(default)]
+    pub free_space: FreeSpaceDynamics,
 }
+
+/// Who steps the arm in free space ([`PhysicsSettings::free_space`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FreeSpaceDynamics {
+    /// rapier's multibody on every step (the default: every reference figure is its).
+    #[default]
+    Rapier,
+    /// touchfit-sim's own dynamics of the seven-link chain: the multibody's bodies, joint
+    /// damping, armature and dry friction, integrated as rapier integrates them, in a
+    /// fraction of its time (docs/sim.md, "Free space by the arm's own chain dynamics"; the
+    /// lab's engine `rapier-chain`). Not the default: a run goes its own way from the
+    /// first free-space tick, and one known trial then ends in a false claim of seating
+    /// (docs/sim.md).
+    Chain,
+}
+
+/// The clearance (m) beyond the contact prediction and a shape's doubled travel in a step
+/// that every arm shape's bounding box keeps from every obstacle's while the chain steps the
+/// arm. rapier applies a contact impulse only to a pair within its prediction distance or
+/// that closes its gap within the step (soft CCD), so while the gap is larger the chain's
+/// step is the contact-free step rapier would take; when rapier takes over, its first step
+/// finds the pair still apart and with the bodies' true velocities.
+pub const FREE_SPACE_MARGIN: f64 = 0.001;
 
 fn default_prediction_distance() -> f64 {
     0.00025
@@ -201,6 +231,7 @@ impl Default for PhysicsSettings {
             gravity: 9.81,
             prediction_distance: default_prediction_distance(),
             soft_ccd_prediction: default_soft_ccd_prediction(),
+            free_space: FreeSpaceDynamics::Rapier,
         }
     }
 }

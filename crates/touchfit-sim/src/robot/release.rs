@@ -38,6 +38,8 @@ impl SimRobot {
                 reason: "must be positive for the part to be released as a free body".into(),
             });
         }
+        // Link 7's velocity is rapier's body velocity, which lags after steps by the chain.
+        self.unpark();
         let link7 = self.bodies[DOF];
         let (x_w7, v7, w7) = {
             let b = &self.world.bodies[link7];

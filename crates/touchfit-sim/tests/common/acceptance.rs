@@ -14,7 +14,7 @@ pub const FACE_Z: f64 = -0.25;
 
 /// The free-space move: lateral, with a rise; q6 stays near 0.5 rad, away from the wrist
 /// singularity.
-fn free_space_setup() -> (Scene, Vec<touchfit::math::Joints>) {
+pub fn free_space_setup() -> (Scene, Vec<touchfit::math::Joints>) {
     let model = touchfit::model::ArmModel::wam();
     // Lateral, with a rise: q6 stays near 0.5 rad, away from the wrist singularity.
     let a = Vector3::new(0.4, -0.08, -0.15);
@@ -90,7 +90,7 @@ pub fn without_gravity_compensation_the_arm_sags(make: Make) {
 
 /// The peg's tip 1 cm above a block's top face, then straight down to `depth_into_face`
 /// below it.
-fn scene_and_path(depth_into_face: f64) -> (Scene, Vec<touchfit::math::Joints>) {
+pub fn scene_and_path(depth_into_face: f64) -> (Scene, Vec<touchfit::math::Joints>) {
     let model = touchfit::model::ArmModel::wam();
     // Peg tip 1 cm above the face, then straight down to `depth_into_face` below it.
     let a = Vector3::new(0.4, 0.0, FACE_Z + 0.01 + PEG_LENGTH);
