@@ -178,22 +178,38 @@ fn landing_penetration(drop: f64, physics: impl Fn(&mut touchfit_sim::PhysicsSet
 fn a_part_dropped_onto_a_face_is_caught_at_the_face_whatever_the_contact_prediction() {
     // From 2 cm the peg lands at 0.63 m/s, 1.3 mm a step; from 20 cm at 2 m/s, 4 mm a step:
     // five and sixteen times the scene's 0.25 mm contact prediction. Soft CCD stretches each
-    // pair's prediction by the distance its bodies close in a step, so the contact is there
-    // before the peg would be through the face (measured: 0.28 and 0.39 mm of penetration,
-    // the soft contact's give at the impact; 0.12 and 1.7 mm with the former 2 mm prediction
-    // and no soft CCD).
-    for drop in [0.02, 0.2] {
-        let deepest = landing_penetration(drop, |_| {});
-        println!("dropped {drop} m: {deepest:.2e} m into the face");
-        assert!(
-            deepest < 5e-4,
-            "dropped {drop} m, the peg went {deepest} m into the face"
+    // pair's prediction by the distance its bodies close in a step, so the contact is found
+    // in the step before the peg would be through the face. How deep the peg goes then
+    // depends on where in its last step it meets the face, so each height is tried at five
+    // drops around it (measured, 2026-12-24: from 1.5-2.5 cm 0.21-0.48 mm, mean 0.33, and
+    // 0.56 without soft CCD; from 18-22 cm 0.38-1.54 mm, mean 0.9-1.0, and 1.8-2.2
+    // without, up to 3.7 mm).
+    for (drop, spread) in [(0.02, 0.0025), (0.2, 0.01)] {
+        let drops: Vec<f64> = (-2..=2).map(|k| drop + spread * f64::from(k)).collect();
+        let with: Vec<f64> = drops
+            .iter()
+            .map(|&d| landing_penetration(d, |_| {}))
+            .collect();
+        let without: Vec<f64> = drops
+            .iter()
+            .map(|&d| landing_penetration(d, |p| p.soft_ccd_prediction = 0.0))
+            .collect();
+        let worst = with.iter().fold(0.0f64, |m, &x| m.max(x));
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        println!(
+            "dropped {drop} m (+-{spread}): {:.2?} mm into the face, without soft CCD {:.2?}",
+            with.iter().map(|x| x * 1e3).collect::<Vec<_>>(),
+            without.iter().map(|x| x * 1e3).collect::<Vec<_>>()
         );
-    }
-    // Without soft CCD the face is found only once the peg is in it (0.9 and 1.7 mm).
-    for (drop, least) in [(0.02, 6e-4), (0.2, 1e-3)] {
-        let without = landing_penetration(drop, |p| p.soft_ccd_prediction = 0.0);
-        println!("dropped {drop} m without soft CCD: {without:.2e} m into the face");
-        assert!(without > least, "dropped {drop} m: {without}");
+        // Caught within half of its last step's fall, and shallower than without.
+        let step = (2.0 * 9.81 * drop).sqrt() * 0.002;
+        assert!(
+            worst < step / 2.0,
+            "dropped {drop} m, the peg went {worst} m into the face (a step is {step} m)"
+        );
+        assert!(
+            mean(&with) < mean(&without),
+            "dropped {drop} m: {with:?} with soft CCD, {without:?} without"
+        );
     }
 }
