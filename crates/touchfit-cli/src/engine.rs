@@ -1,18 +1,20 @@
 //! `--engine`: which physics engine stands in for the world of `run`, `demo`, `sweep` and
-//! `bench`. rapier is always there; MuJoCo needs the `mujoco` feature and its library
+//! `bench`. rapier is always there, and so is `rapier-chain` (rapier with the arm's own chain
+//! dynamics stepping free space, docs/sim.md); MuJoCo needs the `mujoco` feature and its library
 //! (`bash scripts/setup-mujoco.sh`, then `cargo build --release --features mujoco`; see
 //! docs/engines.md).
 
 use anyhow::{bail, Result};
-use touchfit_lab::{EngineRef, Rapier};
+use touchfit_lab::{EngineRef, Rapier, RapierChain};
 
 /// The engines `--engine` names.
-pub const ENGINE_NAMES: [&str; 2] = ["rapier", "mujoco"];
+pub const ENGINE_NAMES: [&str; 3] = ["rapier", "rapier-chain", "mujoco"];
 
 /// The engine called `name`.
 pub fn engine(name: &str) -> Result<EngineRef> {
     match name {
         "rapier" => Ok(EngineRef::new(Rapier)),
+        "rapier-chain" => Ok(EngineRef::new(RapierChain)),
         "mujoco" => mujoco(),
         other => bail!(
             "--engine {other:?}: not an engine (known: {})",
@@ -51,7 +53,11 @@ mod tests {
     fn names_resolve_or_say_why_not() {
         assert_eq!(engine("rapier").unwrap().name(), "rapier");
         let e = engine("bullet").unwrap_err().to_string();
-        assert!(e.contains("bullet") && e.contains("rapier, mujoco"), "{e}");
+        assert!(
+            e.contains("bullet") && e.contains("rapier, rapier-chain, mujoco"),
+            "{e}"
+        );
+        assert_eq!(engine("rapier-chain").unwrap().name(), "rapier-chain");
         match (engine("mujoco"), cfg!(feature = "mujoco")) {
             (Ok(m), true) => {
                 assert_eq!(m.name(), "mujoco");

@@ -31,6 +31,24 @@ impl Engine for Rapier {
     }
 }
 
+/// rapier with the arm's own chain dynamics stepping free space
+/// ([`touchfit_sim::FreeSpaceDynamics::Chain`]): rapier's multibody steps every tick with a
+/// contact in reach. The same world in a fraction of the time where the arm moves free; its
+/// runs are not rapier's bit for bit (docs/sim.md).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RapierChain;
+
+impl Engine for RapierChain {
+    fn name(&self) -> &'static str {
+        "rapier-chain"
+    }
+    fn world(&self, scene: &Scene) -> Result<Box<dyn SimWorld>, LabError> {
+        let mut scene = scene.clone();
+        scene.physics.free_space = touchfit_sim::FreeSpaceDynamics::Chain;
+        Ok(Box::new(SimRobot::new(&scene)?))
+    }
+}
+
 /// A shared engine for run options: cheap to clone, rapier by default.
 #[derive(Clone)]
 pub struct EngineRef(pub Arc<dyn Engine>);

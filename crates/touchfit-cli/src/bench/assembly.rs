@@ -3,8 +3,9 @@
 //! the pair of the two a sweep's trial makes (the second replaying the beginning it shares
 //! with the first, next to the two runs made one after the other), and sweep throughput, on
 //! the ideal plant and on the realistic one (`touchfit sweep`'s default), with rapier and,
-//! in a binary built with MuJoCo, with MuJoCo. The ideal plant's rapier rows keep their
-//! first names; the others say their plant and engine.
+//! in a binary built with MuJoCo, with MuJoCo; and on the realistic plant with the arm's own
+//! chain dynamics stepping free space (engine `rapier-chain`). The ideal plant's rapier rows
+//! keep their first names; the others say their plant and engine.
 
 use super::BenchRow;
 use std::path::Path;
@@ -12,7 +13,7 @@ use std::time::Instant;
 use touchfit::task::{LoadedTask, Task, Truth};
 use touchfit_lab::stats::median;
 use touchfit_lab::sweep::{draw, run_trial_on};
-use touchfit_lab::{EngineRef, PlantProfile, Rapier, RunOptions};
+use touchfit_lab::{EngineRef, PlantProfile, Rapier, RapierChain, RunOptions};
 
 /// The cradle task file: `tasks/cradle.toml` under the working directory, else the one of
 /// the source tree the binary was built from.
@@ -53,6 +54,13 @@ fn worlds() -> Vec<World> {
             });
         }
     }
+    // rapier with the arm's own chain dynamics stepping free space (engine `rapier-chain`),
+    // on the realistic plant, side by side with rapier's rows.
+    out.push(World {
+        plant: PlantProfile::realistic(),
+        engine: EngineRef::new(RapierChain),
+        suffix: ", realistic plant, chain dynamics in free space".into(),
+    });
     out
 }
 

@@ -1,7 +1,9 @@
 //! Simulator figures: real-time factor of the simulated WAM at 500 Hz control (simulated
 //! seconds per wall second) and physics steps per second, in free space, sliding on a
 //! block face (1 and 2 physics substeps per tick, 1 and 4 solver iterations), and with the
-//! peg's end sliding in a compound cradle's groove. Each tick includes the controller (RNEA
+//! peg's end sliding in a compound cradle's groove; the free-space, block-face and groove
+//! scenes again with the arm's own chain dynamics stepping free space (`chain dynamics` in
+//! the name; rapier's multibody steps every tick with a contact in reach). Each tick includes the controller (RNEA
 //! gravity model, PID) and one ground-truth contact read, as a scoring run would. A binary
 //! built with MuJoCo (`--features mujoco`) adds MuJoCo's rows for the same scenes, run in the
 //! same loop (`(mujoco)` in the row name; rapier's rows keep their names).
@@ -106,6 +108,8 @@ fn cases() -> Vec<Case> {
         x_wb: Pose::from_parts(nalgebra::Translation3::new(0.4, 0.0, FACE_Z), turn),
     }];
     cradle.q0 = ik(&m, Vector3::new(0.4, -0.06, FACE_Z + 0.005 + PEG));
+    let (free_chain, free_realistic_chain) = (by_chain(&free), by_chain(&free_realistic));
+    let (slide_chain, cradle_chain) = (by_chain(&slide), by_chain(&cradle));
     vec![
         Case {
             name: "free space",
@@ -143,7 +147,40 @@ fn cases() -> Vec<Case> {
             to: ik(&m, Vector3::new(0.4, 0.06, FACE_Z - 0.01 + PEG)),
             scene: cradle,
         },
+        // The same scenes with the arm's own chain dynamics stepping free space (rapier's
+        // multibody every tick with a contact in reach): side by side in one run.
+        Case {
+            name: "free space, chain dynamics",
+            from: free_chain.q0,
+            to: free_to,
+            scene: free_chain,
+        },
+        Case {
+            name: "free space, realistic plant, chain dynamics",
+            from: free_realistic_chain.q0,
+            to: free_to,
+            scene: free_realistic_chain,
+        },
+        Case {
+            name: "sliding on a block face, 1 substep, chain dynamics in free space",
+            from: s0,
+            to: s1,
+            scene: slide_chain,
+        },
+        Case {
+            name: "peg end in a 36-slab cradle groove, chain dynamics in free space",
+            from: ik(&m, Vector3::new(0.4, -0.06, FACE_Z - 0.01 + PEG)),
+            to: ik(&m, Vector3::new(0.4, 0.06, FACE_Z - 0.01 + PEG)),
+            scene: cradle_chain,
+        },
     ]
+}
+
+/// `scene` with the arm's own chain dynamics stepping free space (`FreeSpaceDynamics::Chain`).
+fn by_chain(scene: &Scene) -> Scene {
+    let mut s = scene.clone();
+    s.physics.free_space = touchfit_sim::FreeSpaceDynamics::Chain;
+    s
 }
 
 /// Runs `ticks` control ticks; returns (wall seconds, ticks with the held part in contact).
@@ -209,10 +246,11 @@ impl Engine {
         }
     }
 
-    /// Whether the case is one the engine has: the solver's iteration count is rapier's
-    /// alone (physics substeps per tick are the scene's, for both).
+    /// Whether the case is one the engine has: the solver's iteration count and who steps
+    /// free space are rapier's alone (physics substeps per tick are the scene's, for both).
     fn runs(self, c: &Case) -> bool {
-        self == Engine::Rapier || !c.name.contains("solver iterations")
+        self == Engine::Rapier
+            || !(c.name.contains("solver iterations") || c.name.contains("chain dynamics"))
     }
 
     fn world(self, scene: &Scene) -> Box<dyn SimWorld> {

@@ -41,8 +41,9 @@ pub struct DemoArgs {
     /// otherwise).
     #[arg(long)]
     pub plant: Option<String>,
-    /// The physics engine: rapier (default), mujoco, or both side by side (MuJoCo needs a
-    /// binary built with `--features mujoco`, see docs/engines.md).
+    /// The physics engine: rapier (default), rapier-chain (rapier with the arm's own chain
+    /// dynamics stepping free space, docs/sim.md), mujoco, or both (rapier and MuJoCo) side
+    /// by side (MuJoCo needs a binary built with `--features mujoco`, see docs/engines.md).
     #[arg(long, default_value = "rapier")]
     pub engine: String,
 }

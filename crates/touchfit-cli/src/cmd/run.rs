@@ -32,8 +32,9 @@ pub struct RunArgs {
     /// task's `[truth] plant`, else realistic).
     #[arg(long)]
     pub plant: Option<String>,
-    /// The physics engine: rapier (default) or mujoco (a binary built with `--features
-    /// mujoco`, see docs/engines.md).
+    /// The physics engine: rapier (default), rapier-chain (rapier with the arm's own chain
+    /// dynamics stepping free space, docs/sim.md) or mujoco (a binary built with
+    /// `--features mujoco`, see docs/engines.md).
     #[arg(long, default_value = "rapier")]
     pub engine: String,
     /// What a rejected estimate leads to: `recovering` (the task's recovery, if the step

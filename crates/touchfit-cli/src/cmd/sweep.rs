@@ -27,8 +27,9 @@ pub struct SweepArgs {
     /// task's `[truth] plant`, else realistic).
     #[arg(long)]
     pub plant: Option<String>,
-    /// The physics engine: rapier (default) or mujoco (a binary built with `--features
-    /// mujoco`, see docs/engines.md).
+    /// The physics engine: rapier (default), rapier-chain (rapier with the arm's own chain
+    /// dynamics stepping free space, docs/sim.md) or mujoco (a binary built with
+    /// `--features mujoco`, see docs/engines.md).
     #[arg(long, default_value = "rapier")]
     pub engine: String,
     /// Number of trials (each runs with and without estimation).
