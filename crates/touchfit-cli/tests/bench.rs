@@ -82,6 +82,9 @@ fn the_assembly_section_measures_the_ideal_and_the_realistic_plant() {
         "sweep throughput (cradle, 7 cm / 30 deg), realistic plant",
         "cradle run pair wall time (with and without estimation)",
         "cradle run pair wall time (with and without estimation), realistic plant",
+        // The engine rapier-chain beside rapier, on the realistic plant.
+        "cradle assembly wall time, with estimation, realistic plant, chain dynamics in free space",
+        "sweep throughput (cradle, 7 cm / 30 deg), realistic plant, chain dynamics in free space",
     ] {
         let row = rows
             .iter()
@@ -106,5 +109,36 @@ fn the_assembly_section_measures_the_ideal_and_the_realistic_plant() {
                 .unwrap_or_else(|| panic!("no shared ticks in {note:?}"));
             assert!(shared > 5_000, "{row}");
         }
+        if name.contains("chain dynamics") {
+            assert!(note.contains("rapier-chain"), "{row}");
+        }
+    }
+}
+
+#[test]
+fn the_sim_section_measures_the_chain_beside_rapier() {
+    let v = bench_json(&["--quick", "--json", "--section", "sim"]);
+    let rows = v["rows"].as_array().expect("rows");
+    let value = |name: &str| {
+        rows.iter()
+            .find(|r| r["name"] == name)
+            .and_then(|r| r["value"].as_f64())
+            .unwrap_or_else(|| panic!("no row {name:?} in {v}"))
+    };
+    for (rapier, chain) in [
+        (
+            "real-time factor: free space",
+            "real-time factor: free space, chain dynamics",
+        ),
+        (
+            "real-time factor: free space, realistic plant",
+            "real-time factor: free space, realistic plant, chain dynamics",
+        ),
+        (
+            "real-time factor: peg end in a 36-slab cradle groove",
+            "real-time factor: peg end in a 36-slab cradle groove, chain dynamics in free space",
+        ),
+    ] {
+        assert!(value(rapier) > 0.0 && value(chain) > 0.0);
     }
 }
