@@ -345,6 +345,13 @@ impl SimRobot {
             .map_or((0, 0), |f| (f.chain_steps, f.rapier_steps))
     }
 
+    /// Exact distances measured so far between an arm shape and an obstacle by the check
+    /// that lets the chain step free space (0 when rapier steps every tick).
+    #[must_use]
+    pub fn free_space_distances(&self) -> u64 {
+        self.free.as_ref().map_or(0, |f| f.distances)
+    }
+
     /// Records joints arriving at their stops.
     fn record_stops(&mut self) {
         let (q, _) = self.true_joints();

@@ -110,33 +110,37 @@ fn rapier_takes_over_before_the_peg_touches() {
             let by_chain = sim.steps_by_chain_and_rapier().0 > before;
             let t = sim.truth();
             let tip = t.x_we.translation.z - PEG_LENGTH;
-            ticks.push((by_chain, !t.contacts.is_empty(), tip, hold.is_some()));
+            ticks.push(Tick {
+                by_chain,
+                contact: !t.contacts.is_empty(),
+                tip,
+                held: hold.is_some(),
+                distances: sim.free_space_distances(),
+            });
         }
         ticks
     };
     let chain = run_with(FreeSpaceDynamics::Chain);
     let rapier = run_with(FreeSpaceDynamics::Rapier);
-    let by_chain = chain.iter().filter(|t| t.0).count();
+    let by_chain = chain.iter().filter(|t| t.by_chain).count();
     assert!(
         by_chain > 100,
         "the chain stepped {by_chain} ticks of the descent"
     );
     for (i, t) in chain.iter().enumerate() {
-        if t.0 {
-            assert!(!t.1, "tick {i}: the chain stepped a tick with a contact");
+        if t.by_chain {
+            assert!(!t.contact, "tick {i}: the chain stepped a tick with a contact");
             assert!(
-                t.2 - FACE_Z > 1e-3,
+                t.tip - FACE_Z > 1e-3,
                 "tick {i}: the chain stepped with the tip {} mm from the face",
-                (t.2 - FACE_Z) * 1e3
+                (t.tip - FACE_Z) * 1e3
             );
         }
     }
-    let first = |v: &[(bool, bool, f64, bool)], f: fn(&(bool, bool, f64, bool)) -> bool| {
-        v.iter().position(f).expect("it happens")
-    };
-    let (touch_c, touch_r) = (first(&chain, |t| t.1), first(&rapier, |t| t.1));
-    let (stop_c, stop_r) = (first(&chain, |t| t.3), first(&rapier, |t| t.3));
-    let rest = |v: &[(bool, bool, f64, bool)]| v.last().unwrap().2;
+    let first = |v: &[Tick], f: fn(&Tick) -> bool| v.iter().position(f).expect("it happens");
+    let (touch_c, touch_r) = (first(&chain, |t| t.contact), first(&rapier, |t| t.contact));
+    let (stop_c, stop_r) = (first(&chain, |t| t.held), first(&rapier, |t| t.held));
+    let rest = |v: &[Tick]| v.last().unwrap().tip;
     println!(
         "chain steps {by_chain}; first contact at tick {touch_c} (rapier alone {touch_r}), stop at {stop_c} ({stop_r}), tip at rest {:.4} mm from the face ({:.4})",
         (rest(&chain) - FACE_Z) * 1e3,
@@ -148,6 +152,31 @@ fn rapier_takes_over_before_the_peg_touches() {
     );
     assert!(stop_c.abs_diff(stop_r) <= 1, "stop {stop_c} vs {stop_r}");
     assert!((rest(&chain) - rest(&rapier)).abs() < 1e-5);
+    // Pressed on the face, the peg is found near from rapier's own contact points: the free
+    // check runs every 25-50 ticks, and measures no distance (a GJK distance each time,
+    // before the contacts were read). The descent itself measures.
+    let pressing = chain.len() - touch_c;
+    let measured = chain.last().unwrap().distances - chain[touch_c].distances;
+    println!(
+        "{} distances measured before the contact, {measured} in the {pressing} ticks of contact",
+        chain[touch_c].distances
+    );
+    assert!(pressing > 300, "{pressing} ticks of contact");
+    assert!(chain[touch_c].distances > 0);
+    assert_eq!(measured, 0, "distances measured while in contact");
+    assert_eq!(rapier.last().unwrap().distances, 0, "rapier alone measures none");
+}
+
+/// One tick of [`rapier_takes_over_before_the_peg_touches`].
+struct Tick {
+    by_chain: bool,
+    contact: bool,
+    /// The peg's tip height (m).
+    tip: f64,
+    /// The guarded stop has held the arm.
+    held: bool,
+    /// Exact distances the free check has measured so far.
+    distances: u64,
 }
 
 /// The simulator's acceptance checks (tests/common/acceptance.rs), run on rapier with the

@@ -56,6 +56,8 @@ pub(crate) struct FreeMotion {
     /// Physics steps taken by the chain and by rapier.
     pub(crate) chain_steps: u64,
     pub(crate) rapier_steps: u64,
+    /// Exact distances measured between an arm shape and an obstacle.
+    pub(crate) distances: u64,
 }
 
 impl FreeMotion {
@@ -97,6 +99,7 @@ impl FreeMotion {
             parked: false,
             chain_steps: 0,
             rapier_steps: 0,
+            distances: 0,
         };
         free.refresh_obstacles(&world.colliders, owners);
         Some(free)
@@ -182,7 +185,9 @@ impl FreeMotion {
                 return false;
             };
             let x = *body.position() * *rel;
+            let measured = std::cell::Cell::new(0u64);
             let measure = |g: usize, i: usize| -> f64 {
+                measured.set(measured.get() + 1);
                 // A pair parry cannot measure counts as touching.
                 let Some(m) = world.colliders.get(self.groups[g].1[i].1) else {
                     return 0.0;
@@ -190,11 +195,19 @@ impl FreeMotion {
                 distance(&x, c.shape(), m.position(), m.shape()).map_or(0.0, |d| d.distance)
             };
             let near = |d: f64| d - self.margin - travel <= 0.0;
-            // The obstacle that was near last time first: a shape resting on a face is found
-            // near by one measurement.
-            let mut nearest = LOOKAHEAD;
-            if let Some((g, i)) = self.near[k] {
-                nearest = measure(g, i);
+            // A shape in contact is near: rapier's last step found a contact point (within
+            // its prediction distance, or a soft-CCD step's reach) closer than the margin, so
+            // no distance needs measuring. This decides only "near", never "clear" (a
+            // stale point costs one rapier step), and it spares the GJK distance of a
+            // shape pressed into an obstacle (a tetrahedron of GJK per piece of a compound).
+            let mut nearest = contact_distance(world, ch);
+            if !near(nearest) {
+                nearest = LOOKAHEAD;
+                // The obstacle that was near last time first: a shape resting on a face is
+                // found near by one measurement.
+                if let Some((g, i)) = self.near[k] {
+                    nearest = measure(g, i);
+                }
             }
             if !near(nearest) {
                 let b = c.shape().compute_aabb(&x).loosened(LOOKAHEAD);
@@ -216,6 +229,7 @@ impl FreeMotion {
                     }
                 }
             }
+            self.distances += measured.get();
             let room = nearest - self.margin - travel;
             if room <= 0.0 {
                 self.blocker = Some(k);
@@ -302,6 +316,18 @@ impl FreeMotion {
             }
         }
     }
+}
+
+/// The smallest distance (m) of a contact point that rapier's narrow phase holds for the
+/// collider `ch` (infinity without one): its last step's manifolds, each point within the
+/// pair's prediction distance.
+fn contact_distance(world: &PhysicsWorld, ch: ColliderHandle) -> f64 {
+    world
+        .narrow_phase
+        .contact_pairs_with(ch)
+        .flat_map(|pair| pair.manifolds())
+        .flat_map(|m| m.points.iter())
+        .fold(f64::INFINITY, |d, p| d.min(p.dist))
 }
 
 fn read_chain(world: &PhysicsWorld, bodies: &[RigidBodyHandle; DOF + 1]) -> Option<Chain> {
