@@ -168,6 +168,103 @@ impl DhChain {
     }
 }
 
+/// The tool-plate frames of fixed joint samples under DH tables that differ from a nominal
+/// one in at most one row, as a calibration's sensitivities ask (each parameter moved by
+/// itself). Each sample's link transforms and their running products on the nominal table
+/// are kept: a table with row `j` changed recomputes `T_j` and the products from it on, an
+/// unchanged table none. Every frame is bitwise [`compose_dh_chain`]'s (the same products in
+/// the same order, the unchanged rows' transforms the same numbers); a table that differs in
+/// more than one row is composed afresh.
+#[derive(Debug, Clone)]
+pub struct SampledChains {
+    dh: [DhRow; DOF],
+    samples: Vec<SampledChain>,
+}
+
+#[derive(Debug, Clone)]
+struct SampledChain {
+    q: Joints,
+    /// `T_1 .. T_7` on the nominal table.
+    links: [Frame; DOF],
+    /// `x_w1 .. x_w7`: the running products.
+    frames: [Frame; DOF],
+}
+
+impl SampledChains {
+    /// The samples `q` on the nominal table `dh`.
+    #[must_use]
+    pub fn new<'a>(dh: &[DhRow; DOF], q: impl IntoIterator<Item = &'a Joints>) -> SampledChains {
+        let samples = q
+            .into_iter()
+            .map(|q| {
+                let links: [Frame; DOF] = std::array::from_fn(|i| link_transform(&dh[i], q[i]));
+                let mut frames = [Frame::IDENTITY; DOF];
+                let mut acc = Frame::IDENTITY;
+                for i in 0..DOF {
+                    acc = acc.compose(&links[i]);
+                    frames[i] = acc;
+                }
+                SampledChain {
+                    q: *q,
+                    links,
+                    frames,
+                }
+            })
+            .collect();
+        SampledChains { dh: *dh, samples }
+    }
+
+    /// How many samples there are.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.samples.len()
+    }
+
+    /// Whether there are none.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+
+    /// Each sample's tool-plate frame on the table `dh`, in the samples' order.
+    #[must_use]
+    pub fn tool_frames(&self, dh: &[DhRow; DOF]) -> Vec<Frame> {
+        let same = |a: &DhRow, b: &DhRow| {
+            a.a.to_bits() == b.a.to_bits()
+                && a.alpha.to_bits() == b.alpha.to_bits()
+                && a.d.to_bits() == b.d.to_bits()
+                && a.theta_offset.to_bits() == b.theta_offset.to_bits()
+        };
+        let mut changed = (0..DOF).filter(|&i| !same(&dh[i], &self.dh[i]));
+        let (first, second) = (changed.next(), changed.next());
+        self.samples
+            .iter()
+            .map(|s| match (first, second) {
+                (None, _) => s.frames[DOF - 1],
+                (Some(j), None) => {
+                    let mut acc = if j == 0 {
+                        Frame::IDENTITY
+                    } else {
+                        s.frames[j - 1]
+                    };
+                    acc = acc.compose(&link_transform(&dh[j], s.q[j]));
+                    for link in &s.links[j + 1..] {
+                        acc = acc.compose(link);
+                    }
+                    acc
+                }
+                (Some(_), Some(_)) => compose_dh_chain(dh, &s.q, |_, _| {}),
+            })
+            .collect()
+    }
+}
+
+/// `T_i` of the row at joint angle `q_i`, as [`compose_dh_chain`] computes it.
+#[inline]
+fn link_transform(row: &DhRow, q: f64) -> Frame {
+    dh_transform(row.a, row.alpha, row.d, q + row.theta_offset)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -215,5 +312,48 @@ mod tests {
         });
         assert_eq!(seen, DOF);
         assert_eq!(last, all[DOF - 1]);
+    }
+
+    #[test]
+    fn sampled_chains_are_bitwise_the_composed_chain_under_each_one_row_change() {
+        let nominal = ArmModel::wam();
+        let samples: Vec<Joints> = (0..50)
+            .map(|k| Joints::from_fn(|i, _| ((k * 11 + i * 5) as f64 * 0.613).sin() * 2.6))
+            .collect();
+        let chains = SampledChains::new(&nominal.dh, &samples);
+        assert_eq!(chains.len(), samples.len());
+        let check = |dh: &[DhRow; DOF], what: &str| {
+            let got = chains.tool_frames(dh);
+            for (k, q) in samples.iter().enumerate() {
+                let want = compose_dh_chain(dh, q, |_, _| {});
+                assert_eq!(got[k], want, "{what}, sample {k}");
+            }
+        };
+        check(&nominal.dh, "the nominal table");
+        for j in 0..DOF {
+            for field in 0..4 {
+                let mut dh = nominal.dh;
+                let r = &mut dh[j];
+                match field {
+                    0 => r.a += 1e-3,
+                    1 => r.alpha += 1e-3,
+                    2 => r.d += 1e-3,
+                    _ => r.theta_offset += 1e-3,
+                }
+                check(&dh, &format!("row {j} field {field} moved"));
+            }
+        }
+        let mut two = nominal.dh;
+        two[1].a += 1e-3;
+        two[5].d -= 2e-3;
+        check(&two, "two rows moved");
+        // A changed table gives other frames (the check above is not comparing a cache
+        // with itself).
+        let mut moved = nominal.dh;
+        moved[3].alpha += 1e-3;
+        assert_ne!(
+            chains.tool_frames(&moved)[7],
+            chains.tool_frames(&nominal.dh)[7]
+        );
     }
 }

@@ -8,7 +8,7 @@ mod ik;
 mod search;
 
 pub use clearance::{closest_clear_ik, table_clearance, Clearance, LinkOutline, TableKeepout};
-pub use dh::{compose_dh_chain, dh_chain_frames, dh_transform, DhChain, Frame};
+pub use dh::{compose_dh_chain, dh_chain_frames, dh_transform, DhChain, Frame, SampledChains};
 pub use fk::{
     fk, fk_all, fk_frame, jacobian_from_frames, jacobian_world, jacobian_world_at, link_frames,
     manipulability, manipulability_of, Jacobian,

@@ -9,7 +9,7 @@ use super::{EstimatedDof, EstimationFailure, ExecOptions, UpdateRecord};
 use crate::estimate::{
     ar1_widening, fit_plane_orthogonal, update_from_plane_fit, FacePlane, PlaneFit,
 };
-use crate::kinematics::fk;
+use crate::kinematics::{fk, SampledChains};
 use crate::math::{Joints, Pose};
 use crate::model::ArmModel;
 use crate::task::EstimatorKind;
@@ -27,9 +27,12 @@ pub(super) fn estimate(
     let n_w = d.x_wb.rotation * plane_b.normal.into_inner();
     let in_contact = samples_in_contact(d, opts, &p_a, &d_b, &n_w);
     let table_normal = Vector3::z();
+    // The samples' chains on the task's arm, kept for the perturbed arms of the systematic
+    // sigma (each differs in one DH row, or only in the grasp).
+    let chains = SampledChains::new(&task.arm.dh, in_contact.iter().copied());
     let input = SolveInput {
         d,
-        in_contact: &in_contact,
+        chains: &chains,
         p_a: &p_a,
         face: &face,
         table_normal: &table_normal,
@@ -88,11 +91,12 @@ pub(super) fn estimate(
     })
 }
 
-/// What the fit needs besides the model: the step's data, the samples in contact, the
-/// contact point fixed at the start (the fallback), the face and the table normal.
+/// What the fit needs besides the model: the step's data, the chains of the samples in
+/// contact, the contact point fixed at the start (the fallback), the face and the table
+/// normal.
 struct SolveInput<'a> {
     d: &'a StepData<'a>,
-    in_contact: &'a [&'a Joints],
+    chains: &'a SampledChains,
     p_a: &'a Point3<f64>,
     face: &'a FacePlane,
     table_normal: &'a Vector3<f64>,
@@ -118,7 +122,12 @@ fn solve(i: &SolveInput<'_>, arm: &ArmModel, x_ea: &Pose) -> Result<Solved, Esti
     // along the rim. The face's direction comes from the estimate, so the fit runs twice:
     // on the prior's normal, then on the fitted one (A's poses, the same for both, are
     // computed once).
-    let x_was: Vec<Pose> = i.in_contact.iter().map(|q| fk(arm, q) * x_ea).collect();
+    let x_was: Vec<Pose> = i
+        .chains
+        .tool_frames(&arm.dh)
+        .iter()
+        .map(|x_we| x_we.to_pose() * x_ea)
+        .collect();
     let points_for = |x_wb_n: &Pose| -> Vec<Vector3<f64>> {
         let x_bw = x_wb_n.inverse();
         x_was
