@@ -129,7 +129,10 @@ fn rapier_takes_over_before_the_peg_touches() {
     );
     for (i, t) in chain.iter().enumerate() {
         if t.by_chain {
-            assert!(!t.contact, "tick {i}: the chain stepped a tick with a contact");
+            assert!(
+                !t.contact,
+                "tick {i}: the chain stepped a tick with a contact"
+            );
             assert!(
                 t.tip - FACE_Z > 1e-3,
                 "tick {i}: the chain stepped with the tip {} mm from the face",
@@ -164,7 +167,11 @@ fn rapier_takes_over_before_the_peg_touches() {
     assert!(pressing > 300, "{pressing} ticks of contact");
     assert!(chain[touch_c].distances > 0);
     assert_eq!(measured, 0, "distances measured while in contact");
-    assert_eq!(rapier.last().unwrap().distances, 0, "rapier alone measures none");
+    assert_eq!(
+        rapier.last().unwrap().distances,
+        0,
+        "rapier alone measures none"
+    );
 }
 
 /// One tick of [`rapier_takes_over_before_the_peg_touches`].
