@@ -8,7 +8,7 @@ use super::super::validation::{check, CheckInput};
 use super::super::{EstimatedDof, ExecOptions, Rejection, UpdateRecord};
 use super::{estimate, samples_in_contact, solve, SolveInput};
 use crate::control::{FollowReport, StopReason};
-use crate::kinematics::{closest_ik, fk, SearchMethod, SearchOptions, WamIk};
+use crate::kinematics::{closest_ik, fk, SampledChains, SearchMethod, SearchOptions, WamIk};
 use crate::math::{Joints, Pose};
 use crate::robot::RobotState;
 use crate::task::calibration::CalibrationParameter;
@@ -164,9 +164,10 @@ fn joint_one_turns_the_face_one_for_one() {
             in_contact.len()
         );
         let table_normal = Vector3::z();
+        let chains = SampledChains::new(&task.arm.dh, in_contact.iter().copied());
         let input = SolveInput {
             d,
-            in_contact: &in_contact,
+            chains: &chains,
             p_a: &p_a,
             face: &face,
             table_normal: &table_normal,
