@@ -245,9 +245,7 @@ impl SimRobot {
             // step (2.5 rad/s at 2 ms is 0.005 rad); the motion is the same, bit for bit.
             for i in 0..DOF {
                 let joint = &mut mb.link_mut(i + 1).expect("seven links").joint;
-                let q = joint.coords()[3];
-                let stop = joint.data.limits[JointAxis::AngX as usize];
-                let near = q < stop.min + STOP_MARGIN_RAD || q > stop.max - STOP_MARGIN_RAD;
+                let near = near_stop(joint);
                 joint.data.limit_axes.set(JointAxesMask::ANG_X, near);
             }
         }
@@ -263,19 +261,13 @@ impl SimRobot {
         if self.free.as_mut().is_none_or(FreeMotion::resting) {
             return false;
         }
-        let (q, qd) = self.true_joints();
-        if let Some(p) = self.plant.as_ref() {
-            if p.stops_in_physics {
-                let mb = self.multibody();
-                for i in 0..DOF {
-                    let stop = mb.link(i + 1).expect("seven links").joint.data.limits
-                        [JointAxis::AngX as usize];
-                    if q[i] < stop.min + STOP_MARGIN_RAD || q[i] > stop.max - STOP_MARGIN_RAD {
-                        return false;
-                    }
-                }
+        if self.plant.as_ref().is_some_and(|p| p.stops_in_physics) {
+            let mb = self.multibody();
+            if (0..DOF).any(|i| near_stop(&mb.link(i + 1).expect("seven links").joint)) {
+                return false;
             }
         }
+        let (q, qd) = self.true_joints();
         let dt = self.world.integration_parameters.dt;
         let free = self.free.as_mut().expect("checked above");
         if free.chain(&self.world, &self.bodies).is_none() {
@@ -293,10 +285,7 @@ impl SimRobot {
         let Some(v) = chain.step(&pose, &qd, tau, &friction, dt) else {
             return false;
         };
-        let ids: [usize; DOF] = {
-            let mb = self.multibody();
-            std::array::from_fn(|i| mb.link(i + 1).expect("seven links").assembly_id())
-        };
+        let ids = chain.ids;
         let mb = multibody_mut(&mut self.world, self.bodies[1]);
         {
             let mut vel = mb.generalized_velocity_mut();
@@ -515,6 +504,13 @@ impl SimRobot {
             contacts,
         }
     }
+}
+
+/// Whether `joint` is within `STOP_MARGIN_RAD` of one of its stops.
+fn near_stop(joint: &MultibodyJoint) -> bool {
+    let q = joint.coords()[3];
+    let stop = joint.data.limits[JointAxis::AngX as usize];
+    q < stop.min + STOP_MARGIN_RAD || q > stop.max - STOP_MARGIN_RAD
 }
 
 /// The arm's multibody in `world`, found by its link 1 (borrowing only the world, so the

@@ -185,7 +185,8 @@ pub struct PhysicsSettings {
     /// Who steps the arm while none of its shapes (links and held part) is near an
     /// obstacle: rapier's multibody (default) or the arm's own chain dynamics. Near means
     /// within `prediction_distance` plus [`FREE_SPACE_MARGIN`] plus twice what the shape's
-    /// fastest point covers in a step, box against box. Contact is always rapier's.
+    /// fastest point covers in a step (parry's exact distance between the shapes), or
+    /// holding a contact point of rapier's. Contact is always rapier's.
     #[serde(default)]
     pub free_space: FreeSpaceDynamics,
 }
@@ -207,8 +208,7 @@ pub enum FreeSpaceDynamics {
 }
 
 /// The clearance (m) beyond the contact prediction and a shape's doubled travel in a step
-/// that every arm shape's bounding box keeps from every obstacle's while the chain steps the
-/// arm. rapier applies a contact impulse only to a pair within its prediction distance or
+/// that every arm shape keeps from every obstacle while the chain steps the arm. rapier applies a contact impulse only to a pair within its prediction distance or
 /// that closes its gap within the step (soft CCD), so while the gap is larger the chain's
 /// step is the contact-free step rapier would take; when rapier takes over, its first step
 /// finds the pair still apart and with the bodies' true velocities.

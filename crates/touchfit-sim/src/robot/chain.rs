@@ -37,6 +37,8 @@ pub(crate) struct Chain {
     gravity: Vector3<f64>,
     damping: [f64; DOF],
     armature: [f64; DOF],
+    /// Each joint's index among the multibody's generalised coordinates.
+    pub(crate) ids: [usize; DOF],
     /// The generalised force on joint i per unit of the torque pair the robot applies about
     /// z of body i-1 (`SimRobot::apply_joint_torques`): that z dotted with joint i's axis,
     /// 1 for the DH frames the arm is built from.
@@ -88,6 +90,7 @@ impl Chain {
         }; DOF];
         let mut damping = [0.0; DOF];
         let mut armature = [0.0; DOF];
+        let mut ids = [0; DOF];
         let mut torque_gain = [0.0; DOF];
         if mb.ndofs() != DOF || mb.num_links() != DOF + 1 {
             return None;
@@ -115,6 +118,7 @@ impl Chain {
                 inertia: mat_from_g(&mp.reconstruct_inertia_matrix()),
             };
             let id = l.assembly_id();
+            ids[i] = id;
             damping[i] = mb.damping()[id];
             armature[i] = mb.armature()[id];
             torque_gain[i] = (frame1.rotation * Vector3::x()).dot(&Vector3::z());
@@ -125,6 +129,7 @@ impl Chain {
             gravity,
             damping,
             armature,
+            ids,
             torque_gain,
         })
     }
@@ -225,15 +230,7 @@ impl Chain {
         p: &ChainPose,
         qd: &Joints,
     ) -> [(Vector3<f64>, Vector3<f64>); DOF] {
-        std::array::from_fn(|i| {
-            let mut v = Vector3::zeros();
-            let mut w = Vector3::zeros();
-            for j in 0..=i {
-                v += p.axes[j].cross(&(p.coms[i] - p.points[j])) * qd[j];
-                w += p.axes[j] * qd[j];
-            }
-            (v, w)
-        })
+        velocities_at(p, qd, &p.coms)
     }
 
     /// Each body's frame origin's linear velocity and its angular velocity (world).
@@ -242,16 +239,11 @@ impl Chain {
         p: &ChainPose,
         qd: &Joints,
     ) -> [(Vector3<f64>, Vector3<f64>); DOF] {
-        std::array::from_fn(|i| {
-            let o = p.bodies[i].translation.vector;
-            let mut v = Vector3::zeros();
-            let mut w = Vector3::zeros();
-            for j in 0..=i {
-                v += p.axes[j].cross(&(o - p.points[j])) * qd[j];
-                w += p.axes[j] * qd[j];
-            }
-            (v, w)
-        })
+        velocities_at(
+            p,
+            qd,
+            &std::array::from_fn(|i| p.bodies[i].translation.vector),
+        )
     }
 
     /// The joint velocities after one step of `dt` from pose `p` (of the joints' `q`) at
@@ -282,6 +274,24 @@ impl Chain {
         }
         v.iter().all(|x| x.is_finite()).then_some(v)
     }
+}
+
+/// The linear velocity of `at[i]`, a point moving with body i, and body i's angular
+/// velocity, for each body (world).
+fn velocities_at(
+    p: &ChainPose,
+    qd: &Joints,
+    at: &[Vector3<f64>; DOF],
+) -> [(Vector3<f64>, Vector3<f64>); DOF] {
+    std::array::from_fn(|i| {
+        let mut v = Vector3::zeros();
+        let mut w = Vector3::zeros();
+        for j in 0..=i {
+            v += p.axes[j].cross(&(at[i] - p.points[j])) * qd[j];
+            w += p.axes[j] * qd[j];
+        }
+        (v, w)
+    })
 }
 
 /// Dry friction on velocities `v` through the inverse mass `w`: joint impulses `p_i`
@@ -349,22 +359,21 @@ mod tests {
             sim.apply_torques(&Joints::zeros()).unwrap();
             sim.apply_torques(&Joints::zeros()).unwrap();
             assert_eq!(sim.steps_by_chain_and_rapier(), (1, 1));
-            let q = sim.truth().q;
+            let truth = sim.truth();
+            let q = truth.q;
             let free = sim.free.as_ref().expect("the chain steps free space");
             let chain = free.chain.as_ref().expect("read after rapier's first step");
             let p = chain.pose(&q);
-            let truth = sim.truth();
             for i in 0..DOF {
                 let d =
                     (p.bodies[i].to_homogeneous() - truth.link_poses[i].to_homogeneous()).norm();
                 assert!(d < 1e-12, "case {k}: link {} frame off by {d}", i + 1);
             }
-            let model = ArmDynamics::new(&scene.arm);
+            let mut model = ArmDynamics::new(&scene.arm);
             // The bodies' masses and centres are the model's to rounding; rapier keeps an
             // inertia as principal moments and axes, and link 7's comes back 0.5 % off the
             // model's (4e-7 of 8e-5 kg m^2). The chain must simulate what rapier does, so the
             // model is compared with rapier's inertias.
-            let mut model = model;
             for i in 0..DOF {
                 let (a, b) = (&chain.links[i], &mut model.links[i]);
                 assert!((a.mass - b.mass).abs() < 1e-12 && (a.com - b.com).amax() < 1e-12);
@@ -384,14 +393,8 @@ mod tests {
     /// impulses it implies (`W^-1 (v - v0)`) at 20 seeded cases: every impulse within its
     /// bound, a joint inside its bound at rest, a joint at its bound sliding against it.
     #[test]
-    fn friction_solve_matches_the_enumerated_solution() {
-        let mut rng = 7u64;
-        let mut next = || {
-            rng = rng
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((rng >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
+    fn friction_solve_satisfies_the_dry_friction_law() {
+        let mut next = lcg(7);
         for _ in 0..20 {
             let l = JointMatrix::from_fn(|r, c| if r >= c { next() } else { 0.0 });
             let w = l * l.transpose() + JointMatrix::identity() * 0.5;

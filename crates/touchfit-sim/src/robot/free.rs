@@ -3,9 +3,8 @@
 
 use super::chain::{Chain, ChainPose};
 use crate::build::Owner;
-use crate::convert::vec_to_g;
+use crate::convert::{vec_from_g, vec_to_g};
 use crate::truth::{ArmBody, Obstacle};
-use ::nalgebra::Vector3;
 use rapier3d_f64::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier3d_f64::parry::query::distance;
 use rapier3d_f64::prelude::*;
@@ -284,10 +283,12 @@ impl FreeMotion {
             return;
         }
         self.parked = false;
-        let Some(chain) = self.chain.as_ref() else {
+        if self.chain.is_none() {
             return;
-        };
-        let pose = chain.pose(q);
+        }
+        // The pose the chain's last step ended at, kept by `pose_at`.
+        let pose = self.pose_at(q);
+        let chain = self.chain.as_ref().expect("checked above");
         let vels = chain.body_velocities(&pose, qd);
         for (i, (v, w)) in vels.iter().enumerate() {
             if let Some(rb) = world.bodies.get_mut(bodies[i + 1]) {
@@ -333,6 +334,5 @@ fn contact_distance(world: &PhysicsWorld, ch: ColliderHandle) -> f64 {
 fn read_chain(world: &PhysicsWorld, bodies: &[RigidBodyHandle; DOF + 1]) -> Option<Chain> {
     let link = world.multibody_joints.rigid_body_link(bodies[1])?;
     let mb = world.multibody_joints.get_multibody(link.multibody)?;
-    let g = world.gravity;
-    Chain::of(mb, &world.bodies, bodies[0], Vector3::new(g.x, g.y, g.z))
+    Chain::of(mb, &world.bodies, bodies[0], vec_from_g(world.gravity))
 }
