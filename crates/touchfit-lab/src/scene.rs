@@ -37,7 +37,12 @@ pub fn scene_for(
     plant: &PlantProfile,
 ) -> (Scene, Pose) {
     let (held_shape, x_aac) = held_shape(task);
-    let fixed_shape = PartShape::from_pieces(&task.fixed.pieces);
+    // The cradle's groove meets a cylinder with its exact surface (touchfit_sim::groove).
+    let fixed_shape = match &task.fixed.shape {
+        ShapeSpec::Cradle(c) => PartShape::cradle(c, &task.fixed.name)
+            .expect("a validated task's cradle builds (the task's check built its pieces)"),
+        _ => PartShape::from_pieces(&task.fixed.pieces),
+    };
     let mut scene = Scene::wam_free(task.start_joints);
     scene.arm = task.arm.clone();
     // The links' collision shapes are the outline the planner keeps clear of the table.

@@ -109,15 +109,15 @@ fn a_put_down_jammed_on_the_back_walls_top_is_recovered_along_the_groove() {
 
 #[test]
 fn a_slide_in_that_creeps_on_against_the_grooves_lip_is_rejected_and_pushed_again() {
-    // Seed 17's trial 130 (B turned +4.7 deg, 6.8 cm along the groove from where the side
-    // face's update puts it): A, put down 14 cm short of the back wall, snags on the groove's
-    // front lip during the slide-in and is pressed on sideways; the stop's force points 25 deg
-    // off the push into the back wall, which the force check accepts. Without the stop-travel
-    // check that stop was taken for the back wall and the run claimed a seat it did not have.
+    // Seed 18's trial 245 (B 6.2 cm off and turned -20.3 deg): the slide-in stops 22 mm short
+    // of the back wall with A still creeping on. Without the stop-travel check that stop was
+    // taken for the back wall and the run claimed a seat it did not have. (Until the groove's
+    // exact surface, seed 17's trial 130 was this case; the surface's contact changed how
+    // that trial's slide-in snags.)
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let l = LoadedTask::from_file(root.join("tasks/cradle.toml")).unwrap();
     let (task, truth) = (l.task, l.truth.unwrap());
-    let d = touchfit_lab::sweep::draw(17, 130, 0.07, 30f64.to_radians());
+    let d = touchfit_lab::sweep::draw(18, 245, 0.07, 30f64.to_radians());
     let x_wb = touchfit_lab::sweep::true_pose(&task.x_wb_nominal, &d);
     let run_with = |task: &touchfit::task::Task| {
         run(

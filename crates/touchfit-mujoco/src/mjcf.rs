@@ -273,9 +273,10 @@ impl Writer {
                 let pts: Vec<Point3<f64>> = points.iter().map(|p| x * Point3::from(*p)).collect();
                 self.mesh(out, indent, name, owner, &pts);
             }
-            PartShape::Compound { pieces } => {
+            // MuJoCo meets a groove's pieces.
+            PartShape::Compound { pieces } | PartShape::Groove { pieces, .. } => {
                 for (k, (xp, piece)) in pieces.iter().enumerate() {
-                    if matches!(piece, PartShape::Compound { .. }) {
+                    if matches!(piece, PartShape::Compound { .. } | PartShape::Groove { .. }) {
                         return Err(bad("a compound piece may not itself be a compound".into()));
                     }
                     self.shape(out, indent, &format!("{name}_{k}"), owner, piece, &(x * xp))?;

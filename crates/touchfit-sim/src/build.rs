@@ -10,6 +10,7 @@
 use crate::collider::{collider_for, finite_pose};
 use crate::convert::{mat_to_g, pose_to_g, vec_to_g};
 use crate::error::SimError;
+use crate::groove::GrooveDispatcher;
 use crate::plant::{j2mp_inverse, PlantDraw};
 use crate::scene::{PhysicsSettings, Scene, SceneFault};
 use crate::truth::{ArmBody, Obstacle};
@@ -104,6 +105,8 @@ pub(crate) fn build(scene: &Scene) -> Result<Built, SimError> {
 /// robot module's notes).
 fn physics_world(ph: &PhysicsSettings, period: f64) -> PhysicsWorld {
     let mut world = PhysicsWorld::new();
+    // A cylinder in a groove meets the groove's exact surface (crate::groove).
+    world.narrow_phase = NarrowPhase::with_query_dispatcher(GrooveDispatcher);
     world.gravity = DVec3::new(0.0, 0.0, -ph.gravity);
     let ip = &mut world.integration_parameters;
     ip.dt = period / ph.substeps as f64;

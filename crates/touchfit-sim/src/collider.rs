@@ -4,6 +4,7 @@
 
 use crate::convert::pose_to_g;
 use crate::error::SimError;
+use crate::groove::groove_shape;
 use crate::scene::PartShape;
 use ::nalgebra::Vector3;
 use rapier3d_f64::glamx::DVec3;
@@ -18,7 +19,7 @@ pub(crate) fn finite_pose(x: &Pose) -> bool {
 }
 
 /// Convex pieces of a shape in its part frame.
-fn pieces(
+pub(crate) fn pieces(
     shape: &PartShape,
     part: &str,
     nested: bool,
@@ -60,7 +61,7 @@ fn pieces(
             )]
         }
         PartShape::ConvexHull { points } => vec![(GPose::IDENTITY, hull(points, bad)?)],
-        PartShape::Compound { pieces: list } => {
+        PartShape::Compound { pieces: list } | PartShape::Groove { pieces: list, .. } => {
             if nested {
                 return Err(bad("a compound piece may not itself be a compound".into()));
             }
@@ -139,7 +140,33 @@ pub(crate) fn collider_for(
 ) -> Result<ColliderBuilder, SimError> {
     let list = pieces(shape, part, false)?;
     let gx = pose_to_g(x);
-    let b = if list.len() == 1 {
+    let b = if let PartShape::Groove {
+        groove,
+        around,
+        across,
+        ..
+    } = shape
+    {
+        if let Some(reason) = groove.fault(list.len()) {
+            return Err(SimError::BadShape {
+                part: part.to_string(),
+                reason,
+            });
+        }
+        let around = compound(around, &format!("{part} (around the groove)"), |reason| {
+            SimError::BadShape {
+                part: part.to_string(),
+                reason,
+            }
+        })?;
+        let across = compound(across, &format!("{part} (across the groove)"), |reason| {
+            SimError::BadShape {
+                part: part.to_string(),
+                reason,
+            }
+        })?;
+        ColliderBuilder::new(groove_shape(list, groove.clone(), around, across)).position(gx)
+    } else if list.len() == 1 {
         let (px, s) = list.into_iter().next().expect("one piece");
         ColliderBuilder::new(s).position(gx * px)
     } else {

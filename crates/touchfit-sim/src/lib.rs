@@ -29,6 +29,7 @@ mod collider;
 mod convert;
 pub mod encoders;
 mod error;
+pub mod groove;
 pub mod plant;
 mod robot;
 mod scene;
@@ -38,11 +39,12 @@ mod world;
 
 pub use encoders::Encoders;
 pub use error::SimError;
+pub use groove::{GrooveDispatcher, GrooveSurface};
 pub use plant::{JointStopHit, PlantDraw, PlantError, PlantProfile, PlantRanges};
 pub use robot::SimRobot;
 pub use scene::{
     default_armature, FixedPart, FreeSpaceDynamics, HeldPart, LinkShapes, PartShape,
-    PhysicsSettings, Scene, SceneFault, SensorModel, Table, FREE_SPACE_MARGIN,
+    PhysicsSettings, Scene, SceneFault, SensorModel, Table, FREE_SPACE_MARGIN, GROOVE_BAND,
 };
 pub use truth::{ArmBody, ContactTruth, Obstacle, SimTruth};
 pub use world::{ReleasedBody, SimWorld, WorldError};

@@ -89,7 +89,7 @@ fn add_shape(out: &mut TriMesh, shape: &PartShape, x: &Pose, part: &str) -> Resu
         PartShape::ConvexHull { points } => {
             out.push(&mesh(points.iter().map(|p| Point3::from(*p)).collect())?, x);
         }
-        PartShape::Compound { pieces } => {
+        PartShape::Compound { pieces } | PartShape::Groove { pieces, .. } => {
             for (k, (xp, s)) in pieces.iter().enumerate() {
                 add_shape(out, s, &(x * xp), &format!("{part} piece {k}"))?;
             }

@@ -4,9 +4,10 @@
 use super::chain::{Chain, ChainPose};
 use crate::build::Owner;
 use crate::convert::{vec_from_g, vec_to_g};
+use crate::groove::GrooveDispatcher;
 use crate::truth::{ArmBody, Obstacle};
 use rapier3d_f64::parry::bounding_volume::{Aabb, BoundingVolume};
-use rapier3d_f64::parry::query::distance;
+use rapier3d_f64::parry::query::QueryDispatcher;
 use rapier3d_f64::prelude::*;
 use touchfit::math::{Joints, DOF};
 
@@ -191,7 +192,10 @@ impl FreeMotion {
                 let Some(m) = world.colliders.get(self.groups[g].1[i].1) else {
                     return 0.0;
                 };
-                distance(&x, c.shape(), m.position(), m.shape()).map_or(0.0, |d| d.distance)
+                // The world's dispatcher: a grooved part is measured by its pieces.
+                GrooveDispatcher
+                    .distance(&x.inv_mul(m.position()), c.shape(), m.shape())
+                    .map_or(0.0, |d| d.distance)
             };
             let near = |d: f64| d - self.margin - travel <= 0.0;
             // A shape in contact is near: rapier's last step found a contact point (within
