@@ -4,7 +4,7 @@
 
 use crate::convert::pose_to_g;
 use crate::error::SimError;
-use crate::groove::groove_shape;
+use crate::groove::{groove_shape, BoxedCylinder};
 use crate::scene::PartShape;
 use ::nalgebra::Vector3;
 use rapier3d_f64::glamx::DVec3;
@@ -168,6 +168,11 @@ pub(crate) fn collider_for(
         ColliderBuilder::new(groove_shape(list, groove.clone(), around, across)).position(gx)
     } else if list.len() == 1 {
         let (px, s) = list.into_iter().next().expect("one piece");
+        // A cylinder with its box in closed form (crate::groove).
+        let s = match s.as_cylinder() {
+            Some(c) => SharedShape::new(BoxedCylinder(*c)),
+            None => s,
+        };
         ColliderBuilder::new(s).position(gx * px)
     } else {
         ColliderBuilder::compound(list).position(gx)

@@ -391,3 +391,24 @@ fn a_cylinder_across_the_groove_meets_the_pieces() {
     }
     assert!(touching > 250, "{touching} of 300 touch");
 }
+
+#[test]
+fn the_closed_form_box_of_a_cylinder_is_parrys() {
+    let cyl = Cylinder::new(HH, RA);
+    let boxed = BoxedCylinder(cyl);
+    let mut r = lcg(31);
+    for _ in 0..1000 {
+        let turn = DQuat::from_scaled_axis(DVec3::new(r() - 0.5, r() - 0.5, r() - 0.5) * 7.0);
+        let x = GPose::from_parts(DVec3::new(r() - 0.5, r() - 0.5, r() - 0.5), turn);
+        let (a, b) = (boxed.compute_aabb(&x), cyl.compute_aabb(&x));
+        assert!((a.mins - b.mins).abs().max_element() < 1e-15, "{a:?} {b:?}");
+        assert!((a.maxs - b.maxs).abs().max_element() < 1e-15, "{a:?} {b:?}");
+    }
+    // And every query sees the cylinder: a contact with a slab is parry's with the cylinder.
+    let (_, compound) = cradle(18);
+    let x = GPose::from_parts(DVec3::new(-0.106, -0.05, 0.0), DQuat::IDENTITY);
+    let with_box = manifolds(&GrooveDispatcher, &x, &*compound, &boxed);
+    let plain = manifolds(&DefaultQueryDispatcher, &x, &*compound, &cyl);
+    assert_eq!(deepest(&with_box), deepest(&plain));
+    assert!(deepest(&plain).is_some());
+}
