@@ -386,8 +386,8 @@ pub enum FreeSpaceDynamics {
     /// damping, armature and dry friction, integrated as rapier integrates them, in a
     /// fraction of its time (docs/sim.md, "Free space by the arm's own chain dynamics"; the
     /// lab's engine `rapier-chain`). Not the default: a run goes its own way from the
-    /// first free-space tick, and one known trial then ends in a false claim of seating
-    /// (docs/sim.md).
+    /// first free-space tick, and every reference figure is rapier's (docs/sim.md, "Why it
+    /// is not the default").
     Chain,
 }
 
