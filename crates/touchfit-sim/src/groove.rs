@@ -154,7 +154,8 @@ impl GrooveSurface {
         cos_lip: f64,
         prediction: f64,
     ) -> Option<SurfaceContact> {
-        if rho < 1e-12 {
+        // A pose gone non-finite gets no contact.
+        if !rho.is_finite() || rho < 1e-12 {
             return None;
         }
         // The direction from the axis to the point, into the wall.

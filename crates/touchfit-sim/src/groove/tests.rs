@@ -412,3 +412,24 @@ fn the_closed_form_box_of_a_cylinder_is_parrys() {
     assert_eq!(deepest(&with_box), deepest(&plain));
     assert!(deepest(&plain).is_some());
 }
+
+#[test]
+fn a_non_finite_pose_gets_no_surface_contact() {
+    let surface = match PartShape::cradle(&spec(18), "c").unwrap() {
+        PartShape::Groove { groove, .. } => groove,
+        _ => unreachable!(),
+    };
+    let x = GPose::from_parts(
+        DVec3::new(f64::NAN, 0.0, 0.0),
+        DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2),
+    );
+    assert_eq!(surface.cylinder_contacts(RA, HH, &x, 0.00025), [None, None]);
+    // And the groove's description is checked.
+    let mut bad = surface.clone();
+    bad.lip_angle = 2.0;
+    assert!(bad.fault(38).unwrap().contains("lip_angle"));
+    let mut bad = surface.clone();
+    bad.replaced.push(99);
+    assert!(bad.fault(38).unwrap().contains("99"));
+    assert!(surface.fault(38).is_none());
+}
