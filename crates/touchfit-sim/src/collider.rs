@@ -147,24 +147,15 @@ pub(crate) fn collider_for(
         ..
     } = shape
     {
+        let bad = |reason: String| SimError::BadShape {
+            part: part.to_string(),
+            reason,
+        };
         if let Some(reason) = groove.fault(list.len()) {
-            return Err(SimError::BadShape {
-                part: part.to_string(),
-                reason,
-            });
+            return Err(bad(reason));
         }
-        let around = compound(around, &format!("{part} (around the groove)"), |reason| {
-            SimError::BadShape {
-                part: part.to_string(),
-                reason,
-            }
-        })?;
-        let across = compound(across, &format!("{part} (across the groove)"), |reason| {
-            SimError::BadShape {
-                part: part.to_string(),
-                reason,
-            }
-        })?;
+        let around = compound(around, &format!("{part} (around the groove)"), bad)?;
+        let across = compound(across, &format!("{part} (across the groove)"), bad)?;
         ColliderBuilder::new(groove_shape(list, groove.clone(), around, across)).position(gx)
     } else if list.len() == 1 {
         let (px, s) = list.into_iter().next().expect("one piece");

@@ -39,12 +39,12 @@ mod world;
 
 pub use encoders::Encoders;
 pub use error::SimError;
-pub use groove::{GrooveDispatcher, GrooveSurface};
+pub use groove::{GrooveDispatcher, GrooveSurface, GROOVE_BAND};
 pub use plant::{JointStopHit, PlantDraw, PlantError, PlantProfile, PlantRanges};
 pub use robot::SimRobot;
 pub use scene::{
     default_armature, FixedPart, FreeSpaceDynamics, HeldPart, LinkShapes, PartShape,
-    PhysicsSettings, Scene, SceneFault, SensorModel, Table, FREE_SPACE_MARGIN, GROOVE_BAND,
+    PhysicsSettings, Scene, SceneFault, SensorModel, Table, FREE_SPACE_MARGIN,
 };
 pub use truth::{ArmBody, ContactTruth, Obstacle, SimTruth};
 pub use world::{ReleasedBody, SimWorld, WorldError};

@@ -1,6 +1,8 @@
 use super::*;
 use crate::scene::PartShape;
+use parry::shape::SharedShape;
 use rapier3d_f64::glamx::DQuat;
+use std::f64::consts::TAU;
 use touchfit::geometry::CradleSpec;
 
 type Manifold = ContactManifold<(), ()>;
