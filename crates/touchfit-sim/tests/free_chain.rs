@@ -157,16 +157,29 @@ fn rapier_takes_over_before_the_peg_touches() {
     assert!((rest(&chain) - rest(&rapier)).abs() < 1e-5);
     // Pressed on the face, the peg is found near from rapier's own contact points: the free
     // check runs every 25-50 ticks, and measures no distance (a GJK distance each time,
-    // before the contacts were read). The descent itself measures.
+    // before the contacts were read) on a tick that follows one with a contact. After a step
+    // in which rapier held no contact point (the peg off the face for a step: one of the 537
+    // pressing ticks here) it measures, as designed. The descent itself measures.
     let pressing = chain.len() - touch_c;
     let measured = chain.last().unwrap().distances - chain[touch_c].distances;
+    let after_contact = (touch_c + 1..chain.len())
+        .filter(|&i| chain[i - 1].contact && chain[i].distances > chain[i - 1].distances)
+        .count();
     println!(
         "{} distances measured before the contact, {measured} in the {pressing} ticks of contact",
         chain[touch_c].distances
     );
     assert!(pressing > 300, "{pressing} ticks of contact");
     assert!(chain[touch_c].distances > 0);
-    assert_eq!(measured, 0, "distances measured while in contact");
+    assert_eq!(
+        after_contact, 0,
+        "distances measured after a tick in contact"
+    );
+    // Without the shortcut: 12.
+    assert!(
+        measured <= 2,
+        "{measured} distances measured while in contact"
+    );
     assert_eq!(
         rapier.last().unwrap().distances,
         0,

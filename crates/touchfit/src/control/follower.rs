@@ -468,9 +468,15 @@ impl<'a> TrajectoryFollower<'a> {
         let p_planned = at(&f_planned);
         let p_sensed = at(&sensed[DOF - 1]);
         let position_error = (p_planned - p_sensed).norm();
-        let cmd = self
-            .controller
-            .update(dt, &q_target, &qd_planned, &state.q, &state.qd);
+        let cmd = self.controller.update_with_frames(
+            dt,
+            &q_target,
+            &qd_planned,
+            &state.q,
+            &state.qd,
+            &self.model.dh,
+            &sensed,
+        );
         let force = if self.options.estimate_force {
             estimate_force_from_frames(&sensed, &cmd.pid, &self.options.force_point_e).ok()
         } else {
@@ -525,8 +531,16 @@ impl<'a> TrajectoryFollower<'a> {
         let at = |f: &Frame| f.r * self.options.error_point_e + f.p;
         let p_hold = at(&fk_frame(self.model, hold));
         while state.time - stop_time < self.options.hold_time - 0.5 * dt {
-            let cmd = self.controller.update(dt, hold, &z, &state.q, &state.qd);
             let sensed = link_frames(self.model, &state.q);
+            let cmd = self.controller.update_with_frames(
+                dt,
+                hold,
+                &z,
+                &state.q,
+                &state.qd,
+                &self.model.dh,
+                &sensed,
+            );
             let force = if self.options.estimate_force {
                 estimate_force_from_frames(&sensed, &cmd.pid, &self.options.force_point_e).ok()
             } else {

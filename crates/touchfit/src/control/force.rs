@@ -52,9 +52,10 @@ pub fn estimate_wrench(
     let jt: SMatrix<f64, DOF, 6> = jacobian.transpose();
     let qr = jt.qr();
     let r = qr.r();
-    let diag: Vec<f64> = (0..6).map(|i| r[(i, i)].abs()).collect();
-    let max = diag.iter().copied().fold(0.0, f64::max);
-    let min = diag.iter().copied().fold(f64::INFINITY, f64::min);
+    let (min, max) = (0..6).fold((f64::INFINITY, 0.0f64), |(lo, hi), i| {
+        let d = r[(i, i)].abs();
+        (lo.min(d), hi.max(d))
+    });
     let pivot_ratio = if max > 0.0 { min / max } else { 0.0 };
     if pivot_ratio < SINGULAR_PIVOT_RATIO {
         return Err(ControlError::SingularJacobian {
@@ -62,7 +63,10 @@ pub fn estimate_wrench(
             tolerance: SINGULAR_PIVOT_RATIO,
         });
     }
-    let qt_tau: Vector6<f64> = qr.q().transpose() * tau;
+    // Q^T tau by the Householder reflections themselves: Q is never formed.
+    let mut q_tau = *tau;
+    qr.q_tr_mul(&mut q_tau);
+    let qt_tau: Vector6<f64> = q_tau.fixed_rows::<6>(0).into_owned();
     let w = r
         .solve_upper_triangular(&qt_tau)
         .ok_or(ControlError::SingularJacobian {

@@ -26,9 +26,10 @@
 //! behaves the same until the error changes sign, after which the literal form would stay
 //! saturated for as long as it had wound up; libbarrett clamps the accumulator as here.)
 
-use crate::dynamics::{gravity_torques, ArmDynamics};
-use crate::math::Joints;
-use crate::model::ArmModel;
+use crate::dynamics::{gravity_torques, gravity_torques_at, ArmDynamics};
+use crate::kinematics::Frame;
+use crate::math::{Joints, DOF};
+use crate::model::{ArmModel, DhRow};
 
 /// Saturation of Eqs. 18-19, joint by joint: each `x_i` clamped into `[-|k_i|, |k_i|]`.
 ///
@@ -287,6 +288,32 @@ impl JointController {
             gravity,
         }
     }
+
+    /// [`update`](Self::update) with the link frames at `q` already computed over the DH
+    /// table `dh` (a follower's sensed frames,
+    /// [`dh_chain_frames`](crate::kinematics::dh_chain_frames)): the gravity model uses
+    /// them when its own table is `dh`, and computes its own otherwise. The same command.
+    pub fn update_with_frames(
+        &mut self,
+        dt: f64,
+        q_d: &Joints,
+        qd_d: &Joints,
+        q: &Joints,
+        qd: &Joints,
+        dh: &[DhRow; DOF],
+        frames: &[Frame; DOF],
+    ) -> TorqueCommand {
+        let pid = self.pid.update(dt, q_d, qd_d, q, qd);
+        let gravity = match &self.gravity_model {
+            Some(d) if d.dh == *dh => gravity_torques_at(d, frames),
+            _ => self.gravity(q),
+        };
+        TorqueCommand {
+            total: gravity + pid,
+            pid,
+            gravity,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -295,6 +322,38 @@ mod tests {
     use crate::math::DOF;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn the_command_on_shared_frames_is_the_command() {
+        // The follower's sensed frames serve the gravity model when they are its table's;
+        // frames of another table are not used (a gravity model with a payload keeps the
+        // arm's table, one of a perturbed arm does not).
+        let m = ArmModel::wam();
+        let mut other = m.clone();
+        other.dh[2].a += 0.01;
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for frames_model in [&m, &other] {
+            let mut a = JointController::libbarrett(&m);
+            let mut b = a;
+            for _ in 0..50 {
+                let q = Joints::from_fn(|i, _| rng.random_range(m.joint_min[i]..m.joint_max[i]));
+                let qd = Joints::from_fn(|_, _| rng.random_range(-0.5..0.5));
+                let q_d = q + Joints::from_fn(|_, _| rng.random_range(-0.01..0.01));
+                let frames = crate::kinematics::link_frames(frames_model, &q);
+                let ca = a.update(0.002, &q_d, &Joints::zeros(), &q, &qd);
+                let cb = b.update_with_frames(
+                    0.002,
+                    &q_d,
+                    &Joints::zeros(),
+                    &q,
+                    &qd,
+                    &frames_model.dh,
+                    &frames,
+                );
+                assert_eq!(ca, cb);
+            }
+        }
+    }
 
     #[test]
     fn bare_wrist_inertia_is_unstable_and_the_armature_fixes_it() {

@@ -24,8 +24,8 @@ use crate::model::{ArmModel, DhRow, LinkInertia};
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
 pub use rnea::{
-    com_positions, coriolis_torques, forward_dynamics, gravity_torques, inverse_dynamics,
-    kinetic_energy, mass_matrix, potential_energy, rnea,
+    com_positions, coriolis_torques, forward_dynamics, gravity_torques, gravity_torques_at,
+    inverse_dynamics, kinetic_energy, mass_matrix, potential_energy, rnea,
 };
 
 /// A 7x7 joint-space matrix (the mass matrix).

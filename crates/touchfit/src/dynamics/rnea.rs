@@ -93,9 +93,33 @@ pub fn inverse_dynamics(model: &ArmDynamics, q: &Joints, qd: &Joints, qdd: &Join
 /// `G_hat` of Eq. 17.
 #[must_use]
 pub fn gravity_torques(model: &ArmDynamics, q: &Joints) -> Joints {
-    let frames = dh_chain_frames(&model.dh, q);
-    let z = Joints::zeros();
-    rnea(model, &frames, &z, &z, &model.gravity)
+    gravity_torques_at(model, &dh_chain_frames(&model.dh, q))
+}
+
+/// [`gravity_torques`] on the link frames `frames` (at some q, from [`dh_chain_frames`]
+/// over `model.dh`). With the arm at rest, RNEA's recursion reduces to statics: joint i
+/// holds the moment about its axis of the weight of links i..7,
+/// `tau_i = z_{i-1} . ((S_i - M_i o_{i-1}) x (-g))`, where `M_i` is their mass and `S_i` their
+/// first moment (the sum of mass times centre of mass). No inertia is rotated and no
+/// acceleration propagated: the control loop calls this every tick.
+#[must_use]
+pub fn gravity_torques_at(model: &ArmDynamics, frames: &[Frame; DOF]) -> Joints {
+    let mut tau = Joints::zeros();
+    let mut mass = 0.0;
+    let mut first_moment = Vector3::zeros();
+    let up = -model.gravity;
+    for i in (0..DOF).rev() {
+        let f = &frames[i];
+        let link = &model.links[i];
+        mass += link.mass;
+        first_moment += (f.p + f.r * link.com) * link.mass;
+        let (o, z) = match i {
+            0 => (Vector3::zeros(), Vector3::z()),
+            _ => (frames[i - 1].p, frames[i - 1].r.column(2).into_owned()),
+        };
+        tau[i] = z.dot(&(first_moment - o * mass).cross(&up));
+    }
+    tau
 }
 
 /// Coriolis and centrifugal torques `C(q, qd) qd` (no gravity).
@@ -371,6 +395,27 @@ mod tests {
         let qdd = Joints::from([1.0, 0.5, -0.5, 0.2, 0.0, 0.3, -1.0]);
         let by_parts = rnea(&d, &link_frames(&m, &q), &qd, &qdd, &d.gravity);
         assert_eq!(inverse_dynamics(&d, &q, &qd, &qdd), by_parts);
+    }
+
+    #[test]
+    fn the_static_gravity_pass_is_rnea_at_rest() {
+        // The gravity model of the control loop against the full recursion with zero
+        // velocity and acceleration, with and without a payload, at random configurations.
+        let mut rng = ChaCha8Rng::seed_from_u64(77);
+        let m = ArmModel::wam();
+        for d in [ArmDynamics::new(&m), dynamics_with_payload()] {
+            for _ in 0..200 {
+                let q = random_q(&m, &mut rng);
+                let frames = dh_chain_frames(&d.dh, &q);
+                let z = Joints::zeros();
+                let full = rnea(&d, &frames, &z, &z, &d.gravity);
+                let fast = gravity_torques_at(&d, &frames);
+                assert!(
+                    (full - fast).amax() <= 1e-12 * full.amax().max(1.0),
+                    "{full} {fast}"
+                );
+            }
+        }
     }
 
     #[test]
