@@ -203,7 +203,10 @@ pub(crate) fn run_with(
     opts: &RunOptions,
     prefix: Prefix,
 ) -> Result<Ran, LabError> {
-    preflight(task).map_err(|failure| LabError::preflight(&task.name, failure))?;
+    // A replay's task is the recording run's, checked there (the pair's first run).
+    if !matches!(prefix, Prefix::Replay(_)) {
+        preflight(task).map_err(|failure| LabError::preflight(&task.name, failure))?;
+    }
     let x_wb_true = opts.x_wb_true.unwrap_or(truth.x_wb);
     let (scene, x_aac) = scene_for(task, truth, &x_wb_true, opts.seed, &opts.plant);
     let record = matches!(prefix, Prefix::Record);
