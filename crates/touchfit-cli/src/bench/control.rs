@@ -7,7 +7,11 @@ use touchfit::{
         estimate_force, JointController, ModelRobot, PidGains, SampledTrajectory,
         TrajectoryFollower,
     },
-    dynamics::{forward_dynamics, gravity_torques, inverse_dynamics, mass_matrix, ArmDynamics},
+    dynamics::{
+        forward_dynamics, gravity_torques, gravity_torques_at, inverse_dynamics, mass_matrix, rnea,
+        ArmDynamics,
+    },
+    kinematics::dh_chain_frames,
     math::Joints,
     model::ArmModel,
     robot::{Robot, RobotError, RobotState},
@@ -32,6 +36,12 @@ fn model_rows(m: &ArmModel, d: &ArmDynamics, quick: bool) -> Vec<BenchRow> {
     let qd = Joints::from([0.1, -0.2, 0.3, 0.1, -0.5, 0.2, 0.4]);
     let tau = Joints::from([1.0, 5.0, -0.5, 2.0, 0.1, -0.2, 0.05]);
     let gravity_ns = median_ns(reps, || gravity_torques(d, &q));
+    let z = Joints::zeros();
+    let gravity_rnea_ns = median_ns(reps, || {
+        rnea(d, &dh_chain_frames(&d.dh, &q), &z, &z, &d.gravity)
+    });
+    let frames = dh_chain_frames(&d.dh, &q);
+    let gravity_shared_ns = median_ns(reps, || gravity_torques_at(d, &frames));
     let id_ns = median_ns(reps, || inverse_dynamics(d, &q, &qd, &tau));
     let mass_ns = median_ns(reps, || mass_matrix(d, &q));
     let fd_ns = median_ns(reps, || forward_dynamics(d, &q, &qd, &tau));
@@ -45,7 +55,21 @@ fn model_rows(m: &ArmModel, d: &ArmDynamics, quick: bool) -> Vec<BenchRow> {
             "gravity torques G(q) (RNEA)",
             gravity_ns,
             "ns",
-            note("1 RNEA pass"),
+            note("the DH loop and the statics pass (`gravity_torques`); one RNEA pass until 2026-12-24, the row's name"),
+        ),
+        BenchRow::new(
+            "control",
+            "gravity torques G(q), full RNEA at rest",
+            gravity_rnea_ns,
+            "ns",
+            note("the DH loop and one RNEA pass with zero velocity and acceleration, side by side with the row above"),
+        ),
+        BenchRow::new(
+            "control",
+            "gravity torques G(q) on the follower's frames",
+            gravity_shared_ns,
+            "ns",
+            note("the statics pass alone (`gravity_torques_at`), the DH loop's frames given, as the follower's tick has them"),
         ),
         BenchRow::new(
             "control",
@@ -80,7 +104,7 @@ fn model_rows(m: &ArmModel, d: &ArmDynamics, quick: bool) -> Vec<BenchRow> {
             "force estimate Eq. 22 (Jacobian + QR)",
             force_ns,
             "ns",
-            note("7x6 QR"),
+            note("the DH loop, the Jacobian, a 7x6 QR and Q^T tau by its reflections"),
         ),
         BenchRow::new(
             "control",
