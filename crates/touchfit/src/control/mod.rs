@@ -12,6 +12,7 @@ mod impedance;
 mod model_robot;
 mod orientation;
 mod pid;
+mod reference;
 mod stop;
 
 use crate::robot::RobotError;
@@ -20,8 +21,7 @@ use crate::robot::RobotError;
 // from here; once it imports them from `crate::dynamics`, delete this line.
 
 pub use follower::{
-    FollowOptions, FollowReport, JointReference, NoWatch, Phase, SampledTrajectory, TickRecord,
-    TickWatch, TrajectoryFollower,
+    FollowOptions, FollowReport, NoWatch, Phase, TickRecord, TickWatch, TrajectoryFollower,
 };
 pub use force::{
     estimate_force, estimate_force_at, estimate_force_from_frames, estimate_wrench, ForceEstimate,
@@ -33,6 +33,7 @@ pub use orientation::{orientation_hold_target, OrientationHoldTarget};
 pub use pid::{
     saturate, zoh_pd_spectral_radius, JointController, JointPid, PidGains, TorqueCommand,
 };
+pub use reference::{JointReference, SampledTrajectory};
 pub use stop::{hold_target, position_error, StopCriteria, StopReason};
 
 /// Errors of the control layer.

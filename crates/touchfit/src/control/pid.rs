@@ -280,13 +280,8 @@ impl JointController {
         q: &Joints,
         qd: &Joints,
     ) -> TorqueCommand {
-        let pid = self.pid.update(dt, q_d, qd_d, q, qd);
         let gravity = self.gravity(q);
-        TorqueCommand {
-            total: gravity + pid,
-            pid,
-            gravity,
-        }
+        self.command(dt, [q_d, qd_d, q, qd], gravity)
     }
 
     /// [`update`](Self::update) with the link frames at `q` already computed over the DH
@@ -303,11 +298,22 @@ impl JointController {
         dh: &[DhRow; DOF],
         frames: &[Frame; DOF],
     ) -> TorqueCommand {
-        let pid = self.pid.update(dt, q_d, qd_d, q, qd);
         let gravity = match &self.gravity_model {
             Some(d) if d.dh == *dh => gravity_torques_at(d, frames),
             _ => self.gravity(q),
         };
+        self.command(dt, [q_d, qd_d, q, qd], gravity)
+    }
+
+    /// Eq. 17's sum with the gravity-model torques `gravity` at q; `[q_d, qd_d, q, qd]` as
+    /// [`JointPid::update`] takes them.
+    fn command(
+        &mut self,
+        dt: f64,
+        [q_d, qd_d, q, qd]: [&Joints; 4],
+        gravity: Joints,
+    ) -> TorqueCommand {
+        let pid = self.pid.update(dt, q_d, qd_d, q, qd);
         TorqueCommand {
             total: gravity + pid,
             pid,
