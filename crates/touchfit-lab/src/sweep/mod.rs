@@ -1,7 +1,7 @@
 //! Sweeps: success rate against the initial error of B, with and without estimation (beyond
 //! the dissertation's three trials, Fig. 41). Draws ([`draw`]), one trial ([`run_trial`]),
 //! bins with Wilson intervals ([`bins`]), the summary (sweep.json) and sweep.csv with resume
-//! ([`output`]); a sweep split across machines ([`Shard`]) and its parts merged ([`merge`]).
+//! ([`SweepOutput`]); a sweep split across machines ([`Shard`]) and its parts merged ([`merge`]).
 
 mod agree;
 mod bins;

@@ -5,7 +5,7 @@
 //! Model and data apart, as in Pinocchio: [`ArmDynamics`] is the immutable model (DH rows,
 //! link inertias with any payload merged, gravity, armature), built once from an
 //! [`ArmModel`]; the algorithms are free functions of `(&ArmDynamics, state)` in
-//! [`rnea`](self::rnea) ([`inverse_dynamics`], [`gravity_torques`], [`coriolis_torques`],
+//! [`rnea`] ([`inverse_dynamics`], [`gravity_torques`], [`coriolis_torques`],
 //! [`mass_matrix`], [`forward_dynamics`], [`potential_energy`], [`kinetic_energy`]). The
 //! configuration-dependent data they share are the link frames at `q`, composed by the
 //! one DH loop of the kinematics ([`crate::kinematics::dh_chain_frames`]).

@@ -122,7 +122,7 @@ fn check_cradle(c: &CradleSpec, name: &str) -> Result<(), GeometryError> {
     Ok(())
 }
 
-/// The cradle as convex pieces (in its own frame, see [`ShapeSpec::Cradle`]): a base slab
+/// The cradle as convex pieces (in its own frame, see [`ShapeSpec::Cradle`](crate::task::ShapeSpec::Cradle)): a base slab
 /// under the groove, `slabs` tangent slabs on each side whose inner faces are tangent to the
 /// groove circle (so the groove is circumscribed, never narrower than `slot_radius`), and
 /// the back wall.

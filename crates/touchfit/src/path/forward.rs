@@ -23,7 +23,7 @@ use crate::model::ArmModel;
 /// knot's pose): each knot's closest-IK solution to the previous knot's configuration (the
 /// first knot's to `start`) by the configured search, the exhaustive one when that finds
 /// nothing, as [`convert_path`](super::convert_path) does backwards, and every segment
-/// checked by [`check_segment`] in the same direction as there (from the later knot towards
+/// checked by [`check_segment`](super::check_segment) in the same direction as there (from the later knot towards
 /// the earlier).
 ///
 /// All or nothing: either complete (`valid_from == 0`, one joint knot per path knot), or with

@@ -74,9 +74,9 @@ pub enum MeshSolver {
 /// The direct search used by [`fit_mesh`] with [`MeshSolver::DirectSearch`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DirectSearchMethod {
-    /// Nelder-Mead simplex [55].
+    /// Nelder-Mead simplex \[55\].
     NelderMead,
-    /// Hooke-Jeeves pattern search [27].
+    /// Hooke-Jeeves pattern search \[27\].
     HookeJeeves,
 }
 
