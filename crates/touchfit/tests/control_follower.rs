@@ -438,3 +438,124 @@ fn an_unmodelled_payload_reads_as_its_weight_through_eq_22() {
     // The arm sagged a little under the extra load before the PID took it up.
     assert!(report.max_position_error > 1e-5);
 }
+
+/// The test double with a drag at the tool plate, `-c v` (N s/m, v the plate's velocity),
+/// applied through `J^T` on joints 1-4: a resistance that holds the moving arm a steady distance behind
+/// its plan, as joint friction does, and none at rest.
+struct Dragged {
+    inner: ModelRobot,
+    model: ArmModel,
+    c: f64,
+}
+
+impl Robot for Dragged {
+    fn period(&self) -> f64 {
+        self.inner.period()
+    }
+    fn state(&self) -> touchfit::robot::RobotState {
+        self.inner.state()
+    }
+    fn apply_torques(
+        &mut self,
+        tau: &Joints,
+    ) -> Result<touchfit::robot::RobotState, touchfit::robot::RobotError> {
+        let s = self.inner.state();
+        let jp = touchfit::kinematics::jacobian_world(&self.model, &s.q)
+            .fixed_rows::<3>(0)
+            .into_owned();
+        let mut drag = jp.transpose() * (jp * s.qd * -self.c);
+        // Through the shoulder and elbow only: an explicit damping this stiff on the wrist's
+        // small inertia would be unstable at 2 ms.
+        drag.fixed_rows_mut::<3>(4).fill(0.0);
+        self.inner.apply_torques(&(tau + drag))
+    }
+}
+
+/// Joints along a straight line of the tool plate from q by `dx`, at constant speed `v`
+/// (m/s) after a 0.2 s quintic start, sampled every 10 ms.
+fn line(m: &ArmModel, q: &Joints, dx: &Vector3<f64>, v: f64) -> SampledTrajectory {
+    let (len, ramp) = (dx.norm(), 0.2);
+    // Distance covered at time t: the ramp's quintic blend of speed, then constant speed.
+    let s_at = |t: f64| {
+        if t < ramp {
+            let u = t / ramp;
+            v * ramp * (u.powi(4) * (2.5 - 3.0 * u + u * u))
+        } else {
+            v * (t - ramp) + v * ramp * 0.5
+        }
+    };
+    let end = (len - v * ramp * 0.5) / v + ramp;
+    let n = (end / 0.01).ceil() as usize;
+    let samples: Vec<_> = (0..=n)
+        .map(|k| {
+            let t = (k as f64 * 0.01).min(end);
+            (t, joints_moved_by(m, q, &(dx * (s_at(t) / len).min(1.0))))
+        })
+        .collect();
+    SampledTrajectory::new(&samples).unwrap()
+}
+
+#[test]
+fn a_stall_check_lets_a_dragged_arm_go_on_and_stops_it_at_a_wall() {
+    use touchfit::control::{StallCheck, StopCriteria};
+    let m = ArmModel::wam();
+    let a = Joints::from(Q_START);
+    // 4 cm along world +x at 15 mm/s; the drag holds the plate some 1.5 mm behind.
+    let tr = line(&m, &a, &Vector3::new(0.04, 0.0, 0.0), 0.015);
+    let criteria = |stall: bool| StopCriteria {
+        position_error_max: 0.0014,
+        force_max: None,
+        stall: stall.then_some(StallCheck {
+            window_s: 0.3,
+            max_travel_fraction: 0.6,
+            error_max: 0.02,
+        }),
+    };
+    let run = |stall: bool, wall: bool| {
+        let mut inner = robot_at(&m, a);
+        if wall {
+            // 2 cm ahead of the start.
+            let mut w = wall_in_front(&m, &a);
+            w.point_w.x += 0.015;
+            inner.wall = Some(w);
+        }
+        let mut robot = Dragged {
+            inner,
+            model: m.clone(),
+            c: 1000.0,
+        };
+        let mut follower = TrajectoryFollower::new(&m, JointController::experiments(&m));
+        follower.options.stop = criteria(stall);
+        follower.follow_collect(&mut robot, &tr).unwrap()
+    };
+    // The lag is real: Eq. 32 alone stops the free move partway.
+    let (plain, log) = run(false, false);
+    let stop = log.iter().position(|r| r.stop.is_some()).unwrap();
+    assert!(
+        matches!(plain.stop, StopReason::PositionError { .. }) && log[stop].time < 1.0,
+        "{:?} at {}",
+        plain.stop,
+        log[stop].time
+    );
+    // With the stall check the same move runs to its end, lagging all the way.
+    let (free, log) = run(true, false);
+    assert_eq!(free.stop, StopReason::Completed);
+    let lag = log.iter().map(|r| r.position_error).fold(0.0, f64::max);
+    eprintln!("steady lag with the drag: {:.2} mm", lag * 1e3);
+    assert!(lag > 0.0014 && lag < 0.02, "{lag}");
+    // And a wall stops it: the point is blocked, the error passes the threshold, it stops
+    // at the wall, well before the hard limit.
+    let (walled, log) = run(true, true);
+    match walled.stop {
+        StopReason::PositionError { error, limit } => {
+            assert!(limit == 0.0014 && error < 0.01, "{error}");
+        }
+        other => panic!("expected a stop at the wall, got {other:?}"),
+    }
+    let wall_x = fk_frame(&m, &a).p.x + 0.02;
+    let x_stop = fk_frame(&m, &walled.hold).p.x;
+    assert!((x_stop - wall_x).abs() < 3e-3, "{x_stop} vs {wall_x}");
+    assert!(log
+        .iter()
+        .any(|r| r.position_error > 0.0014 && r.stop.is_none()));
+}

@@ -14,7 +14,7 @@ use crate::control::force::{estimate_force_from_frames, ForceEstimate};
 use crate::control::orientation::orientation_hold_target;
 use crate::control::pid::{JointController, TorqueCommand};
 use crate::control::reference::JointReference;
-use crate::control::stop::{hold_target, StopCriteria, StopReason};
+use crate::control::stop::{hold_target, StopCriteria, StopReason, TravelWindow};
 use crate::control::ControlError;
 use crate::kinematics::{fk_frame, link_frames, Frame, WamIk};
 use crate::math::{Joints, DOF};
@@ -199,6 +199,18 @@ pub struct FollowReport {
     pub wrist_fallbacks: usize,
 }
 
+/// Where one tracking tick stands in its move.
+struct Tick {
+    /// The control period (s).
+    dt: f64,
+    /// Time into the move (s).
+    t: f64,
+    /// Whether the reference and the settle time have run out.
+    completed: bool,
+    /// The tick's index in the move.
+    index: usize,
+}
+
 /// Runs joint trajectories on a [`Robot`] with the controller of Eq. 17 and the stop
 /// criteria of 3.3. Owns the controller (its integral carries over between moves unless
 /// reset); borrows the model and, for the orientation hold, the IK solver.
@@ -265,11 +277,21 @@ impl<'a> TrajectoryFollower<'a> {
         // Half a period of slack so that float accumulation of robot time does not add or
         // drop the last tick.
         let eps = 0.5 * dt;
+        let mut window = self
+            .options
+            .stop
+            .stall
+            .map(|s| TravelWindow::new(s.window_s, dt));
         loop {
             check_state(&state)?;
             let t = state.time - t0;
-            let (record, cmd) =
-                self.track_tick(dt, reference, &state, t, t >= end - eps, ticks, watch);
+            let tick = Tick {
+                dt,
+                t,
+                completed: t >= end - eps,
+                index: ticks,
+            };
+            let (record, cmd) = self.track_tick(&tick, reference, &state, window.as_mut(), watch);
             if record.wrist_from_ik == Some(false) {
                 fallbacks += 1;
             }
@@ -325,20 +347,24 @@ impl<'a> TrajectoryFollower<'a> {
             .update_with_frames(dt, q_d, qd_d, q, qd, dh, sensed)
     }
 
-    /// One tracking tick `tick`, `t` into the move (`completed` once the reference and the
-    /// settle time have run out): the target (with the orientation hold of Eq. 107), the
-    /// Eq. 32 error, the controller, the Eq. 22 force estimate and the stop criteria.
+    /// One tracking tick (`tick`): the target (with the orientation hold of Eq. 107), the
+    /// Eq. 32 error, the controller, the Eq. 22 force estimate and the stop criteria (with
+    /// the travel over the stall check's `window`, when the criteria have one).
     /// Returns the tick's record (its torque zeroed if the move stops here) and the command.
     fn track_tick(
         &mut self,
-        dt: f64,
+        tick: &Tick,
         reference: &dyn JointReference,
         state: &RobotState,
-        t: f64,
-        completed: bool,
-        tick: usize,
+        window: Option<&mut TravelWindow>,
         watch: &mut dyn TickWatch,
     ) -> (TickRecord, TorqueCommand) {
+        let Tick {
+            dt,
+            t,
+            completed,
+            index,
+        } = *tick;
         let (q_planned, qd_planned) = reference.sample(t);
         let mut wrist_from_ik = None;
         // Each configuration's forward kinematics once: the planned tool plate serves the
@@ -363,13 +389,16 @@ impl<'a> TrajectoryFollower<'a> {
         } else {
             None
         };
-        let guard =
-            self.options
-                .stop
-                .check(&p_planned, &p_sensed, force.as_ref().map(|f| &f.force));
+        let travel = window.map(|w| w.push(p_planned, p_sensed));
+        let guard = self.options.stop.check_travel(
+            &p_planned,
+            &p_sensed,
+            force.as_ref().map(|f| &f.force),
+            travel.as_ref(),
+        );
         let mut record = TickRecord {
             time: state.time,
-            tick,
+            tick: index,
             phase: Phase::Track,
             q_planned,
             q_target,

@@ -34,7 +34,9 @@ pub use pid::{
     saturate, zoh_pd_spectral_radius, JointController, JointPid, PidGains, TorqueCommand,
 };
 pub use reference::{JointReference, SampledTrajectory};
-pub use stop::{hold_target, position_error, StopCriteria, StopReason};
+pub use stop::{
+    hold_target, position_error, StallCheck, StopCriteria, StopReason, Travel, TravelWindow,
+};
 
 /// Errors of the control layer.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

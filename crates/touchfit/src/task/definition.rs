@@ -174,6 +174,20 @@ pub struct Monitor {
     /// may stop (m) before it counts as jammed. Default 1 cm: the realistic plant's
     /// kinematic and grasp errors place A within a few millimetres.
     pub jam_m: f64,
+    /// The window (s) over which an `insert` with a `stop_error` tighter than
+    /// `motion.position_error_max_m` compares the touching point's travel with its plan
+    /// before its Eq. 32 stop counts ([`StallCheck`](crate::control::StallCheck)). Default
+    /// 0.3 s: the planned travel at the tasks' insertion speed (15 mm/s) is then 4.5 mm, and
+    /// a point that sticks and slips in the joints' friction covers it in jumps of tenths of
+    /// a millimetre to 2.4 mm after sticks of 0.05-0.2 s (docs/robustness.md, "A lag is not a
+    /// landing").
+    pub stall_window_s: f64,
+    /// The fraction of the planned travel over the window under which the point counts as
+    /// blocked; 0 turns the check off. Default 0.6: a landing stops the point, or lets it
+    /// pivot or slide on what stopped it at under half the planned speed, so its Eq. 32 error
+    /// grows at more than half that speed; a lag that has reached the threshold keeps pace
+    /// with the plan on average (0.7-0.84 of it over the window in the measured cases).
+    pub stall_travel_fraction: f64,
 }
 
 impl Default for Monitor {
@@ -183,6 +197,8 @@ impl Default for Monitor {
             contact_drop_fraction: 0.5,
             contact_drop_travel_m: 0.003,
             jam_m: 0.01,
+            stall_window_s: 0.3,
+            stall_travel_fraction: 0.6,
         }
     }
 }

@@ -531,6 +531,10 @@ pub(super) struct MonitorSpecFile {
     pub(super) contact_drop_travel_m: Option<f64>,
     #[serde(default)]
     pub(super) jam_m: Option<f64>,
+    #[serde(default)]
+    pub(super) stall_window_s: Option<f64>,
+    #[serde(default)]
+    pub(super) stall_travel_fraction: Option<f64>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -6,7 +6,7 @@
 use super::contact::contact_point_a;
 use super::faults::{Fault, StepWatch};
 use super::{ExecEvent, ExecFailure, StepContext};
-use crate::control::{FollowOptions, FollowReport, Phase, StopCriteria, TickRecord};
+use crate::control::{FollowOptions, FollowReport, Phase, StallCheck, StopCriteria, TickRecord};
 use crate::kinematics::{closest_clear_ik, fk, Clearance, WamIk};
 use crate::math::{Joints, Pose};
 use crate::path::{
@@ -300,6 +300,7 @@ pub(super) fn follow(
             position_error_max: step.stop_error.unwrap_or(task.motion.position_error_max_m)
                 + expected_error,
             force_max: step.stop_force,
+            stall: stall_check(task, step),
         },
         error_point_e,
         ..FollowOptions::from_model(&task.arm)
@@ -351,6 +352,24 @@ pub(super) fn follow(
         sensed,
         stop_force,
         fault: watch.found,
+    })
+}
+
+/// The stall check of an insert whose `stop_error` is tighter than the task's Eq. 32
+/// threshold: its descent is free until A lands, and joint friction that sticks and slips
+/// can hold the point that far behind its plan while it still moves; the stop then waits
+/// for the point to be blocked, up to the task's threshold. Other moves keep Eq. 32 as it
+/// is: a `slide_to_stop` slides on B all along, and a lag there is B's friction or a snag,
+/// which its stop must catch; a guarded touch's false stop is rejected by its estimate's
+/// checks, and pushing on into a face yaws A on the torque-limited wrist.
+fn stall_check(task: &Task, step: &Step) -> Option<StallCheck> {
+    let hard = task.motion.position_error_max_m;
+    let tight = step.stop_error.is_some_and(|e| e < hard);
+    let on = task.monitor.stall_travel_fraction > 0.0;
+    (on && tight && step.kind == StepKind::Insert).then_some(StallCheck {
+        window_s: task.monitor.stall_window_s,
+        max_travel_fraction: task.monitor.stall_travel_fraction,
+        error_max: hard,
     })
 }
 

@@ -105,7 +105,8 @@ pub(super) fn validation(
     })
 }
 
-/// Validates `[monitor]`: every limit positive and finite, within what the arm can sense.
+/// Validates `[monitor]`: every limit positive and finite, within what the arm can sense
+/// (the stall check's fraction may be 0: no stall check).
 pub(super) fn monitor(m: Option<&MonitorSpecFile>, bad: Bad<'_>) -> Result<Monitor, TaskError> {
     let d = Monitor::default();
     let m = m.copied().unwrap_or_default();
@@ -136,5 +137,17 @@ pub(super) fn monitor(m: Option<&MonitorSpecFile>, bad: Bad<'_>) -> Result<Monit
             "contact_drop_travel_m",
         )?,
         jam_m: value(m.jam_m, d.jam_m, bounds::MAX_TRAVEL_M, "m", "jam_m")?,
+        stall_window_s: value(
+            m.stall_window_s,
+            d.stall_window_s,
+            10.0,
+            "s",
+            "stall_window_s",
+        )?,
+        // 0 turns the stall check off.
+        stall_travel_fraction: match m.stall_travel_fraction {
+            None => d.stall_travel_fraction,
+            Some(x) => within(x, (0.0, 1.0), "", "monitor.stall_travel_fraction", bad)?,
+        },
     })
 }

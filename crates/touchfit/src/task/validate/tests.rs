@@ -703,6 +703,14 @@ fn the_monitor_section_is_checked_and_defaults_what_it_leaves_out() {
     );
     let without = CRADLE.replacen("[monitor]\njam_m = 0.02\n", "", 1);
     assert_eq!(load(&without).unwrap().monitor, Monitor::default());
+    // The stall check's fraction may be 0 (off), and both of its settings are read.
+    let off = CRADLE.replacen(
+        "jam_m = 0.02",
+        "jam_m = 0.02\nstall_travel_fraction = 0.0\nstall_window_s = 0.5",
+        1,
+    );
+    let m = load(&off).unwrap().monitor;
+    assert_eq!((m.stall_travel_fraction, m.stall_window_s), (0.0, 0.5));
     for (to, field) in [
         ("max_joint_speed = 0.0", "monitor.max_joint_speed"),
         (
@@ -715,6 +723,15 @@ fn the_monitor_section_is_checked_and_defaults_what_it_leaves_out() {
         ),
         ("jam_m = -0.01", "monitor.jam_m"),
         ("jam_mm = 20", "jam_mm"),
+        ("stall_window_s = 0.0", "monitor.stall_window_s"),
+        (
+            "stall_travel_fraction = 1.2",
+            "monitor.stall_travel_fraction",
+        ),
+        (
+            "stall_travel_fraction = -0.1",
+            "monitor.stall_travel_fraction",
+        ),
     ] {
         let text = CRADLE.replacen("jam_m = 0.02", to, 1);
         let e = load(&text).unwrap_err().to_string();
