@@ -7,7 +7,7 @@
 use nalgebra::{UnitQuaternion, Vector3};
 use std::path::Path;
 use touchfit::task::{ExecFailure, LoadedTask, Strategy};
-use touchfit_lab::{run, PlantProfile, RunOptions, RunOutcome};
+use touchfit_lab::{run, EngineRef, PlantProfile, Rapier, RunOptions, RunOutcome};
 
 /// A run of the cradle task with estimation under `strategy`, on the realistic plant drawn
 /// from `seed`, with B turned `turn_deg` about the table normal from its nominal pose and
@@ -113,7 +113,9 @@ fn a_slide_in_that_creeps_on_against_the_grooves_lip_is_rejected_and_pushed_agai
     // of the back wall with A still creeping on. Without the stop-travel check that stop was
     // taken for the back wall and the run claimed a seat it did not have. (Until the groove's
     // exact surface, seed 17's trial 130 was this case; the surface's contact changed how
-    // that trial's slide-in snags.)
+    // that trial's slide-in snags.) On rapier alone, where the case was found: on the
+    // default engine the chain's free-space steps bring A to the groove another way, and this
+    // trial's slide-in does not snag.
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let l = LoadedTask::from_file(root.join("tasks/cradle.toml")).unwrap();
     let (task, truth) = (l.task, l.truth.unwrap());
@@ -128,6 +130,7 @@ fn a_slide_in_that_creeps_on_against_the_grooves_lip_is_rejected_and_pushed_agai
                 seed: d.sim_seed,
                 x_wb_true: Some(x_wb),
                 plant: PlantProfile::realistic(),
+                engine: EngineRef::new(Rapier),
                 ..RunOptions::default()
             },
         )

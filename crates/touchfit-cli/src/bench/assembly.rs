@@ -3,9 +3,9 @@
 //! the pair of the two a sweep's trial makes (the second replaying the beginning it shares
 //! with the first, next to the two runs made one after the other), and sweep throughput, on
 //! the ideal plant and on the realistic one (`touchfit sweep`'s default), with rapier and,
-//! in a binary built with MuJoCo, with MuJoCo; and on the realistic plant with the arm's own
-//! chain dynamics stepping free space (engine `rapier-chain`). The ideal plant's rapier rows
-//! keep their first names; the others say their plant and engine.
+//! in a binary built with MuJoCo, with MuJoCo; and on both plants with the arm's own chain
+//! dynamics stepping free space (engine `rapier-chain`, the default). The ideal plant's rapier
+//! rows keep their first names; the others say their plant and engine.
 
 use super::BenchRow;
 use std::path::Path;
@@ -54,12 +54,18 @@ fn worlds() -> Vec<World> {
             });
         }
     }
-    // rapier with the arm's own chain dynamics stepping free space (engine `rapier-chain`),
-    // on the realistic plant, side by side with rapier's rows.
+    // rapier with the arm's own chain dynamics stepping free space (engine `rapier-chain`,
+    // the default), on both plants, side by side with rapier's rows (the realistic plant's
+    // rows first had it alone).
     out.push(World {
         plant: PlantProfile::realistic(),
         engine: EngineRef::new(RapierChain),
         suffix: ", realistic plant, chain dynamics in free space".into(),
+    });
+    out.push(World {
+        plant: PlantProfile::Ideal,
+        engine: EngineRef::new(RapierChain),
+        suffix: ", ideal plant, chain dynamics in free space".into(),
     });
     out
 }
