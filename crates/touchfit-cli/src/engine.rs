@@ -58,12 +58,6 @@ mod tests {
             "{e}"
         );
         assert_eq!(engine("rapier-chain").unwrap().name(), "rapier-chain");
-        // The commands' default names the library's default engine, and resolves to it.
-        assert_eq!(
-            engine(touchfit_lab::DEFAULT_ENGINE).unwrap().name(),
-            EngineRef::default().name()
-        );
-        assert_eq!(EngineRef::default().name(), "rapier-chain");
         match (engine("mujoco"), cfg!(feature = "mujoco")) {
             (Ok(m), true) => {
                 assert_eq!(m.name(), "mujoco");

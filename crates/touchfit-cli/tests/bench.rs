@@ -82,7 +82,7 @@ fn the_assembly_section_measures_the_ideal_and_the_realistic_plant() {
         "sweep throughput (cradle, 7 cm / 30 deg), realistic plant",
         "cradle run pair wall time (with and without estimation)",
         "cradle run pair wall time (with and without estimation), realistic plant",
-        // The engine rapier-chain (the default) beside rapier, on both plants.
+        // The engine rapier-chain beside rapier, on both plants.
         "cradle assembly wall time, with estimation, realistic plant, chain dynamics in free space",
         "sweep throughput (cradle, 7 cm / 30 deg), realistic plant, chain dynamics in free space",
         "cradle assembly wall time, with estimation, ideal plant, chain dynamics in free space",

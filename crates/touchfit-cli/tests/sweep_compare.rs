@@ -54,11 +54,11 @@ fn two_plants_are_compared_trial_by_trial_and_other_draws_refused() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let g: Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(g["trials"], 2);
-    assert_eq!(g["sides"][0], "rapier-chain, ideal");
+    assert_eq!(g["sides"][0], "rapier, ideal");
     assert!(g["sides"][1]
         .as_str()
         .unwrap()
-        .starts_with("rapier-chain, realistic ("));
+        .starts_with("rapier, realistic ("));
     let d = g["disagreements"].as_array().unwrap();
     let with = d.iter().filter(|d| d["estimation"] == true).count() as u64;
     let without = d.len() as u64 - with;

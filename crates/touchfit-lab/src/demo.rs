@@ -388,12 +388,12 @@ fn rest_cell(run: &RunOutcome) -> String {
 
 /// The table as Markdown: a row per scenario and plant (and engine), the plants of a
 /// scenario side by side. The last two columns are A's resting pose after the release
-/// (lateral / height / depth errors, axis error; see [`RestSeat`]). A table of the default
-/// engine's runs only has no engine column.
+/// (lateral / height / depth errors, axis error; see [`RestSeat`]). A table of rapier's runs
+/// only has no engine column.
 #[must_use]
 pub fn table_markdown(task: &Task, plants: &[PlantRows]) -> String {
     let mut s = String::new();
-    let engines = plants.iter().any(|p| p.engine != crate::DEFAULT_ENGINE);
+    let engines = plants.iter().any(|p| p.engine != "rapier");
     let _ = writeln!(
         s,
         "| scenario | {} | initial error of B | without estimation | reported | with estimation | reported | believed seated (without / with) | final estimate error | peak force (with) | A at rest without | A at rest with |",

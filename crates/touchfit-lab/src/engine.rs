@@ -1,8 +1,7 @@
 //! Which physics engine stands in for the world of a run. The lab builds the task's
 //! [`Scene`](touchfit_sim::Scene) and asks an [`Engine`] for a [`SimWorld`] of it; rapier
-//! is built in, on its own ([`Rapier`]) and with the arm's own chain dynamics stepping free
-//! space ([`RapierChain`], the default, [`DEFAULT_ENGINE`]); MuJoCo comes from the
-//! touchfit-mujoco crate (its `engine` feature), which implements the same trait. Everything else of a run (the
+//! ([`Rapier`], the default) is built in, MuJoCo comes from the touchfit-mujoco crate (its
+//! `engine` feature), which implements the same trait. Everything else of a run (the
 //! executor, the logs, the release, the seat test, the report) is the same code on every
 //! engine.
 
@@ -50,13 +49,7 @@ impl Engine for RapierChain {
     }
 }
 
-/// The engine of a run that names none: `rapier-chain` ([`RapierChain`]). rapier's multibody
-/// steps every tick with a contact in reach, the arm's own Newton-Euler chain the ticks in
-/// free space; on the realistic plant its joint friction is solved to convergence, nearer
-/// rapier's own fine-step solution than rapier's one sweep a step (docs/sim.md).
-pub const DEFAULT_ENGINE: &str = "rapier-chain";
-
-/// A shared engine for run options: cheap to clone, [`DEFAULT_ENGINE`] by default.
+/// A shared engine for run options: cheap to clone, rapier by default.
 #[derive(Clone)]
 pub struct EngineRef(pub Arc<dyn Engine>);
 
@@ -78,7 +71,7 @@ impl EngineRef {
 
 impl Default for EngineRef {
     fn default() -> Self {
-        EngineRef::new(RapierChain)
+        EngineRef::new(Rapier)
     }
 }
 
@@ -93,7 +86,7 @@ impl std::fmt::Debug for EngineRef {
 /// `out/<engine>`.
 #[must_use]
 pub fn engine_dir(out: &std::path::Path, engine: &str) -> std::path::PathBuf {
-    if engine == DEFAULT_ENGINE {
+    if engine == Rapier.name() {
         out.to_path_buf()
     } else {
         out.join(engine)

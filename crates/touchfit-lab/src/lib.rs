@@ -28,7 +28,7 @@ pub mod stats;
 pub mod sweep;
 
 pub use breakdown::{classify, Breakdown};
-pub use engine::{engine_dir, Engine, EngineRef, Rapier, RapierChain, DEFAULT_ENGINE};
+pub use engine::{engine_dir, Engine, EngineRef, Rapier, RapierChain};
 pub use error::LabError;
 pub use pair::{run_pair, RunPair};
 pub use pool::{worker_pool, MAX_JOBS};

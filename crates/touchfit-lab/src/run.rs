@@ -38,7 +38,7 @@ pub struct RunOptions {
     /// The simulated plant (default: the ideal plant); a realistic one is drawn from the
     /// run's seed (see [`plant_seed`](crate::scene::plant_seed)).
     pub plant: PlantProfile,
-    /// The physics engine (default: [`DEFAULT_ENGINE`](crate::DEFAULT_ENGINE), `rapier-chain`).
+    /// The physics engine (default: rapier).
     pub engine: EngineRef,
     /// What a rejected estimate leads to (default: the task's recovery, if it names one).
     pub strategy: Strategy,

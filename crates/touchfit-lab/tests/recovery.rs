@@ -113,9 +113,9 @@ fn a_slide_in_that_creeps_on_against_the_grooves_lip_is_rejected_and_pushed_agai
     // of the back wall with A still creeping on. Without the stop-travel check that stop was
     // taken for the back wall and the run claimed a seat it did not have. (Until the groove's
     // exact surface, seed 17's trial 130 was this case; the surface's contact changed how
-    // that trial's slide-in snags.) On rapier alone, where the case was found: on the
-    // default engine the chain's free-space steps bring A to the groove another way, and this
-    // trial's slide-in does not snag.
+    // that trial's slide-in snags.) On rapier, where the case was found, whatever the
+    // default engine: with the chain's free-space steps (`rapier-chain`) A comes to the
+    // groove another way, and this trial's slide-in does not snag.
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let l = LoadedTask::from_file(root.join("tasks/cradle.toml")).unwrap();
     let (task, truth) = (l.task, l.truth.unwrap());

@@ -4,7 +4,7 @@
 //! with the first, next to the two runs made one after the other), and sweep throughput, on
 //! the ideal plant and on the realistic one (`touchfit sweep`'s default), with rapier and,
 //! in a binary built with MuJoCo, with MuJoCo; and on both plants with the arm's own chain
-//! dynamics stepping free space (engine `rapier-chain`, the default). The ideal plant's rapier
+//! dynamics stepping free space (engine `rapier-chain`). The ideal plant's rapier
 //! rows keep their first names; the others say their plant and engine.
 
 use super::BenchRow;
@@ -55,7 +55,7 @@ fn worlds() -> Vec<World> {
         }
     }
     // rapier with the arm's own chain dynamics stepping free space (engine `rapier-chain`,
-    // the default), on both plants, side by side with rapier's rows (the realistic plant's
+    // opt-in), on both plants, side by side with rapier's rows (the realistic plant's
     // rows first had it alone).
     out.push(World {
         plant: PlantProfile::realistic(),

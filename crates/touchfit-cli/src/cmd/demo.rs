@@ -41,11 +41,10 @@ pub struct DemoArgs {
     /// otherwise).
     #[arg(long)]
     pub plant: Option<String>,
-    /// The physics engine: rapier-chain (default: rapier with the arm's own chain dynamics
-    /// stepping free space, docs/sim.md), rapier (rapier's multibody on every step), mujoco,
-    /// or both (rapier and MuJoCo) side by side (MuJoCo needs a binary built with
-    /// `--features mujoco`, see docs/engines.md).
-    #[arg(long, default_value = touchfit_lab::DEFAULT_ENGINE)]
+    /// The physics engine: rapier (default), rapier-chain (rapier with the arm's own chain
+    /// dynamics stepping free space, docs/sim.md), mujoco, or both (rapier and MuJoCo) side
+    /// by side (MuJoCo needs a binary built with `--features mujoco`, see docs/engines.md).
+    #[arg(long, default_value = "rapier")]
     pub engine: String,
 }
 
@@ -114,7 +113,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
     }
     println!("{md}");
     for (p, s) in record.plants.iter().flat_map(|p| {
-        let label = if p.engine == touchfit_lab::DEFAULT_ENGINE {
+        let label = if p.engine == "rapier" {
             p.plant.clone()
         } else {
             format!("{} on {}", p.plant, p.engine)

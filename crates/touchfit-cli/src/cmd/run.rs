@@ -32,10 +32,10 @@ pub struct RunArgs {
     /// task's `[truth] plant`, else realistic).
     #[arg(long)]
     pub plant: Option<String>,
-    /// The physics engine: rapier-chain (default: rapier with the arm's own chain dynamics
-    /// stepping free space, docs/sim.md), rapier (rapier's multibody on every step) or mujoco
-    /// (a binary built with `--features mujoco`, see docs/engines.md).
-    #[arg(long, default_value = touchfit_lab::DEFAULT_ENGINE)]
+    /// The physics engine: rapier (default), rapier-chain (rapier with the arm's own chain
+    /// dynamics stepping free space, docs/sim.md) or mujoco (a binary built with
+    /// `--features mujoco`, see docs/engines.md).
+    #[arg(long, default_value = "rapier")]
     pub engine: String,
     /// What a rejected estimate leads to: `recovering` (the task's recovery, if the step
     /// names one) or `dissertation` (the task's main sequence only; the run ends)

@@ -27,10 +27,10 @@ pub struct SweepArgs {
     /// task's `[truth] plant`, else realistic).
     #[arg(long)]
     pub plant: Option<String>,
-    /// The physics engine: rapier-chain (default: rapier with the arm's own chain dynamics
-    /// stepping free space, docs/sim.md), rapier (rapier's multibody on every step) or mujoco
-    /// (a binary built with `--features mujoco`, see docs/engines.md).
-    #[arg(long, default_value = touchfit_lab::DEFAULT_ENGINE)]
+    /// The physics engine: rapier (default), rapier-chain (rapier with the arm's own chain
+    /// dynamics stepping free space, docs/sim.md) or mujoco (a binary built with
+    /// `--features mujoco`, see docs/engines.md).
+    #[arg(long, default_value = "rapier")]
     pub engine: String,
     /// Number of trials (each runs with and without estimation).
     #[arg(long, value_parser = crate::args::count_in::<1, { touchfit_lab::sweep::MAX_TRIALS }>)]
