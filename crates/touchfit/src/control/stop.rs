@@ -139,7 +139,7 @@ impl TravelWindow {
             self.points.pop_front();
         }
         self.points.push_back((planned, sensed));
-        let (p0, s0) = self.points.front().copied().unwrap_or((planned, sensed));
+        let (p0, s0) = self.points[0];
         Travel {
             planned: planned - p0,
             sensed: sensed - s0,

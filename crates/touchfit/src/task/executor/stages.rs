@@ -385,3 +385,42 @@ pub(super) struct StepData<'a> {
     /// The control period (s): one entry of `sensed` per period.
     pub(super) period_s: f64,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::stall_check;
+    use crate::task::{StepKind, Task};
+    use std::path::Path;
+
+    #[test]
+    fn only_an_insert_with_a_tight_stop_error_gets_the_stall_check() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tasks/cradle.toml");
+        let mut task = Task::from_file(path).unwrap();
+        let step = |name: &str| task.steps.iter().find(|s| s.name == name).unwrap().clone();
+        // The put-down: an insert stopping 5 mm past its touch, under the task's 2 cm.
+        let put_down = step("put_down");
+        assert_eq!(put_down.kind, StepKind::Insert);
+        let s = stall_check(&task, &put_down).expect("the put-down has the check");
+        assert_eq!(s.error_max, task.motion.position_error_max_m);
+        assert_eq!(
+            (s.window_s, s.max_travel_fraction),
+            (
+                task.monitor.stall_window_s,
+                task.monitor.stall_travel_fraction
+            )
+        );
+        // A slide-to-stop and a guarded touch with the same 5 mm keep Eq. 32 as it is.
+        for name in ["slide_in", "touch_side"] {
+            let s = step(name);
+            assert_eq!(s.stop_error, Some(0.005), "{name}");
+            assert!(stall_check(&task, &s).is_none(), "{name}");
+        }
+        // An insert without a tighter threshold has nothing to defer to.
+        let mut loose = put_down.clone();
+        loose.stop_error = None;
+        assert!(stall_check(&task, &loose).is_none());
+        // And a fraction of 0 turns the check off.
+        task.monitor.stall_travel_fraction = 0.0;
+        assert!(stall_check(&task, &put_down).is_none());
+    }
+}
